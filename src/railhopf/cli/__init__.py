@@ -1,0 +1,26 @@
+"""The ``railhopf`` command line (typer + rich). Each command lives in its own module and only
+calls the public API; see ``_common`` for the shared options and error rendering."""
+
+from __future__ import annotations
+
+import importlib
+
+import typer
+
+app = typer.Typer(
+    name="railhopf",
+    help="Hunting of a railway wheelset: critical speeds, limit cycles and bifurcations.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+# one module per group of commands; each defines register(app)
+COMMAND_MODULES = ("linear_cmds",)
+
+for _name in COMMAND_MODULES:
+    importlib.import_module(f"{__name__}.{_name}").register(app)
+
+
+def main():  # console-script entry point
+    app()

@@ -1,0 +1,144 @@
+"""Commands of the linear analysis: critical-speed, eigen, calibrate, params."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.table import Table
+
+from .. import linear
+from ..units import from_ms, normalise_unit, to_ms
+from ._common import (
+    ConfigOpt, JsonOpt, PresetOpt, SetOpt, UnitOpt, VariantOpt, console, fmt, handle_errors, kv_table,
+    params_from_options, parse_speeds, print_json,
+)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("critical-speed")(critical_speed_cmd)
+    app.command("eigen")(eigen_cmd)
+    app.command("calibrate")(calibrate_cmd)
+    app.command("params")(params_cmd)
+
+
+@handle_errors
+def critical_speed_cmd(
+    preset: Optional[str] = PresetOpt,
+    config: Optional[Path] = ConfigOpt,
+    set_: Optional[List[str]] = SetOpt,
+    variant: Optional[str] = VariantOpt,
+    vmin: float = typer.Option(5.0, help="Lowest speed searched (in --unit)."),
+    vmax: float = typer.Option(720.0, help="Highest speed searched (in --unit)."),
+    unit: str = UnitOpt,
+    json_: bool = JsonOpt,
+):
+    """Linear critical speed (Hopf point of the centred run), hunting frequency and wavelength."""
+    params = params_from_options(preset, config, set_, variant)
+    res = linear.critical_speed(params, vmin=to_ms(vmin, unit), vmax=to_ms(vmax, unit))
+    if json_:
+        print_json(res)
+        return
+    rows = [
+        ("variant", params.variant),
+        ("status", res.message),
+        ("critical speed", f"{fmt(res.critical_speed_kmh, '.4f', 'km/h')}  ({fmt(res.critical_speed_ms, '.5f', 'm/s')})"),
+        ("hunting frequency", fmt(res.frequency_hz, ".4f", "Hz")),
+        ("wavelength", fmt(res.wavelength_m, ".4f", "m")),
+        ("restabilising speed", fmt(res.restabilising_speed_kmh, ".4f", "km/h")),
+    ]
+    console.print(kv_table(f"Linear critical speed — {params.source or 'custom parameters'}", rows))
+
+
+@handle_errors
+def eigen_cmd(
+    speeds: str = typer.Option("50:250:5", "--speeds", help="start:stop:step or a,b,c (in --unit)."),
+    unit: str = UnitOpt,
+    preset: Optional[str] = PresetOpt,
+    config: Optional[Path] = ConfigOpt,
+    set_: Optional[List[str]] = SetOpt,
+    variant: Optional[str] = VariantOpt,
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Write the root-locus figure (.png/.svg/.pdf)."),
+    csv: Optional[Path] = typer.Option(None, "--csv", help="Write eigenvalues vs speed as CSV."),
+    json_: bool = JsonOpt,
+):
+    """Eigenvalues of the linearised wheelset vs speed (root locus)."""
+    params = params_from_options(preset, config, set_, variant)
+    res = linear.eigen(params, parse_speeds(speeds, unit))
+    if csv:
+        res.to_csv(csv)
+    if plot:
+        res.plot(plot)
+    if json_:
+        print_json(res)
+        return
+    u = normalise_unit(unit)
+    t = Table(title=f"Least-damped eigenvalue vs speed ({params.variant})")
+    t.add_column(f"speed [{'km/h' if u == 'kmh' else 'm/s'}]", justify="right")
+    t.add_column("Re [1/s]", justify="right")
+    t.add_column("f [Hz]", justify="right")
+    t.add_column("damping ratio", justify="right")
+    for v, ev in zip(res.speeds_ms, res.eigenvalues):
+        lam = ev[0]
+        t.add_row(f"{from_ms(v, u):.2f}", f"{lam.real:+.4f}", f"{abs(lam.imag) / 6.283185307179586:.4f}",
+                  f"{-lam.real / abs(lam):+.4f}" if abs(lam) > 0 else "—")
+    console.print(t)
+    for what, path in (("CSV", csv), ("figure", plot)):
+        if path:
+            console.print(f"{what} written to {path}")
+
+
+@handle_errors
+def calibrate_cmd(
+    name: str = typer.Argument(..., help="Parameter to calibrate, e.g. Kx."),
+    target: float = typer.Option(..., "--target", help="Target linear critical speed (in --unit)."),
+    unit: str = UnitOpt,
+    lower: Optional[float] = typer.Option(None, "--min", help="Lower bound of the parameter (default value/10)."),
+    upper: Optional[float] = typer.Option(None, "--max", help="Upper bound of the parameter (default value*10)."),
+    preset: Optional[str] = PresetOpt,
+    config: Optional[Path] = ConfigOpt,
+    set_: Optional[List[str]] = SetOpt,
+    variant: Optional[str] = VariantOpt,
+    json_: bool = JsonOpt,
+):
+    """Value of one parameter that gives a target linear critical speed."""
+    params = params_from_options(preset, config, set_, variant)
+    bounds = None
+    if lower is not None or upper is not None:
+        v = getattr(params, name) if hasattr(params, name) else 1.0
+        bounds = (lower if lower is not None else v / 10, upper if upper is not None else v * 10)
+    res = linear.calibrate(params, name, to_ms(target, unit), bounds=bounds)
+    if json_:
+        print_json(res)
+        return
+    console.print(kv_table(f"Calibration of {name}", [
+        ("value", f"{res.value:.8g}"),
+        ("target critical speed", f"{res.target_speed_ms * 3.6:.6f} km/h"),
+        ("achieved critical speed", f"{res.achieved_speed_ms * 3.6:.6f} km/h"),
+        ("bounds searched", f"[{res.bounds[0]:.6g}, {res.bounds[1]:.6g}]"),
+    ]))
+
+
+@handle_errors
+def params_cmd(
+    preset: Optional[str] = PresetOpt,
+    config: Optional[Path] = ConfigOpt,
+    set_: Optional[List[str]] = SetOpt,
+    variant: Optional[str] = VariantOpt,
+    json_: bool = JsonOpt,
+):
+    """The resolved parameter set with units and provenance."""
+    params = params_from_options(preset, config, set_, variant)
+    rows = params.table()
+    if json_:
+        print_json({"source": params.source, "variant": params.variant, "W_N": params.W, "G_kgm2": params.G,
+                    "params": rows})
+        return
+    t = Table(title=f"Parameters — {params.source or 'custom'} ({params.variant})")
+    for c in ("name", "value", "unit", "description", "provenance"):
+        t.add_column(c)
+    for r in rows:
+        t.add_row(r["name"], "m_w g = %.6g" % params.W if r["value"] is None else f"{r['value']:.6g}", r["unit"],
+                  r["description"], r["provenance"])
+    console.print(t)

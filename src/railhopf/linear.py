@@ -1,0 +1,437 @@
+"""Linear stability of the centred wheelset: eigen-analysis, critical speed, calibration.
+
+The linearisation at x = 0 has the flange dead zone inactive (|y| < delta) and the yaw-damper
+slope C1, so A(V) = df/dx(0; V) is exact there (docs/model.md). The *linear critical speed* is
+the lowest V > 0 at which the largest real part of the eigenvalues of A(V) crosses zero: a Hopf
+bifurcation of the equilibrium when the crossing pair is complex (hunting).
+
+References: the survey (2012), Sect. 3; Wickens, *Fundamentals of Rail Vehicle Dynamics* (2003).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import ParameterError, closest
+from .model import _stability as S
+from .model._pack import INDEX, pack
+from .model import check_speed
+from .params import NAMES, WheelsetParams
+from .results import Provenance, Status
+from .units import ms_to_kmh
+
+#: default search range for the critical speed [m/s] (3.6 .. 720 km/h) and grid size
+VMIN_DEFAULT = 1.0
+VMAX_DEFAULT = 200.0
+N_GRID_DEFAULT = 400
+XTOL_DEFAULT = 1e-9
+
+
+def linear_matrix(params: WheelsetParams, speed: float) -> np.ndarray:
+    """A(V): the analytic Jacobian at the centred equilibrium [SI], state (y, yd, psi, psid)."""
+    return S.linear_matrix(check_speed(speed), pack(params))
+
+
+def spectral_abscissa(params: WheelsetParams, speed: float) -> float:
+    """Largest real part of the eigenvalues of A(V) [1/s]; > 0 means the centred run is unstable."""
+    return float(S.spectral_abscissa(check_speed(speed), pack(params)))
+
+
+def _check_range(vmin, vmax, n_grid):
+    vmin = check_speed(vmin, "vmin")
+    vmax = check_speed(vmax, "vmax")
+    if not vmax > vmin:
+        raise ParameterError(f"vmax={vmax:g} m/s must be larger than vmin={vmin:g} m/s")
+    if int(n_grid) < 3:
+        raise ParameterError(f"n_grid={n_grid!r} is too small; use at least 3 grid speeds")
+    return vmin, vmax, int(n_grid)
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class EigenResult:
+    """Eigenvalues of A(V) over a speed grid (root-locus data).
+
+    ``eigenvalues[k]`` are sorted by descending real part; ``eigenvectors[k][:, j]`` belongs to
+    ``eigenvalues[k][j]``, normalised to unit 2-norm with its largest component real positive.
+    """
+
+    speeds_ms: np.ndarray
+    eigenvalues: np.ndarray
+    eigenvectors: np.ndarray
+    provenance: Provenance
+    status: Status = Status.SUCCESS
+
+    @property
+    def speeds_kmh(self) -> np.ndarray:
+        return ms_to_kmh(self.speeds_ms)
+
+    @property
+    def max_real_part(self) -> np.ndarray:
+        return self.eigenvalues.real.max(axis=1)
+
+    def rows(self) -> list[dict]:
+        rows = []
+        for v, ev in zip(self.speeds_ms, self.eigenvalues):
+            for j, lam in enumerate(ev):
+                w = abs(lam)
+                rows.append(
+                    {
+                        "speed_ms": float(v),
+                        "speed_kmh": float(v * 3.6),
+                        "mode": j,
+                        "real_per_s": float(lam.real),
+                        "imag_rad_s": float(lam.imag),
+                        "frequency_hz": float(abs(lam.imag) / (2 * math.pi)),
+                        "damping_ratio": float(-lam.real / w) if w > 0 else float("nan"),
+                    }
+                )
+        return rows
+
+    def to_dict(self) -> dict:
+        from .results import to_jsonable
+
+        return to_jsonable(
+            {"status": self.status, "variant": self.provenance.variant, "points": self.rows(), "provenance": self.provenance}
+        )
+
+    def to_csv(self, path) -> None:
+        from .io import write_csv
+
+        write_csv(path, self.rows())
+
+    def plot(self, path=None, ax=None):
+        from .plotting import root_locus_plot
+
+        return root_locus_plot(self, path=path, ax=ax)
+
+
+def _normalise(vec: np.ndarray) -> np.ndarray:
+    v = vec / np.linalg.norm(vec)
+    k = int(np.argmax(np.abs(v)))
+    return v * (abs(v[k]) / v[k])
+
+
+def eigen(params: WheelsetParams, speeds) -> EigenResult:
+    """Eigenvalues and eigenvectors of A(V) for each speed in ``speeds`` [m/s]."""
+    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
+    if speeds.size == 0:
+        raise ParameterError("speeds is empty; give at least one speed > 0 m/s")
+    for v in speeds:
+        check_speed(v, "speeds")
+    p = pack(params)
+    evs = np.empty((speeds.size, 4), complex)
+    vecs = np.empty((speeds.size, 4, 4), complex)
+    for k, v in enumerate(speeds):
+        w, V = np.linalg.eig(S.linear_matrix(v, p))
+        order = np.lexsort((-w.imag, -w.real))
+        evs[k] = w[order]
+        vecs[k] = np.column_stack([_normalise(V[:, j]) for j in order])
+    return EigenResult(speeds, evs, vecs, Provenance.of(params, speeds_ms=speeds))
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CriticalSpeedResult:
+    """Linear critical speed and the hunting mode at it.
+
+    ``status`` is SUCCESS when a crossing was found; NOT_FOUND with ``stable_everywhere`` or
+    ``unstable_everywhere`` set otherwise (all speed fields are then nan / None).
+    ``kind`` is 'hopf' when a complex pair crosses (hunting) and 'divergence' for a real one.
+    """
+
+    critical_speed_ms: float
+    frequency_hz: float
+    wavelength_m: float
+    restabilising_speed_ms: float
+    eigenvalue: complex
+    eigenvector: np.ndarray
+    kind: str
+    stable_everywhere: bool
+    unstable_everywhere: bool
+    search_range_ms: tuple[float, float]
+    status: Status
+    message: str
+    provenance: Provenance
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def critical_speed_kmh(self) -> float:
+        return ms_to_kmh(self.critical_speed_ms)
+
+    @property
+    def restabilising_speed_kmh(self) -> float:
+        return ms_to_kmh(self.restabilising_speed_ms)
+
+    @property
+    def omega_rad_s(self) -> float:
+        return 2 * math.pi * self.frequency_hz
+
+    def to_dict(self) -> dict:
+        from .results import to_jsonable
+
+        return to_jsonable(
+            {
+                "status": self.status,
+                "message": self.message,
+                "variant": self.provenance.variant,
+                "critical_speed_ms": self.critical_speed_ms,
+                "critical_speed_kmh": self.critical_speed_kmh,
+                "frequency_hz": self.frequency_hz,
+                "wavelength_m": self.wavelength_m,
+                "restabilising_speed_ms": self.restabilising_speed_ms,
+                "restabilising_speed_kmh": self.restabilising_speed_kmh,
+                "kind": self.kind,
+                "stable_everywhere": self.stable_everywhere,
+                "unstable_everywhere": self.unstable_everywhere,
+                "eigenvalue_real_per_s": self.eigenvalue.real,
+                "eigenvalue_imag_rad_s": self.eigenvalue.imag,
+                "search_range_kmh": [ms_to_kmh(v) for v in self.search_range_ms],
+                "stats": self.stats,
+                "provenance": self.provenance,
+            }
+        )
+
+
+def critical_speed(
+    params: WheelsetParams,
+    *,
+    vmin: float = VMIN_DEFAULT,
+    vmax: float = VMAX_DEFAULT,
+    n_grid: int = N_GRID_DEFAULT,
+    xtol: float = XTOL_DEFAULT,
+) -> CriticalSpeedResult:
+    """Linear critical speed: lowest V in [vmin, vmax] [m/s] where max Re(eig A(V)) crosses 0.
+
+    The spectral abscissa is sampled on ``n_grid`` equally spaced speeds and the first upward
+    sign change is refined with Brent's method to ``xtol`` [m/s] (default 1e-9; the issue asks
+    for 1e-6). A crossing between two grid speeds that re-crosses before the next grid point
+    (an instability window narrower than (vmax-vmin)/n_grid) is not seen: refine n_grid.
+
+    Returns a :class:`CriticalSpeedResult`; a range with no crossing is a NOT_FOUND status with
+    ``stable_everywhere`` / ``unstable_everywhere``, never an exception.
+    """
+    vmin, vmax, n_grid = _check_range(vmin, vmax, n_grid)
+    if not xtol > 0:
+        raise ParameterError(f"xtol={xtol!r} must be > 0 m/s")
+    p = pack(params)
+    code, vc, vr, iters = S.critical_speed_search(p, vmin, vmax, n_grid, float(xtol))
+    prov = Provenance.of(params, vmin_ms=vmin, vmax_ms=vmax, n_grid=n_grid, xtol_ms=xtol)
+    nan = float("nan")
+    stats = {"n_grid": n_grid, "brent_iterations": int(iters)}
+    rng = (vmin, vmax)
+    if code != 0:
+        stable = code == 1
+        if code == 1:
+            msg = f"stable over the whole range searched ({vmin * 3.6:.4g}-{vmax * 3.6:.4g} km/h)"
+        elif code == 2:
+            msg = f"unstable over the whole range searched ({vmin * 3.6:.4g}-{vmax * 3.6:.4g} km/h)"
+        else:
+            msg = (f"unstable at the lowest speed searched ({vmin * 3.6:.4g} km/h); restabilises at "
+                   f"{vr * 3.6:.6g} km/h and no later loss of stability in range")
+        return CriticalSpeedResult(nan, nan, nan, float(vr), complex(nan, nan), np.full(4, nan, complex), "none",
+                                   stable, code == 2, rng, Status.NOT_FOUND, msg, prov, stats)
+    A = S.linear_matrix(vc, p)
+    w, V = np.linalg.eig(A)
+    j = int(np.argmax(w.real - 1e-9 * np.sign(w.imag)))  # the member with Im > 0 on ties
+    cand = [k for k in range(4) if abs(w[k].real - w.real.max()) < 1e-6 * max(1.0, abs(w).max())]
+    pos = [k for k in cand if w[k].imag > 0]
+    j = pos[0] if pos else j
+    lam = complex(w[j])
+    f = abs(lam.imag) / (2 * math.pi)
+    kind = "hopf" if f > 1e-9 else "divergence"
+    msg = (f"{'Hopf (hunting)' if kind == 'hopf' else 'divergence'} at {vc * 3.6:.6f} km/h"
+           + (f", restabilises at {vr * 3.6:.6g} km/h" if np.isfinite(vr) else ""))
+    return CriticalSpeedResult(
+        float(vc), f, float(vc / f) if f > 0 else float("inf"), float(vr), lam, _normalise(V[:, j]), kind,
+        False, False, rng, Status.SUCCESS, msg, prov, stats,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CalibrationResult:
+    """Value of one parameter that gives a target linear critical speed."""
+
+    name: str
+    value: float
+    target_speed_ms: float
+    achieved_speed_ms: float
+    bounds: tuple[float, float]
+    status: Status
+    provenance: Provenance
+
+    def to_dict(self) -> dict:
+        from .results import to_jsonable
+
+        return to_jsonable(
+            {
+                "status": self.status,
+                "name": self.name,
+                "value": self.value,
+                "target_speed_kmh": ms_to_kmh(self.target_speed_ms),
+                "achieved_speed_kmh": ms_to_kmh(self.achieved_speed_ms),
+                "target_speed_ms": self.target_speed_ms,
+                "achieved_speed_ms": self.achieved_speed_ms,
+                "bounds": list(self.bounds),
+                "provenance": self.provenance,
+            }
+        )
+
+
+CALIBRATABLE = tuple(n for n in NAMES if n not in ("axle_load",))
+
+
+def calibrate(
+    params: WheelsetParams,
+    name: str,
+    target_speed: float,
+    *,
+    bounds: tuple[float, float] | None = None,
+    n_scan: int = 41,
+    rtol: float = 1e-12,
+    **search,
+) -> CalibrationResult:
+    """Find the value of parameter ``name`` giving linear critical speed ``target_speed`` [m/s].
+
+    ``bounds`` default to [value/10, value*10] around the current value. The bounds are scanned
+    on ``n_scan`` log-spaced values and the sign change of Vc(value) - target closest to the
+    current value is refined with Brent's method. Raises ParameterError when the target cannot
+    be reached within the bounds (with the range of critical speeds that can).
+    """
+    if name not in CALIBRATABLE:
+        raise ParameterError(f"cannot calibrate {name!r}{closest(name, CALIBRATABLE)}; allowed: {', '.join(CALIBRATABLE)}")
+    target = check_speed(target_speed, "target_speed")
+    v0 = float(getattr(params, name))
+    if bounds is None:
+        if v0 <= 0:
+            raise ParameterError(f"{name}={v0:g}: give bounds=(lo, hi) explicitly to calibrate a parameter that is 0 or negative")
+        bounds = (v0 / 10.0, v0 * 10.0)
+    lo, hi = float(bounds[0]), float(bounds[1])
+    if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+        raise ParameterError(f"bounds=({lo:g}, {hi:g}) for {name} must be finite with lo < hi")
+
+    def vc(value):
+        r = critical_speed(params.replace(**{name: value}), **search)
+        return r.critical_speed_ms if r.status.ok else float("nan")
+
+    grid = np.geomspace(lo, hi, n_scan) if lo > 0 else np.linspace(lo, hi, n_scan)
+    vals = np.array([vc(g) for g in grid])
+    err = vals - target
+    brackets = [k for k in range(n_scan - 1) if np.isfinite(err[k]) and np.isfinite(err[k + 1]) and err[k] * err[k + 1] <= 0]
+    prov = Provenance.of(params, calibrated=name, target_speed_ms=target, bounds=[lo, hi])
+    if not brackets:
+        fin = vals[np.isfinite(vals)]
+        reach = (f"critical speeds from {fin.min() * 3.6:.6g} to {fin.max() * 3.6:.6g} km/h" if fin.size
+                 else "no critical speed in the search range")
+        raise ParameterError(
+            f"target critical speed {target * 3.6:.6g} km/h is not reachable by varying {name} in "
+            f"[{lo:g}, {hi:g}] {params.table()[NAMES.index(name)]['unit']}: that range gives {reach}"
+        )
+    k = min(brackets, key=lambda k: abs(math.log(grid[k] / v0)) if lo > 0 and v0 > 0 else abs(grid[k] - v0))
+    if err[k] == 0:
+        value = grid[k]
+    elif err[k + 1] == 0:
+        value = grid[k + 1]
+    else:
+        value = brentq(lambda v: vc(v) - target, grid[k], grid[k + 1], xtol=1e-14 * max(1.0, abs(grid[k])), rtol=rtol)
+    achieved = vc(value)
+    return CalibrationResult(name, float(value), target, float(achieved), (lo, hi), Status.SUCCESS, prov)
+
+
+# ---------------------------------------------------------------------------------------------
+def compare_variants(params: WheelsetParams, **search) -> dict:
+    """Critical speed with the gyroscopic term and without it (Yang-Ahmadian), and the difference."""
+    g = critical_speed(params.with_variant("gyroscopic"), **search)
+    ya = critical_speed(params.with_variant("yang-ahmadian"), **search)
+    diff = g.critical_speed_ms - ya.critical_speed_ms
+    return {
+        "gyroscopic": g,
+        "yang-ahmadian": ya,
+        "difference_ms": diff,
+        "difference_kmh": diff * 3.6,
+        "relative_difference": diff / ya.critical_speed_ms if ya.status.ok else float("nan"),
+    }
+
+
+@dataclass(frozen=True)
+class CriticalSpeedMap:
+    """Linear critical speed over a grid of two parameters (nan where none in range)."""
+
+    name1: str
+    values1: np.ndarray
+    name2: str
+    values2: np.ndarray
+    critical_speed_ms: np.ndarray  # shape (len(values1), len(values2))
+    provenance: Provenance
+    status: Status = Status.SUCCESS
+
+    @property
+    def critical_speed_kmh(self) -> np.ndarray:
+        return self.critical_speed_ms * 3.6
+
+    def rows(self) -> list[dict]:
+        return [
+            {self.name1: float(a), self.name2: float(b), "critical_speed_kmh": float(self.critical_speed_ms[i, j] * 3.6)}
+            for i, a in enumerate(self.values1)
+            for j, b in enumerate(self.values2)
+        ]
+
+    def to_dict(self) -> dict:
+        from .results import to_jsonable
+
+        return to_jsonable({"status": self.status, "name1": self.name1, "name2": self.name2, "points": self.rows(),
+                            "provenance": self.provenance})
+
+    def plot(self, path=None, ax=None):
+        from .plotting import critical_speed_map_plot
+
+        return critical_speed_map_plot(self, path=path, ax=ax)
+
+
+def critical_speed_map(
+    params: WheelsetParams,
+    name1: str,
+    values1,
+    name2: str,
+    values2,
+    *,
+    vmin: float = VMIN_DEFAULT,
+    vmax: float = VMAX_DEFAULT,
+    n_grid: int = 200,
+    xtol: float = 1e-6,
+) -> CriticalSpeedMap:
+    """Linear critical speed on the grid values1 x values2 of two parameters (compiled, parallel)."""
+    vmin, vmax, n_grid = _check_range(vmin, vmax, n_grid)
+    gridnames = [n for n in NAMES if n != "axle_load"]
+    for n in (name1, name2):
+        if n not in gridnames:
+            raise ParameterError(f"unknown parameter {n!r}{closest(n, gridnames)}; allowed: {', '.join(gridnames)}")
+    if name1 == name2:
+        raise ParameterError(f"name1 and name2 are both {name1!r}; a map needs two different parameters")
+    v1 = np.atleast_1d(np.asarray(values1, float))
+    v2 = np.atleast_1d(np.asarray(values2, float))
+    # validate every value through the parameter object (ranges, finiteness)
+    for n, vals in ((name1, v1), (name2, v2)):
+        for x in (vals.min(), vals.max()):
+            params.replace(**{n: float(x)})
+        if not np.all(np.isfinite(vals)):
+            raise ParameterError(f"values for {n} contain non-finite entries")
+    base = pack(params)
+    P = np.tile(base, (v1.size * v2.size, 1))
+    A1, A2 = np.meshgrid(v1, v2, indexing="ij")
+    P[:, INDEX[name1]] = A1.ravel()
+    P[:, INDEX[name2]] = A2.ravel()
+    # W and G depend on m_w, g and the inertias: recompute them for each row.
+    from .model import _kernels as K
+
+    if params.axle_load is None:
+        P[:, K.P_W] = P[:, K.P_M] * P[:, K.P_G_ACC]
+    P[:, K.P_GYRO] = (P[:, K.P_IWY] - P[:, K.P_IWX]) if params.variant == "gyroscopic" else 0.0
+    vc, _ = S.critical_speed_batch(P, vmin, vmax, n_grid, float(xtol))
+    return CriticalSpeedMap(name1, v1, name2, v2, vc.reshape(v1.size, v2.size),
+                            Provenance.of(params, vmin_ms=vmin, vmax_ms=vmax, n_grid=n_grid, xtol_ms=xtol))

@@ -1,0 +1,1 @@
+"""Built-in parameter presets (TOML files beside this module)."""
