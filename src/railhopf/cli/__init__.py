@@ -4,6 +4,7 @@ calls the public API; see ``_common`` for the shared options and error rendering
 from __future__ import annotations
 
 import importlib
+import importlib.util
 
 import typer
 
@@ -16,10 +17,18 @@ app = typer.Typer(
 )
 
 # one module per group of commands; each defines register(app)
-COMMAND_MODULES = ("linear_cmds",)
+COMMAND_MODULES = (
+    "linear_cmds",        # critical-speed, eigen, calibrate, params
+    "simulate_cmd",       # simulate
+    "sweep_cmds",         # bifurcation, ramp, study, amplitude-map
+    "continuation_cmds",  # continue, stability-map
+    "averaging_cmd",      # averaging
+    "reproduce_cmd",      # reproduce
+)
 
 for _name in COMMAND_MODULES:
-    importlib.import_module(f"{__name__}.{_name}").register(app)
+    if importlib.util.find_spec(f"{__name__}.{_name}") is not None:
+        importlib.import_module(f"{__name__}.{_name}").register(app)
 
 
 def main():  # console-script entry point

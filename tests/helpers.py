@@ -1,0 +1,45 @@
+"""Shared test problems and tolerances."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import railhopf as rh
+
+
+def survey():
+    return rh.load_preset("survey2012")
+
+
+def random_params(rng: np.random.Generator, variant: str = "gyroscopic") -> rh.WheelsetParams:
+    """A random valid parameter set around survey2012 (each value scaled by 0.5..2)."""
+    base = survey()
+    changes = {}
+    for name in ("m_w", "I_wx", "I_wy", "I_wz", "a", "b", "R0", "conicity", "f11", "f12", "f22", "f33",
+                 "Ky", "Cy", "Kx", "Kr", "delta", "C1"):
+        changes[name] = getattr(base, name) * float(rng.uniform(0.5, 2.0))
+    return base.replace(**changes, variant=variant)
+
+
+def rhs_python(params: rh.WheelsetParams, V: float, x) -> np.ndarray:
+    """The model of docs/model.md written again in plain Python, independently of the kernels."""
+    y, yd, psi, psid = x
+    P = params
+    lam, a, R0, b = P.conicity, P.a, P.R0, P.b
+    W = P.W
+    G = P.I_wy - P.I_wx if P.variant == "gyroscopic" else 0.0
+    xi_y = (1 + R0 * lam / a) * yd - V * psi
+    xi_sp = psid + lam * V * y / (a * R0)
+    if y > P.delta:
+        FT = P.Kr * (y - P.delta)
+    elif y < -P.delta:
+        FT = P.Kr * (y + P.delta)
+    else:
+        FT = 0.0
+    v = b * psid
+    Fd = P.C1 * v + P.C2 * v * abs(v) + P.C3 * v**3 + P.C4 * v**3 * abs(v)
+    ydd = (-(2 * P.f11 / V) * xi_y - (2 * P.f12 / V) * xi_sp - W * lam * y / a - 2 * P.Ky * y - 2 * P.Cy * yd - FT) / P.m_w
+    psidd = (-G * (lam / a) * (V / R0) * yd - (2 * a * P.f33 * lam / R0) * y - (2 * a * a * P.f33 / V) * psid
+             + (2 * P.f12 / V) * xi_y - (2 * P.f22 / V) * xi_sp + W * lam * a * psi - 2 * P.Kx * b * b * psi
+             - 2 * b * Fd) / P.I_wz
+    return np.array([yd, ydd, psid, psidd])
