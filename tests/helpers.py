@@ -16,8 +16,11 @@ def random_params(rng: np.random.Generator, variant: str = "gyroscopic") -> rh.W
     base = survey()
     changes = {}
     for name in ("m_w", "I_wx", "I_wy", "I_wz", "a", "b", "R0", "conicity", "f11", "f12", "f22", "f33",
-                 "Ky", "Cy", "Kx", "Kr", "delta", "C1"):
+                 "Ky", "Cy", "Kx", "Kr", "delta"):
         changes[name] = getattr(base, name) * float(rng.uniform(0.5, 2.0))
+    s = float(rng.uniform(0.5, 2.0))  # one factor for the damper keeps its law monotonic
+    for name in ("C1", "C2", "C3", "C4"):
+        changes[name] = getattr(base, name) * s
     return base.replace(**changes, variant=variant)
 
 

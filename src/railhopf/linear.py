@@ -118,11 +118,9 @@ def _normalise(vec: np.ndarray) -> np.ndarray:
 
 def eigen(params: WheelsetParams, speeds) -> EigenResult:
     """Eigenvalues and eigenvectors of A(V) for each speed in ``speeds`` [m/s]."""
-    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
+    speeds = np.array([check_speed(v, "speeds") for v in np.atleast_1d(np.asarray(speeds, dtype=object))], float)
     if speeds.size == 0:
         raise ParameterError("speeds is empty; give at least one speed > 0 m/s")
-    for v in speeds:
-        check_speed(v, "speeds")
     p = pack(params)
     evs = np.empty((speeds.size, 4), complex)
     vecs = np.empty((speeds.size, 4, 4), complex)

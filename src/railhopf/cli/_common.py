@@ -43,20 +43,22 @@ def parse_speeds(text: str, unit: str, name: str = "--speeds") -> np.ndarray:
     """'100:260:2' (start:stop:step, stop included) or '150,165,200' -> speeds in m/s."""
     unit = normalise_unit(unit)
     text = str(text).strip()
+    bad = ParameterError(f"{name}={text!r} is not a speed list: use start:stop:step (e.g. 100:260:2) or a,b,c")
     try:
         if ":" in text:
             parts = [float(x) for x in text.split(":")]
-            if len(parts) != 3:
-                raise ValueError
-            a, b, h = parts
-            if not h > 0 or not b >= a:
-                raise ParameterError(f"{name}={text!r}: need start <= stop and step > 0 (start:stop:step)")
-            n = int(np.floor((b - a) / h + 1e-9)) + 1
-            vals = a + h * np.arange(n)
         else:
             vals = np.array([float(x) for x in text.split(",") if x.strip()])
     except ValueError:
-        raise ParameterError(f"{name}={text!r} is not a speed list: use start:stop:step (e.g. 100:260:2) or a,b,c") from None
+        raise bad from None
+    if ":" in text:
+        if len(parts) != 3:
+            raise bad
+        a, b, h = parts
+        if not h > 0 or not b >= a:
+            raise ParameterError(f"{name}={text!r}: need start <= stop and step > 0 (start:stop:step)")
+        n = int(np.floor((b - a) / h + 1e-9)) + 1
+        vals = a + h * np.arange(n)
     if vals.size == 0:
         raise ParameterError(f"{name}={text!r} gives no speeds")
     if not np.all(np.isfinite(vals)) or np.any(vals <= 0):
