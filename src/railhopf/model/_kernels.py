@@ -65,11 +65,19 @@ def flange_force(y, kr, delta):
 
 
 @njit(cache=True)
-def flange_stiffness(y, kr, delta):
-    """dF_T/dy: Kr outside the dead zone, 0 inside (one-sided value at |y| = delta is 0)."""
-    if y > delta or y < -delta:
-        return kr
-    return 0.0
+def flange_stiffness(y, yd, kr, delta):
+    """dF_T/dy: Kr outside the dead zone, 0 inside.
+
+    On the contact surface |y| = delta the derivative jumps. An integrator restarts exactly
+    there after locating a crossing, and the piece it then integrates lies on the side that yd
+    points to: within a window of 1e-9 delta (far below any physical scale, far above the
+    ~1e-13 m left by locating the crossing to 1e-12 s) the side is taken from the direction of
+    motion, so the variational equations use the Jacobian of the piece being integrated.
+    """
+    d = abs(y) - delta
+    if abs(d) <= 1e-9 * delta + 1e-15:
+        return kr if y * yd > 0.0 else 0.0
+    return kr if d > 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -153,7 +161,7 @@ def wheelset_jac(x, V, p, out):
     gy = p[P_GYRO]
     c = 1.0 + r0 * lam / a
     s = lam / (a * r0)  # d xi_sp / dy = V s
-    kt = flange_stiffness(y, p[P_KR], p[P_DELTA])
+    kt = flange_stiffness(y, x[1], p[P_KR], p[P_DELTA])
     cd = yaw_damper_slope(b * psid, p[P_C1], p[P_C2], p[P_C3], p[P_C4])
     for i in range(4):
         for j in range(4):
