@@ -32,9 +32,36 @@ from .linear import (  # noqa: E402
 )
 from .units import kmh_to_ms, ms_to_kmh  # noqa: E402
 
+# The nonlinear layers are imported on first use, so that `import railhopf` stays light.
+# (`simulate` is not aliased: it is the name of the subpackage; use railhopf.simulate.simulate.)
+_LAZY = {
+    "steady_state": "simulate", "simulate_batch": "simulate",
+    "IntegratorOptions": "simulate", "Trajectory": "simulate",
+    "bifurcation_diagram": "sweep", "ramp": "sweep", "SweepOptions": "sweep",
+    "parameter_study": "studies", "amplitude_map": "studies",
+    "continue_hunting": "continuation", "ContinuationOptions": "continuation", "stability_map": "continuation",
+    "limit_cycles": "averaging", "amplitude_curve": "averaging", "hopf_criteria": "averaging",
+    "AveragingOptions": "averaging", "compare_with_simulation": "averaging",
+    "reproduce": "report", "ReproduceOptions": "report",
+}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 __all__ = [
     "__version__", "ConfigError", "ParameterError", "RailhopfError", "VARIANTS", "WheelsetParams",
     "apply_overrides", "available_presets", "load_config", "load_preset", "resolve_params", "Provenance",
     "Status", "calibrate", "compare_variants", "critical_speed", "critical_speed_map", "eigen",
-    "linear_matrix", "spectral_abscissa", "kmh_to_ms", "ms_to_kmh",
+    "linear_matrix", "spectral_abscissa", "kmh_to_ms", "ms_to_kmh", *_LAZY,
 ]

@@ -125,6 +125,27 @@ def bifurcation_diagram_plot(result, path=None, ax=None):
     if np.isfinite(result.delta_m) and result.delta_m > 0:
         ax.axhline(result.delta_m * 1e3, color="tab:green", ls="-.", lw=0.8,
                    label=f"flange clearance δ = {result.delta_m * 1e3:.1f} mm")
+    # a narrow hysteresis loop (a few km/h on survey2012) gets a zoomed inset
+    if result.hysteresis and np.isfinite(result.nonlinear_critical_speed_ms) and np.isfinite(result.linear_critical_speed_ms):
+        lo = min(result.nonlinear_critical_speed_kmh, result.hunting_onset_kmh) - 6.0
+        hi = max(result.linear_critical_speed_kmh, result.hunting_onset_kmh) + 6.0
+        span = np.ptp(ax.get_xlim())
+        if hi - lo < 0.2 * span:
+            ins = ax.inset_axes([0.08, 0.22, 0.26, 0.3])
+            top = 0.0
+            for direction, style in (("up", _UP_STYLE), ("down", _DOWN_STYLE)):
+                pts, v, a, _ = _branch_arrays(result, direction)
+                if pts:
+                    ins.plot(*_broken(pts, v, a), **{k: val for k, val in style.items() if k != "label"})
+                    sel = (v >= lo) & (v <= hi) & np.isfinite(a)
+                    top = max(top, float(a[sel].max()) if sel.any() else 0.0)
+            ins.axvline(result.linear_critical_speed_kmh, color="k", ls="--", lw=0.8)
+            ins.set_xlim(lo, hi)
+            if top > 0:
+                ins.set_ylim(-0.05 * top, 1.15 * top)
+            ins.tick_params(labelsize=7)
+            ins.set_title("hysteresis", fontsize=7)
+            ins.grid(alpha=0.3)
     ax.set_xlabel("speed V [km/h]")
     ax.set_ylabel("max |y| [mm]")
     title = "Bifurcation diagram (brute force)"
@@ -405,7 +426,9 @@ def branch_plot(result, path=None, ax=None, brute_force=None):
         k = j + 1
     if result.hopf is not None and result.hopf.status.ok:
         h = conv(result.hopf.value)
-        xmin, xmax = min(x.min(), h) if x.size else h, max(x.max(), h) if x.size else h
+        lo, hi = (conv(v) for v in result.value_range)
+        xmin = np.nanmin([lo, h] + ([x.min()] if x.size else []))
+        xmax = np.nanmax([hi, h] + ([x.max()] if x.size else []))
         ax.plot([xmin, h], [0, 0], "-", color="k", lw=1.5, label="equilibrium (stable)")
         ax.plot([h, xmax], [0, 0], "--", color="k", lw=1.5, label="equilibrium (unstable)")
         ax.plot([h], [0], "*", color="tab:red", ms=12, label=f"Hopf ({result.hopf_type})")
@@ -467,4 +490,64 @@ def stability_map_plot(result, path=None, ax=None):
     ax.set_title("Stability map")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
+    return finish(fig, path)
+
+
+# =============================================================================================
+# Simulation (issue 3): time histories and phase portrait of a Trajectory
+# =============================================================================================
+def trajectory_plot(result, path=None, ax=None):
+    """Time histories of y [mm] and psi [mrad] and the phase portrait (y, yd) of a Trajectory.
+
+    ``ax``: None (new 3-panel figure), a sequence of three axes (y(t), psi(t), phase portrait) or
+    one axes (phase portrait only). Flange clearance +-delta is marked; the tail window of the
+    steady measures (last quarter) is shaded.
+    """
+    plt = _mpl()
+    if ax is None:
+        fig = plt.figure(figsize=(11, 6.5))
+        gs = fig.add_gridspec(2, 2, width_ratios=(1.6, 1.0))
+        axes = [fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[1, 0]), fig.add_subplot(gs[:, 1])]
+    elif np.ndim(ax) == 0:
+        axes = [None, None, ax]
+        fig = ax.figure
+    else:
+        axes = list(ax)
+        fig = axes[0].figure
+    delta = result.provenance.params.get("delta") if result.provenance is not None else None
+    t = result.t_s
+    a, b = result.t_end_s - 0.25 * (result.t_end_s - result.t0_s), result.t_end_s
+    title = f"{result.speed_kmh:.1f} km/h" + (f", ramp {result.speed_rate * 3.6:+.3g} km/h/s" if result.speed_rate else "")
+    if axes[0] is not None:
+        ax0 = axes[0]
+        ax0.plot(t, result.y_m * 1e3, lw=0.8, color="tab:blue")
+        if delta:
+            for s in (-1, 1):
+                ax0.axhline(s * delta * 1e3, color="grey", lw=0.8, ls=":")
+        ax0.axvspan(a, b, color="tab:orange", alpha=0.12, lw=0)
+        ax0.set_ylabel("y [mm]")
+        ax0.set_title(f"Simulation at {title} — {result.status.code}")
+        ax0.grid(alpha=0.3)
+    if axes[1] is not None:
+        ax1 = axes[1]
+        ax1.plot(t, result.psi_rad * 1e3, lw=0.8, color="tab:green")
+        ax1.axvspan(a, b, color="tab:orange", alpha=0.12, lw=0)
+        ax1.set_xlabel("t [s]")
+        ax1.set_ylabel("ψ [mrad]")
+        ax1.grid(alpha=0.3)
+    ax2 = axes[2]
+    ax2.plot(result.y_m * 1e3, result.yd_ms, lw=0.6, color="tab:blue", alpha=0.8)
+    if result.poincare_t_s.size:
+        ax2.plot(result.poincare_states[:, 0] * 1e3, result.poincare_states[:, 1], ".", color="tab:red", ms=4,
+                 label="Poincaré points (ẏ = 0, y > 0)")
+        ax2.legend(fontsize=8, loc="lower left")
+    if delta:
+        for s in (-1, 1):
+            ax2.axvline(s * delta * 1e3, color="grey", lw=0.8, ls=":")
+    ax2.set_xlabel("y [mm]")
+    ax2.set_ylabel("ẏ [m/s]")
+    ax2.set_title("Phase portrait")
+    ax2.grid(alpha=0.3)
+    if ax is None:
+        fig.tight_layout()
     return finish(fig, path)

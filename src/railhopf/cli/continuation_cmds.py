@@ -1,0 +1,161 @@
+"""Commands of the continuation: ``continue`` (branch of hunting cycles) and ``stability-map``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.table import Table
+
+from .. import continuation as C
+from ..errors import ParameterError
+from ..units import from_ms, normalise_unit, to_ms
+from ._common import (
+    ConfigOpt, JsonOpt, PresetOpt, SetOpt, UnitOpt, VariantOpt, console, fmt, handle_errors, kv_table,
+    params_from_options, parse_speeds, print_json,
+)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("continue")(continue_cmd)
+    app.command("stability-map")(stability_map_cmd)
+
+
+def _parse_range(text: str, name: str):
+    try:
+        a, b = (float(x) for x in str(text).split(":"))
+    except ValueError:
+        raise ParameterError(f"{name}={text!r} is not a range: use lo:hi, e.g. 0.5e6:2e6") from None
+    if not b > a:
+        raise ParameterError(f"{name}={text!r}: need lo < hi")
+    return a, b
+
+
+@handle_errors
+def continue_cmd(
+    preset: Optional[str] = PresetOpt,
+    config: Optional[Path] = ConfigOpt,
+    set_: Optional[List[str]] = SetOpt,
+    variant: Optional[str] = VariantOpt,
+    from_: str = typer.Option("hopf", "--from", help="Start: 'hopf' (the small cycle at the Hopf point)."),
+    from_simulation: Optional[float] = typer.Option(None, "--from-simulation",
+                                                    help="Start from the cycle simulated at this speed (in --unit)."),
+    vmin: float = typer.Option(100.0, "--vmin", help="Lower end of the range (speed in --unit, or the parameter)."),
+    vmax: float = typer.Option(260.0, "--vmax", help="Upper end of the range."),
+    unit: str = UnitOpt,
+    param: str = typer.Option("V", "--param", help="Continuation parameter: V (speed) or e.g. Kx."),
+    speed: Optional[float] = typer.Option(None, "--speed", help="Fixed speed (in --unit) when --param is not V."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Branch figure (.png/.svg/.pdf)."),
+    floquet_plot: Optional[Path] = typer.Option(None, "--floquet-plot", help="Floquet multipliers figure."),
+    csv: Optional[Path] = typer.Option(None, "--csv", help="Branch as CSV."),
+    brute_force: Optional[str] = typer.Option(
+        None, "--brute-force", help="Speeds (in --unit; start:stop:step or a,b,c) to simulate from a "
+        "flange-touching disturbance (y = 2 delta, 10 s; the last quarter is measured) and overlay on --plot."),
+    json_: bool = JsonOpt,
+):
+    """Branch of hunting limit cycles (pseudo-arclength continuation): folds, grazing, Hopf type."""
+    params = params_from_options(preset, config, set_, variant)
+    if from_ not in ("hopf", "simulation"):
+        raise ParameterError(f"--from={from_!r}; allowed: hopf (or use --from-simulation SPEED)")
+    if from_ == "simulation" and from_simulation is None:
+        raise ParameterError("--from simulation needs the speed: use --from-simulation SPEED")
+    if param == "V":
+        lo, hi = to_ms(vmin, unit), to_ms(vmax, unit)
+        sp = None
+        sv = to_ms(from_simulation, unit) if from_simulation is not None else None
+    else:
+        if speed is None:
+            raise ParameterError(f"--param {param} needs --speed (the fixed speed, in --unit)")
+        lo, hi, sp = vmin, vmax, to_ms(speed, unit)
+        sv = from_simulation
+    start = "simulation" if from_simulation is not None else "hopf"
+    br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv)
+    if csv:
+        br.to_csv(csv)
+    if plot:
+        overlay = None
+        if brute_force:
+            if param != "V":
+                raise ParameterError("--brute-force overlays simulations at speeds: only with --param V")
+            from ..simulate import steady_state
+
+            speeds = parse_speeds(brute_force, unit, "--brute-force")
+            amps = [steady_state(params, v, (2 * params.delta, 0.0, 0.0, 0.0), 10.0) for v in speeds]
+            ok = [k for k, a in enumerate(amps) if a.status.ok]
+            overlay = ([speeds[k] * 3.6 for k in ok],
+                       [max(abs(amps[k].y_max_m), abs(amps[k].y_min_m)) for k in ok])
+        br.plot(plot, brute_force=overlay)
+    if floquet_plot:
+        br.plot_multipliers(floquet_plot)
+    if json_:
+        print_json(br)
+        return
+    u = normalise_unit(unit)
+    us = "km/h" if u == "kmh" else "m/s"
+
+    def sv_(v):
+        return f"{from_ms(v, u):.4f} {us}" if param == "V" else f"{v:.6g}"
+
+    rows = [("status", f"{br.status.code}: {br.message}"),
+            ("Hopf point", (sv_(br.hopf.value) + f"  ({br.hopf_type}, {br.hopf.frequency_hz:.4f} Hz)")
+             if br.hopf is not None and br.hopf.status.ok else "—"),
+            ("nonlinear critical speed" if param == "V" else f"lowest {param} on the branch",
+             sv_(br.nonlinear_critical_value)),
+            ("cycles on the branch", str(br.values.size)),
+            ("max |trivial multiplier - 1|", fmt(float(br.trivial_error.max()) if br.values.size else None, ".1e")),
+            ("time", fmt(br.stats.get("time_s"), ".3f", "s"))]
+    console.print(kv_table(f"Continuation of hunting cycles in {param}", rows))
+    if br.special_points:
+        t = Table(title="Special points")
+        for c in ("kind", param if param != "V" else f"speed [{us}]", "max|y| [mm]", "period [s]", "status"):
+            t.add_column(c)
+        for s in br.special_points:
+            t.add_row(s.kind, sv_(s.value), f"{s.max_abs_y_m * 1e3:.4f}", f"{s.period_s:.6f}", s.status.code)
+        console.print(t)
+    for what, path in (("CSV", csv), ("figure", plot), ("figure", floquet_plot)):
+        if path:
+            console.print(f"{what} written to {path}")
+
+
+@handle_errors
+def stability_map_cmd(
+    param: str = typer.Option(..., "--param", help="Second parameter, e.g. Kx, conicity, C2."),
+    range_: str = typer.Option(..., "--range", help="lo:hi of the parameter (SI), e.g. 0.5e6:2e6."),
+    n: int = typer.Option(7, "--n", help="Number of parameter values."),
+    vmin: float = typer.Option(50.0, "--vmin", help="Lowest speed of each continuation (in --unit)."),
+    vmax: float = typer.Option(300.0, "--vmax", help="Highest speed (in --unit)."),
+    unit: str = UnitOpt,
+    preset: Optional[str] = PresetOpt,
+    config: Optional[Path] = ConfigOpt,
+    set_: Optional[List[str]] = SetOpt,
+    variant: Optional[str] = VariantOpt,
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Stability map figure (.png/.svg/.pdf)."),
+    csv: Optional[Path] = typer.Option(None, "--csv", help="Curves as CSV."),
+    json_: bool = JsonOpt,
+):
+    """Stability map: linear (Hopf) and nonlinear (fold-of-cycles) critical speeds over a parameter."""
+    import numpy as np
+
+    params = params_from_options(preset, config, set_, variant)
+    lo, hi = _parse_range(range_, "--range")
+    if n < 2:
+        raise ParameterError(f"--n={n} must be at least 2")
+    res = C.stability_map(params, param, np.linspace(lo, hi, n), vmin=to_ms(vmin, unit), vmax=to_ms(vmax, unit))
+    if csv:
+        res.to_csv(csv)
+    if plot:
+        res.plot(plot)
+    if json_:
+        print_json(res)
+        return
+    t = Table(title=f"Stability map over {param} ({res.status.code})")
+    for c in (param, "linear critical [km/h]", "nonlinear critical [km/h]", "Hopf type", "status"):
+        t.add_column(c, justify="right")
+    for r in res.rows():
+        t.add_row(f"{r['value']:.6g}", fmt(r["hopf_speed_kmh"], ".3f"), fmt(r["nonlinear_critical_speed_kmh"], ".3f"),
+                  r["hopf_type"], r["status"])
+    console.print(t)
+    for what, path in (("CSV", csv), ("figure", plot)):
+        if path:
+            console.print(f"{what} written to {path}")

@@ -1,0 +1,35 @@
+"""Path-following of periodic orbits (hunting limit cycles) and of the equilibrium branch.
+
+Single shooting with the event-aware integrator of ``railhopf.simulate`` (variational equations
+alongside), pseudo-arclength continuation with adaptive steps, Floquet multipliers, detection
+and location of folds of cycles, period doubling, Neimark-Sacker and grazing (first flange
+contact), the Hopf point of the centred run and its type, and two-parameter stability maps.
+See docs/continuation.md.
+
+Public API
+----------
+continue_hunting(params, *, vmin, vmax, param='V', speed=None, start='hopf', start_value=None,
+                 x0=None, options=ContinuationOptions()) -> CycleBranch
+continue_cycles(problem, *, vmin, vmax, start='hopf', start_value=None, x0=None, options) -> CycleBranch
+wheelset_problem(params, param='V', *, speed=None) -> CycleProblem
+smooth_problem(sys, p, ...) -> CycleProblem            (Hopf normal form, van der Pol)
+find_hopf(problem, lmin, lmax) -> HopfPoint
+equilibrium_branch(problem, values) -> EquilibriumBranch
+stability_map(params, name, values, *, vmin, vmax, options) -> StabilityMap
+floquet_multipliers(monodromy) -> FloquetResult
+"""
+
+from .branch import CycleBranch, HopfPoint, SpecialPoint
+from .cycles import continue_cycles, continue_hunting, cycle_at, cycle_at_hopf, cycle_from_simulation
+from .equilibria import EquilibriumBranch, equilibrium_branch, find_hopf
+from .floquet import FloquetResult, floquet_multipliers
+from .options import ContinuationOptions
+from .problem import CycleProblem, smooth_problem, wheelset_problem
+from .twoparam import StabilityMap, stability_map
+
+__all__ = [
+    "ContinuationOptions", "CycleBranch", "CycleProblem", "EquilibriumBranch", "FloquetResult", "HopfPoint",
+    "SpecialPoint", "StabilityMap", "continue_cycles", "continue_hunting", "cycle_at", "cycle_at_hopf",
+    "cycle_from_simulation", "equilibrium_branch", "find_hopf", "floquet_multipliers", "smooth_problem",
+    "stability_map", "wheelset_problem",
+]

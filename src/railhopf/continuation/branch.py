@@ -1,0 +1,252 @@
+"""Result objects of a continuation run: the branch of cycles, its special points, the Hopf point.
+
+Special points are records with a bracketing interval and a status (SUCCESS = located to the
+tolerance, BRACKETED = only bracketed): a bracketed point is never reported as located.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..results import Provenance, Status, to_jsonable
+from ..units import ms_to_kmh
+
+#: kinds of special points on a branch of cycles
+KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing", "hopf", "endpoint")
+
+
+def _speed_fields(value, is_speed: bool, param: str) -> dict:
+    if is_speed:
+        return {"speed_ms": value, "speed_kmh": ms_to_kmh(value)}
+    return {"param": param, "value": value}
+
+
+@dataclass(frozen=True)
+class SpecialPoint:
+    """A bifurcation (or grazing) point on a branch of cycles.
+
+    ``value`` is the continuation parameter (speed [m/s] when the parameter is V), ``interval``
+    the bracketing interval of the parameter between the two branch points around it and
+    ``status`` SUCCESS (located by the secant/Illinois iteration in arclength to ``tolerance``)
+    or BRACKETED.
+    """
+
+    kind: str
+    value: float
+    interval: tuple[float, float]
+    status: Status
+    max_abs_y_m: float
+    period_s: float
+    x0: np.ndarray
+    floquet_multipliers: np.ndarray
+    index: int  # the special point lies between branch points index and index + 1
+    test_value: float = float("nan")
+    iterations: int = 0
+    param: str = "V"
+
+    @property
+    def speed_ms(self) -> float:
+        return self.value if self.param == "V" else float("nan")
+
+    @property
+    def speed_kmh(self) -> float:
+        return ms_to_kmh(self.speed_ms)
+
+    def to_dict(self) -> dict:
+        d = {"kind": self.kind, **_speed_fields(self.value, self.param == "V", self.param),
+             "max_abs_y_m": self.max_abs_y_m, "period_s": self.period_s, "status": self.status,
+             "interval": list(self.interval), "x0": self.x0, "test_value": self.test_value,
+             "iterations": self.iterations,
+             "floquet_multipliers_abs": np.abs(self.floquet_multipliers)}
+        return to_jsonable(d)
+
+
+@dataclass(frozen=True)
+class HopfPoint:
+    """Hopf point of the equilibrium branch and the type found from the emerging cycles."""
+
+    value: float              # parameter at the Hopf point (speed [m/s] for V)
+    omega_rad_s: float
+    eigenvector: np.ndarray
+    status: Status
+    hopf_type: str = "unknown"  # 'subcritical' | 'supercritical' | 'unknown'
+    direction: float = float("nan")  # sign of d(param)/d(amplitude) of the emerging cycles
+    first_cycle_stable: bool | None = None
+    param: str = "V"
+
+    @property
+    def frequency_hz(self) -> float:
+        return self.omega_rad_s / (2 * np.pi)
+
+    def to_dict(self) -> dict:
+        return to_jsonable({**_speed_fields(self.value, self.param == "V", self.param),
+                            "frequency_hz": self.frequency_hz, "status": self.status, "hopf_type": self.hopf_type,
+                            "direction": self.direction, "first_cycle_stable": self.first_cycle_stable})
+
+
+@dataclass(frozen=True)
+class CycleBranch:
+    """A branch of periodic orbits from pseudo-arclength continuation (``continue_cycles``).
+
+    Arrays have one row per converged cycle, in arclength order. ``values`` is the continuation
+    parameter (speed [m/s] when ``param == 'V'``). ``floquet_multipliers[k]`` has the trivial
+    multiplier first; ``trivial_error[k] = |mu_trivial - 1|``.
+    """
+
+    param: str
+    values: np.ndarray
+    x0: np.ndarray
+    period_s: np.ndarray
+    y_max_m: np.ndarray
+    y_min_m: np.ndarray
+    floquet_multipliers: np.ndarray
+    trivial_error: np.ndarray
+    stable: np.ndarray
+    newton_iterations: np.ndarray
+    special_points: tuple
+    hopf: HopfPoint | None
+    start: str
+    status: Status
+    message: str
+    provenance: Provenance
+    stats: dict = field(default_factory=dict)
+    fixed_speed_ms: float = float("nan")
+    delta_m: float = float("nan")
+    value_range: tuple = (float("nan"), float("nan"))  # the requested [vmin, vmax]
+
+    # --- derived quantities -----------------------------------------------------------------
+    @property
+    def is_speed(self) -> bool:
+        return self.param == "V"
+
+    @property
+    def speed_ms(self) -> np.ndarray:
+        if not self.is_speed:
+            raise AttributeError(f"the branch is continued in {self.param!r}, not in the speed")
+        return self.values
+
+    @property
+    def speed_kmh(self) -> np.ndarray:
+        return ms_to_kmh(self.speed_ms)
+
+    @property
+    def max_abs_y_m(self) -> np.ndarray:
+        return np.maximum(np.abs(self.y_max_m), np.abs(self.y_min_m))
+
+    @property
+    def frequency_hz(self) -> np.ndarray:
+        return 1.0 / self.period_s
+
+    def points(self, kind: str) -> list:
+        return [s for s in self.special_points if s.kind == kind]
+
+    @property
+    def folds(self) -> list:
+        return self.points("fold")
+
+    @property
+    def grazing(self) -> list:
+        return self.points("grazing")
+
+    @property
+    def hopf_type(self) -> str:
+        return self.hopf.hopf_type if self.hopf is not None else "unknown"
+
+    @property
+    def nonlinear_critical_value(self) -> float:
+        """Lowest parameter value on the branch (folds and the Hopf point included)."""
+        if self.values.size == 0:
+            return float("nan")
+        vals = list(self.values) + [s.value for s in self.folds]
+        if self.hopf is not None and self.hopf.status.ok:
+            vals.append(self.hopf.value)
+        return float(min(vals)) if vals else float("nan")
+
+    @property
+    def nonlinear_critical_speed_ms(self) -> float:
+        """The nonlinear critical speed [m/s]: the lowest speed at which a cycle exists on the branch."""
+        if not self.is_speed:
+            return float("nan")
+        return self.nonlinear_critical_value
+
+    @property
+    def nonlinear_critical_speed_kmh(self) -> float:
+        return ms_to_kmh(self.nonlinear_critical_speed_ms)
+
+    def interpolate_amplitude(self, value: float, stable_only: bool = False) -> np.ndarray:
+        """max|y| [m] of every crossing of the branch with the parameter value ``value``
+        (linear interpolation between neighbouring cycles)."""
+        v, a = self.values, self.max_abs_y_m
+        out = []
+        for k in range(v.size - 1):
+            if (v[k] - value) * (v[k + 1] - value) <= 0 and v[k] != v[k + 1]:
+                if stable_only and not (self.stable[k] and self.stable[k + 1]):
+                    continue
+                s = (value - v[k]) / (v[k + 1] - v[k])
+                out.append(a[k] + s * (a[k + 1] - a[k]))
+        return np.array(out)
+
+    # --- output -----------------------------------------------------------------------------
+    def rows(self) -> list[dict]:
+        rows = []
+        for k in range(self.values.size):
+            r = _speed_fields(float(self.values[k]), self.is_speed, self.param)
+            r.update({"max_abs_y_m": float(self.max_abs_y_m[k]), "period_s": float(self.period_s[k]),
+                      "frequency_hz": float(1.0 / self.period_s[k]), "stable": bool(self.stable[k]),
+                      "y_max_m": float(self.y_max_m[k]), "y_min_m": float(self.y_min_m[k]),
+                      "max_floquet_modulus": float(np.abs(self.floquet_multipliers[k, 1:]).max()),
+                      "trivial_multiplier_error": float(self.trivial_error[k]),
+                      "newton_iterations": int(self.newton_iterations[k])})
+            rows.append(r)
+        return rows
+
+    def to_dict(self) -> dict:
+        def pt(s):
+            d = {"speed_kmh": s.speed_kmh} if self.is_speed else {"value": s.value}
+            d.update({"max_abs_y_m": s.max_abs_y_m, "period_s": s.period_s, "status": s.status,
+                      "interval_kmh" if self.is_speed else "interval": [ms_to_kmh(x) if self.is_speed else x
+                                                                     for x in s.interval]})
+            return d
+
+        out = {
+            "status": self.status,
+            "message": self.message,
+            "param": self.param,
+            "start": self.start,
+            "hopf_speed_kmh": ms_to_kmh(self.hopf.value) if (self.hopf is not None and self.is_speed) else None,
+            "hopf_value": self.hopf.value if self.hopf is not None else None,
+            "hopf_frequency_hz": self.hopf.frequency_hz if self.hopf is not None else None,
+            "hopf_type": self.hopf_type,
+            "folds": [pt(s) for s in self.folds],
+            "grazing": [pt(s) for s in self.grazing],
+            "period_doubling": [pt(s) for s in self.points("period_doubling")],
+            "neimark_sacker": [pt(s) for s in self.points("neimark_sacker")],
+            "nonlinear_critical_speed_kmh": self.nonlinear_critical_speed_kmh if self.is_speed else None,
+            "nonlinear_critical_value": self.nonlinear_critical_value,
+            "delta_m": self.delta_m,
+            "branch": [{k: r[k] for k in (("speed_kmh",) if self.is_speed else ("value",))
+                        + ("max_abs_y_m", "period_s", "stable")} for r in self.rows()],
+            "max_trivial_multiplier_error": float(np.max(self.trivial_error)) if self.trivial_error.size else None,
+            "stats": self.stats,
+            "provenance": self.provenance,
+        }
+        if not self.is_speed:
+            out["fixed_speed_kmh"] = ms_to_kmh(self.fixed_speed_ms)
+        return to_jsonable(out)
+
+    def to_csv(self, path) -> None:
+        from ..io import write_csv
+
+        write_csv(path, self.rows())
+
+    def plot(self, path=None, ax=None, brute_force=None):
+        from ..plotting import branch_plot
+
+        return branch_plot(self, path=path, ax=ax, brute_force=brute_force)
+
+    def plot_multipliers(self, path=None, ax=None):
+        from ..plotting import floquet_plot
+
+        return floquet_plot(self, path=path, ax=ax)

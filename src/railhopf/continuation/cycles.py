@@ -1,0 +1,385 @@
+"""Driver: start a branch of cycles (at a Hopf point or from a simulated cycle), follow it by
+pseudo-arclength continuation, detect and locate its special points, and build the result.
+
+This is the one entry point of the package, ``continue_cycles(problem, ...)`` (BifurcationKit's
+``continuation(problem, algorithm, options)``); ``continue_hunting(params, ...)`` is the
+wheelset convenience wrapper used by the CLI.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..results import Provenance, Status
+from . import equilibria
+from .branch import CycleBranch, HopfPoint, SpecialPoint
+from .detection import changes_sign, locate
+from .newton import newton, null_tangent
+from .options import ContinuationOptions
+from .palc import BranchPoint, make_point, run, settings_of
+from .problem import CycleProblem, wheelset_problem
+from .shooting import _flow, integrate
+
+
+# --- starting cycles -----------------------------------------------------------------------
+def cycle_at_hopf(problem: CycleProblem, hopf: HopfPoint, options: ContinuationOptions):
+    """The small cycle of amplitude x0[0] = start_amplitude * x_scale[0] near a Hopf point,
+    solved with the amplitude fixed (its parameter value is an unknown). Returns (point, reason)."""
+    d = problem.dim
+    eps = options.start_amplitude * problem.x_scale[0]
+    # the first parameter guess is the Hopf value nudged up by 1e-9 of its scale: harmless for
+    # Newton, and it keeps the guess off a parameter value of exactly 0 for the test systems
+    lam_guess = hopf.value + 1e-9 * problem.lam_scale
+    z0 = np.concatenate([eps * hopf.eigenvector.real, [2 * math.pi / hopf.omega_rad_s, lam_guess]])
+    z0[problem.phase_index] = 0.0
+    c = np.zeros(d + 2)
+    c[0] = 1.0
+    res = newton(problem, z0, c, eps, settings_of(options), tol=options.newton_tol,
+                 max_iter=max(options.newton_max_iter, 12), max_update=50.0)
+    if not res.converged:
+        return None, f"no small cycle near the Hopf point: {res.reason}"
+    t = null_tangent(problem, res.ev.jacobian)
+    if t[0] < 0:  # orient towards growing amplitude
+        t = -t
+    return make_point(problem, res, None, t), ""
+
+
+def cycle_at(problem: CycleProblem, lam: float, x0, period_guess: float, options: ContinuationOptions):
+    """The cycle at parameter ``lam`` from an initial state on (or near) it; Newton with the
+    parameter fixed. Returns (point, reason)."""
+    d = problem.dim
+    z0 = np.concatenate([np.asarray(x0, float), [period_guess, lam]])
+    z0[problem.phase_index] = 0.0
+    c = np.zeros(d + 2)
+    c[-1] = 1.0
+    res = newton(problem, z0, c, lam, settings_of(options), tol=options.newton_tol,
+                 max_iter=max(options.newton_max_iter, 12), max_update=50.0)
+    if not res.converged:
+        return None, f"Newton from the simulated state did not converge: {res.reason}"
+    t = null_tangent(problem, res.ev.jacobian)
+    if t[-1] < 0:
+        t = -t
+    return make_point(problem, res, None, t), ""
+
+
+_FLOW_STATUS = {1: "diverged", 2: "max_steps reached", 3: "step size too small", 4: "bad parameter value"}
+
+
+def _section_crossing(problem, x, lam, dt, settings, max_chunks):
+    """Integrate in chunks of dt until x[k] (k = phase index) crosses 0 downwards with x[0] > 0,
+    refine the crossing time by the secant method. Returns (state on section, time) or None."""
+    k = problem.phase_index
+    t = 0.0
+    for _ in range(max_chunks):
+        ok, xn, _, _ = integrate(problem, x, dt, lam, settings)
+        if not ok:
+            return None
+        if x[k] > 0 >= xn[k] and x[0] > 0:
+            a, b, fa, fb = 0.0, dt, x[k], xn[k]
+            xa = x
+            xs = xn
+            for _ in range(30):
+                s = b - fb * (b - a) / (fb - fa)
+                ok, xs, _, _ = integrate(problem, xa, s, lam, settings)
+                if not ok:
+                    return None
+                if abs(xs[k]) <= 1e-13 * max(abs(problem.x_scale[k]), 1.0) or abs(b - a) < 1e-14:
+                    break
+                if xs[k] > 0:
+                    a, fa = s, xs[k]
+                    fb *= 0.5
+                else:
+                    b, fb = s, xs[k]
+                    fa *= 0.5
+            return xs, t + s
+        x = xn
+        t += dt
+    return None
+
+
+def cycle_from_simulation(problem: CycleProblem, lam: float, options: ContinuationOptions, x0=None):
+    """Simulate from ``x0`` (default: y = 2 x_scale[0], a flange-touching disturbance for the
+    wheelset) for ``transient_periods`` periods, take the state at the next maximum of x[0] and
+    the time to the following one, and polish by Newton with lam fixed. Returns (point, reason)."""
+    d = problem.dim
+    settings = settings_of(options)
+    if x0 is None:
+        x0 = np.zeros(d)
+        x0[0] = 2.0 * problem.x_scale[0]
+    x0 = np.asarray(x0, float)
+    J = equilibria.equilibrium_jacobian(problem, lam)
+    w = np.linalg.eigvals(J)
+    w = w[np.abs(w.imag) > 1e-9]
+    T_lin = 2 * math.pi / np.abs(w.imag[np.argmax(w.real)]) if w.size else problem.T_scale
+    # the transient only has to land near the attractor: moderate tolerances, many steps allowed
+    transient = dataclasses.replace(settings, rtol=max(options.rtol, 1e-8), atol=max(options.atol, 1e-10),
+                                    max_steps=10_000_000)
+    # in chunks of 20 periods: stop early once the motion has died out (nothing to continue) or
+    # its amplitude has settled (the attractor is reached)
+    amin = options.amplitude_floor * problem.x_scale[0]
+    x = x0
+    elapsed, amp_prev, amp = 0.0, np.inf, np.inf
+    while elapsed < options.transient_periods * T_lin:
+        chunk = min(20 * T_lin, options.transient_periods * T_lin - elapsed)
+        code, x, _, _, ymax, ymin, *_ = _flow(problem, x, chunk, lam, transient, False)
+        x = np.array(x)
+        if int(code) != 0:
+            return None, (f"the transient simulation failed after {elapsed:.3g} s: "
+                          f"{_FLOW_STATUS.get(int(code), f'status {int(code)}')}")
+        elapsed += chunk
+        amp = max(abs(ymax), abs(ymin))
+        if amp < amin or abs(amp - amp_prev) <= 1e-7 * amp:
+            break
+        amp_prev = amp
+    if amp < amin:
+        return None, (f"the simulation decayed to the equilibrium (max|x0| = {amp:.3g} after {elapsed:.3g} s): "
+                      "no stable cycle reached from this disturbance")
+    c1 = _section_crossing(problem, x, lam, T_lin / 40, settings, 400)
+    if c1 is None:
+        return None, "the simulated motion does not cross the Poincaré section (not oscillating)"
+    xs, _ = c1
+    # leave the section by a quarter of the linear period first, so that the start is not taken
+    # for the next crossing
+    ok, xq, _, _ = integrate(problem, xs, 0.25 * T_lin, lam, settings)
+    c2 = _section_crossing(problem, xq, lam, T_lin / 40, settings, 400) if ok else None
+    if c2 is None:
+        return None, "the simulated motion does not return to the Poincaré section"
+    period = 0.25 * T_lin + c2[1]
+    return cycle_at(problem, lam, xs, period, options)
+
+
+# --- the continuation driver ----------------------------------------------------------------
+def _bounds_stop(problem, options, lmin, lmax, first: BranchPoint):
+    amin = options.amplitude_floor * problem.x_scale[0]
+    side = np.sign(first.z[0])
+    amax = options.max_amplitude * problem.x_scale[0]
+    Tmax = options.max_period_factor * problem.T_scale
+
+    def stop(pt: BranchPoint):
+        if pt.lam() > lmax:
+            return "upper"
+        if pt.lam() < lmin:
+            return "lower"
+        # x0[0] changing sign means the branch went through the Hopf point onto the same
+        # cycles started at their other extremum (the phase condition yd(0) = 0 holds at both)
+        if pt.max_abs_y() < amin or np.sign(pt.z[0]) != side:
+            return "amplitude_floor"
+        if pt.max_abs_y() > amax:
+            return "amplitude_cap"
+        if pt.period() > Tmax:
+            return "period_cap"
+        if pt.floquet.max_modulus > options.max_multiplier:
+            return "multiplier_cap"
+        return None
+
+    return stop
+
+
+_REASONS = {
+    "upper": "reached the upper end of the parameter range",
+    "lower": "reached the lower end of the parameter range",
+    "amplitude_floor": "the cycles shrank back to the equilibrium (amplitude floor)",
+    "amplitude_cap": "the amplitude exceeded max_amplitude",
+    "period_cap": "the period exceeded max_period_factor times its scale (approach to a homoclinic orbit?)",
+    "multiplier_cap": ("a Floquet multiplier exceeded max_multiplier: the cycles are too unstable for single "
+                       "shooting to continue accurately (the branch beyond is not computed)"),
+}
+
+
+def _trim(r):
+    """Drop the point that triggered the amplitude-floor stop (at or through the Hopf point)."""
+    if r.reason == "amplitude_floor" and len(r.points) > 1:
+        r.points = r.points[:-1]
+    return r
+
+
+def _clip_end(problem, pts, why, options, lmin, lmax):
+    """Replace a last point beyond lmin/lmax by the cycle located exactly at the bound."""
+    if why not in ("upper", "lower") or len(pts) < 2:
+        return pts
+    bound = lmax if why == "upper" else lmin
+    pt, status, _, _ = locate("bound", problem, pts[-2], pts[-1], options, bound)
+    if pt is not None and status.ok:
+        return pts[:-1] + [pt]
+    return pts[:-1]
+
+
+def _classify_hopf(problem, hopf: HopfPoint, small: BranchPoint) -> HopfPoint:
+    """Sub/supercritical from the small cycles: subcritical when they coexist with the stable
+    equilibrium (and are then unstable), supercritical when they coexist with the unstable one."""
+    if hopf is None or not hopf.status.ok:
+        return hopf
+    direction = float(np.sign(small.lam() - hopf.value))
+    eq_stable = equilibria.spectral_abscissa(problem, small.lam()) < 0
+    kind = "subcritical" if eq_stable else "supercritical"
+    return dataclasses.replace(hopf, hopf_type=kind, direction=direction, first_cycle_stable=small.floquet.stable)
+
+
+def _provenance(problem, options, **extra):
+    if problem.params is not None:
+        return Provenance.of(problem.params, options, param=problem.param, **extra)
+    from ..results import to_jsonable
+
+    opts = to_jsonable(dataclasses.asdict(options))
+    opts.update(to_jsonable(extra))
+    return Provenance(params={"sys": problem.sys, "p": problem.p.tolist()}, variant="test-system", options=opts,
+                      preset=problem.label)
+
+
+def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="hopf", start_value=None, x0=None,
+                    options: ContinuationOptions = ContinuationOptions()) -> CycleBranch:
+    """Branch of periodic orbits of ``problem`` for the parameter in [vmin, vmax].
+
+    Parameters
+    ----------
+    problem : CycleProblem   (``wheelset_problem(params, param)`` or ``smooth_problem``)
+    vmin, vmax : float       parameter range (m/s for the speed)
+    start : 'hopf' | 'simulation'
+        'hopf': find the Hopf point of the equilibrium in [vmin, vmax] and start from the small
+        cycle along its critical eigenvector. 'simulation': simulate at ``start_value`` from
+        ``x0`` (default a flange-touching disturbance) and continue both ways from that cycle.
+    options : ContinuationOptions
+
+    Returns
+    -------
+    CycleBranch with the cycles, their Floquet multipliers and stability, the located special
+    points (fold, period_doubling, neimark_sacker, grazing), the Hopf point and its type. A
+    numerical failure is a status on the result (never an exception).
+
+    Raises
+    ------
+    ParameterError for an invalid range, start or start_value.
+
+    References: Keller (1977); Seydel, *Practical Bifurcation and Stability Analysis* (2010);
+    Kuznetsov, *Elements of Applied Bifurcation Theory* (2004); Doedel et al., AUTO-07p manual.
+    """
+    vmin, vmax = float(vmin), float(vmax)
+    if not (np.isfinite(vmin) and np.isfinite(vmax) and vmax > vmin):
+        raise ParameterError(f"need finite vmin < vmax, got vmin={vmin!r}, vmax={vmax!r}")
+    if problem.is_speed and problem.params is not None and vmin <= 0:
+        raise ParameterError(f"vmin={vmin!r} m/s: speeds must be > 0")
+    if start not in ("hopf", "simulation"):
+        raise ParameterError(f"start={start!r}; allowed: 'hopf' or 'simulation'")
+    t_start = time.perf_counter()
+    hopf = equilibria.find_hopf(problem, vmin, vmax)
+    prov = _provenance(problem, options, vmin=vmin, vmax=vmax, start=start, start_value=start_value)
+
+    def failed(status, msg, hopf_=hopf):
+        e = np.zeros(0)
+        d = problem.dim
+        return CycleBranch(problem.param, e, np.zeros((0, d)), e, e, e, np.zeros((0, d), complex), e,
+                           np.zeros(0, bool), np.zeros(0, int), (), hopf_, start, status, msg, prov,
+                           {"time_s": time.perf_counter() - t_start}, problem.speed, problem.delta, (vmin, vmax))
+
+    runs = []
+    if start == "hopf":
+        if not hopf.status.ok:
+            return failed(Status.NOT_FOUND, f"no Hopf point of the equilibrium in [{vmin:g}, {vmax:g}]")
+        first, why = cycle_at_hopf(problem, hopf, options)
+        if first is None:
+            return failed(Status.NEWTON_FAILED, why)
+        hopf = _classify_hopf(problem, hopf, first)
+        runs.append(_trim(run(problem, first, options, _bounds_stop(problem, options, vmin, vmax, first))))
+        pts = runs[0].points
+        why_end = runs[0].reason
+    else:
+        if start_value is None or not (vmin <= float(start_value) <= vmax):
+            raise ParameterError(f"start_value={start_value!r} must lie in [vmin, vmax] = [{vmin:g}, {vmax:g}]")
+        first, why = cycle_from_simulation(problem, float(start_value), options, x0)
+        if first is None:
+            return failed(Status.NOT_FOUND, why)
+        back = dataclasses.replace(first, t=-first.t)
+        stop = _bounds_stop(problem, options, vmin, vmax, first)
+        r1 = _trim(run(problem, back, options, stop))
+        r2 = _trim(run(problem, first, options, stop))
+        runs = [r1, r2]
+        r1_pts = _clip_end(problem, r1.points, r1.reason, options, vmin, vmax)
+        rev = [dataclasses.replace(p, t=-p.t) for p in reversed(r1_pts[1:])]
+        pts = rev + r2.points
+        why_end = f"{r1.reason} / {r2.reason}"
+        if r1.reason == "amplitude_floor" and hopf.status.ok:
+            hopf = _classify_hopf(problem, hopf, r1.points[-1])
+    # exact end at the range bound
+    last_reason = runs[-1].reason
+    pts = _clip_end(problem, pts, last_reason, options, vmin, vmax)
+
+    # --- special points ---
+    specials = []
+    n_loc_rhs = 0
+    for k in range(len(pts) - 1):
+        a, b = pts[k], pts[k + 1]
+        for kind in options.detect:
+            if kind == "grazing" and not np.isfinite(problem.delta):
+                continue
+            if changes_sign(kind, a, b, problem):
+                pt, status, iters, gabs = locate(kind, problem, a, b, options)
+                ref = pt if pt is not None else (a if abs(a.lam() - b.lam()) else b)
+                # the bracket is the parameter range spanned by the two cycles and the located
+                # point (a fold lies outside the range of its two neighbours: it is the extremum)
+                lams = (a.lam(), b.lam(), ref.lam())
+                specials.append(SpecialPoint(kind, ref.lam(), (min(lams), max(lams)), status,
+                                             ref.max_abs_y(), ref.period(), ref.z[:problem.dim].copy(),
+                                             ref.floquet.multipliers.copy(), k, gabs, iters, problem.param))
+    # arclength order (two points may share a bracketing interval, e.g. grazing and the fold)
+    specials.sort(key=lambda sp: (sp.index, float(pts[sp.index].t @ ((np.concatenate(
+        [sp.x0, [sp.period_s, sp.value]]) - pts[sp.index].z) / problem.z_scale))))
+
+    status = Status.SUCCESS
+    codes = [r.status_code for r in runs]
+    if "step_too_small" in codes:
+        status = Status.STEP_TOO_SMALL
+    elif "max_points" in codes:
+        status = Status.MAX_STEPS
+    msg = "; ".join(_REASONS.get(r.reason, r.reason) for r in runs)
+    if hopf is not None and hopf.status.ok and start == "hopf":
+        msg = f"started at the Hopf point ({hopf.hopf_type}); " + msg
+
+    fl = [p.floquet for p in pts]
+    stats = {
+        "time_s": time.perf_counter() - t_start,
+        "n_cycles": len(pts),
+        "n_rejected_steps": sum(r.n_rejected for r in runs),
+        "n_newton_iterations": sum(r.n_newton for r in runs),
+        "n_rhs_continuation": sum(r.n_rhs for r in runs),
+        "n_special_points": len(specials),
+        "end": why_end,
+    }
+    return CycleBranch(
+        problem.param,
+        np.array([p.lam() for p in pts]),
+        np.array([p.z[:problem.dim] for p in pts]),
+        np.array([p.period() for p in pts]),
+        np.array([p.ev.y_max for p in pts]),
+        np.array([p.ev.y_min for p in pts]),
+        np.array([f.multipliers for f in fl]),
+        np.array([f.trivial_error for f in fl]),
+        np.array([f.stable for f in fl]),
+        np.array([p.iterations for p in pts]),
+        tuple(specials), hopf, start, status, msg, prov, stats, problem.speed, problem.delta, (vmin, vmax),
+    )
+
+
+def continue_hunting(params, *, vmin: float, vmax: float, param: str = "V", speed: float | None = None,
+                     start: str = "hopf", start_value: float | None = None, x0=None,
+                     options: ContinuationOptions = ContinuationOptions()) -> CycleBranch:
+    """Branch of hunting cycles of the wheelset (``params``) between vmin and vmax.
+
+    ``param='V'``: vmin/vmax are speeds [m/s]; otherwise the range of the named parameter (SI) at
+    the fixed ``speed`` [m/s]. ``start='simulation'`` simulates at ``start_value`` (a speed for
+    'V'). See :func:`continue_cycles`.
+
+    Example
+    -------
+    >>> import railhopf as rh
+    >>> from railhopf.continuation import continue_hunting
+    >>> br = continue_hunting(rh.load_preset("survey2012"), vmin=100/3.6, vmax=260/3.6)
+    >>> br.hopf_type, round(br.nonlinear_critical_speed_kmh, 1)  # doctest: +SKIP
+    """
+    problem = wheelset_problem(params, param, speed=speed)
+    return continue_cycles(problem, vmin=vmin, vmax=vmax, start=start, start_value=start_value, x0=x0,
+                           options=options)

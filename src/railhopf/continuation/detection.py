@@ -1,0 +1,137 @@
+"""Detection and location of special points between consecutive cycles of a branch.
+
+Each kind has a test function g(point) that changes sign at the special point:
+
+    fold             the parameter component of the unit tangent, dlam/ds
+    period_doubling  prod (mu_i + 1) over the nontrivial Floquet multipliers
+    neimark_sacker   prod (|mu|^2 - 1) over the nontrivial complex pairs (only compared between
+                     points with the same number of complex pairs, so that two real multipliers
+                     meeting and turning complex is not mistaken for a torus)
+    grazing          max|y| - delta: the cycle first touches the flange. The Jacobian of the
+                     vector field jumps there (Kr switches on), so the branch has a kink in its
+                     slope; smooth continuation codes, which see no singularity, cannot flag it.
+    bound            lam - lam_bound (the end of the requested parameter range)
+
+Location: the Illinois variant of regula falsi on the arclength s of the plane
+t_k . (w - w_k) = s between the bracketing cycles k and k+1 (for a fold: on a component of z
+that is monotone across it, usually the amplitude), each evaluation a full Newton correction. A point is SUCCESS when the arclength bracket is below ``locate_tol``
+or g vanishes to rounding, BRACKETED otherwise (it is never reported as located then).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..results import Status
+from . import floquet as FQ
+from .newton import newton
+from .palc import BranchPoint, correct, make_point, settings_of
+
+
+def test_value(kind: str, pt: BranchPoint, problem, bound: float = float("nan")) -> float:
+    if kind == "fold":
+        return float(pt.t[-1])
+    if kind == "period_doubling":
+        return FQ.period_doubling_test(pt.floquet)
+    if kind == "neimark_sacker":
+        return FQ.neimark_sacker_test(pt.floquet)
+    if kind == "grazing":
+        return pt.max_abs_y() - problem.delta
+    if kind == "bound":
+        return pt.lam() - bound
+    raise KeyError(kind)
+
+
+# pytest would collect a module-level name starting with "test"; keep an alias for internal use
+_g = test_value
+del test_value
+
+
+def changes_sign(kind: str, a: BranchPoint, b: BranchPoint, problem, bound=float("nan")) -> bool:
+    ga, gb = _g(kind, a, problem, bound), _g(kind, b, problem, bound)
+    if not (np.isfinite(ga) and np.isfinite(gb)):
+        return False
+    if kind == "neimark_sacker" and FQ.n_complex_pairs(a.floquet) != FQ.n_complex_pairs(b.floquet):
+        return False
+    return ga * gb < 0
+
+
+def _monotone_coordinate(problem, a: BranchPoint, b: BranchPoint) -> int:
+    """A state/period component that is monotone between a and b (same tangent sign, |t_j| >= 0.1
+    at both): a fold in the parameter is a regular point in it. -1 if there is none."""
+    best, j_best = 0.1, -1
+    for j in range(problem.dim + 1):
+        if j == problem.phase_index or a.t[j] * b.t[j] <= 0:
+            continue
+        m = min(abs(a.t[j]), abs(b.t[j]))
+        if m >= best:
+            best, j_best = m, j
+    return j_best
+
+
+def _correct_at_coordinate(problem, a, b, j, value, options):
+    """Cycle with z[j] = value, from the linear guess between a and b (Newton, parameter free)."""
+    frac = (value - a.z[j]) / (b.z[j] - a.z[j])
+    c = np.zeros(a.z.size)
+    c[j] = 1.0
+    # more iterations than on the branch: just past grazing the shooting map is only C^1 with a
+    # huge second derivative (Kr), and Newton converges linearly there
+    return newton(problem, a.z + frac * (b.z - a.z), c, float(value), settings_of(options),
+                  tol=options.newton_tol, max_iter=4 * options.newton_max_iter)
+
+
+def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=float("nan")):
+    """Locate the zero of the ``kind`` test function between cycles a and b.
+
+    The iteration variable is the arclength on the plane through a — except for a fold, where a
+    component that is monotone across it (usually the amplitude x0[0]) is used: the branch is a
+    graph over it there, so every iterate is unique even where the branch turns sharply (the
+    fold just past grazing, where the plane through a can cut the branch twice).
+
+    Returns (point or None, status, iterations, final |g|).
+    """
+    S = problem.z_scale
+    j = _monotone_coordinate(problem, a, b) if kind == "fold" else -1
+    if j >= 0:
+        lo, hi = float(a.z[j]), float(b.z[j])
+        s_hi = hi - lo
+    else:
+        s_hi = float(a.t @ ((b.z - a.z) / S))
+        lo, hi = 0.0, s_hi
+    glo, ghi = _g(kind, a, problem, bound), _g(kind, b, problem, bound)
+    best, best_g = (a, glo) if abs(glo) < abs(ghi) else (b, ghi)
+    side = 0
+    it = 0
+    s_prev = None
+    for it in range(1, options.locate_max_iter + 1):
+        s = hi - ghi * (hi - lo) / (ghi - glo)
+        if not (min(lo, hi) < s < max(lo, hi)):
+            s = 0.5 * (lo + hi)
+        if j >= 0:
+            res = _correct_at_coordinate(problem, a, b, j, s, options)
+        else:
+            # a linear guess between the two bracketing cycles is closer than the tangent predictor
+            frac = s / s_hi if s_hi != 0 else 0.5
+            res = correct(problem, a, s, options, guess=a.z + frac * (b.z - a.z))
+        if not res.converged:
+            break
+        pt = make_point(problem, res, a.t)
+        g = _g(kind, pt, problem, bound)
+        if abs(g) < abs(best_g):
+            best, best_g = pt, g
+        if g == 0.0:
+            return pt, Status.SUCCESS, it, 0.0
+        if g * ghi < 0:
+            lo, glo = hi, ghi
+            hi, ghi = s, g
+            side = 0
+        else:
+            hi, ghi = s, g
+            if side == -1:
+                glo *= 0.5  # Illinois: keep the stale end from stalling the secant
+            side = -1
+        tol = options.locate_tol * (S[j] if j >= 0 else 1.0)
+        if abs(hi - lo) < tol or (s_prev is not None and abs(s - s_prev) < tol):
+            return best, Status.SUCCESS, it, abs(best_g)
+        s_prev = s
+    return best, Status.BRACKETED, it, abs(best_g)

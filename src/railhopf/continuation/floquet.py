@@ -1,0 +1,79 @@
+"""Floquet multipliers of a periodic orbit from its monodromy matrix.
+
+The multipliers are the eigenvalues of Phi = dphi(T)/dx0 (computed by the variational equations
+during shooting). One of them is exactly 1 for an autonomous system (the direction f(x0) along
+the orbit); its distance from 1 is the accuracy check of the whole computation (the issue asks
+for ~1e-8). The cycle is stable when every *other* multiplier lies inside the unit circle.
+
+Test functions for the special points (Kuznetsov 2004, Sect. 10.3; Seydel 2010, Ch. 7):
+    period doubling  : prod over nontrivial multipliers of (mu + 1)   (changes sign when a real
+                       multiplier crosses -1; complex pairs contribute |mu + 1|^2 > 0)
+    Neimark-Sacker   : prod over nontrivial complex pairs of (|mu|^2 - 1)
+Folds are detected from the tangent (detection.py), not from a multiplier crossing +1, because
+the trivial multiplier is also +1 there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: a multiplier with |Im| below this (relative) is treated as real
+_IMAG_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class FloquetResult:
+    multipliers: np.ndarray  # all d multipliers, trivial first, then by descending modulus
+    trivial_error: float     # |mu_trivial - 1|
+    stable: bool
+    max_modulus: float       # largest modulus of the nontrivial multipliers
+    n_unstable: int
+
+    @property
+    def nontrivial(self) -> np.ndarray:
+        return self.multipliers[1:]
+
+
+def floquet_multipliers(monodromy: np.ndarray, direction=None) -> FloquetResult:
+    """Floquet multipliers of the monodromy matrix ``monodromy`` (d x d).
+
+    The trivial multiplier is the one whose eigenvector is most nearly parallel to ``direction``
+    (the vector field f(x0) on the orbit) when given — this stays right near a fold, where a
+    second multiplier approaches 1 — else the multiplier closest to 1.
+    """
+    M = np.asarray(monodromy, float)
+    if direction is not None and np.all(np.isfinite(direction)) and np.linalg.norm(direction) > 0:
+        mu, vecs = np.linalg.eig(M)
+        f = np.asarray(direction, float) / np.linalg.norm(direction)
+        score = np.abs(f @ vecs) / np.linalg.norm(vecs, axis=0)
+        # among the multipliers near 1, the best-aligned eigenvector
+        near = np.abs(mu - 1.0) < 0.5
+        k = int(np.argmax(np.where(near, score, -1.0))) if near.any() else int(np.argmin(np.abs(mu - 1.0)))
+    else:
+        mu = np.linalg.eigvals(M)
+        k = int(np.argmin(np.abs(mu - 1.0)))
+    triv = mu[k]
+    rest = np.delete(mu, k)
+    rest = rest[np.argsort(-np.abs(rest))]
+    mods = np.abs(rest)
+    return FloquetResult(np.concatenate([[triv], rest]), float(abs(triv - 1.0)), bool(np.all(mods < 1.0)),
+                         float(mods.max()) if mods.size else 0.0, int(np.sum(mods > 1.0)))
+
+
+def _complex_pairs(mu: np.ndarray) -> np.ndarray:
+    return mu[(mu.imag > _IMAG_TOL * np.maximum(1.0, np.abs(mu)))]
+
+
+def period_doubling_test(fl: FloquetResult) -> float:
+    return float(np.prod((fl.nontrivial + 1.0)).real)
+
+
+def neimark_sacker_test(fl: FloquetResult) -> float:
+    pairs = _complex_pairs(fl.nontrivial)
+    return float(np.prod(np.abs(pairs) ** 2 - 1.0)) if pairs.size else float("nan")
+
+
+def n_complex_pairs(fl: FloquetResult) -> int:
+    return int(_complex_pairs(fl.nontrivial).size)

@@ -1,0 +1,117 @@
+"""Newton's method on the bordered shooting system.
+
+The d + 1 shooting equations F(z) = 0 (shooting.py) in the d + 2 unknowns z = (x0, T, lam) are
+closed by one *linear* extra equation c . z = b: the pseudo-arclength plane
+(t . (z - z_k) = ds, palc.py), a fixed amplitude x0[0] = eps (the start at a Hopf point) or a
+fixed parameter lam = lam0 (a single cycle). Everything is solved in scaled variables
+w = z / problem.z_scale so that a tolerance means the same for y [m], T [s] and V [m/s].
+
+Convergence: the scaled Newton update is below ``tol`` (infinity norm), or below 1e3 tol and no
+longer shrinking (the integrator's noise floor, reached for unstable cycles whose large
+multipliers amplify the integration error). The point is then
+evaluated once more, so that the monodromy matrix, the extrema of y and the Jacobian returned
+belong to the converged point itself (Floquet multipliers and tangents are computed from them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .shooting import ShootingEval, evaluate
+
+
+@dataclass
+class NewtonResult:
+    z: np.ndarray
+    converged: bool
+    iterations: int
+    ev: ShootingEval | None
+    n_rhs: int
+    reason: str = ""
+
+
+def residual_scale(problem) -> np.ndarray:
+    xs = np.asarray(problem.x_scale, float)
+    return np.concatenate([xs, [xs[problem.phase_index]]])
+
+
+def scaled_jacobian(problem, J: np.ndarray) -> np.ndarray:
+    """dR/dw with R = F / residual_scale and w = z / z_scale."""
+    return (J / residual_scale(problem)[:, None]) * problem.z_scale[None, :]
+
+
+def newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: int = 10,
+           max_update: float = 2.0) -> NewtonResult:
+    """Solve F(z) = 0, c . z = b from z0.
+
+    Parameters
+    ----------
+    problem : CycleProblem
+    z0 : ndarray (d+2,)  initial guess (x0, T, lam)
+    c : ndarray (d+2,), b : float   the linear extra equation c . z = b (unscaled)
+    settings : IntegratorSettings
+    tol : float   scaled update tolerance (infinity norm)
+    max_iter : int   linear solves allowed
+    max_update : float   a scaled update larger than this is taken as divergence
+
+    Returns
+    -------
+    NewtonResult (``converged`` False with a ``reason`` on failure; never raises for that).
+    """
+    S = problem.z_scale
+    Sr = residual_scale(problem)
+    z = np.array(z0, float)
+    c = np.asarray(c, float)
+    n_rhs = 0
+    ev = None
+    prev_step = np.inf
+    for it in range(max_iter + 1):
+        ev = evaluate(problem, z, settings, jacobian=True)
+        n_rhs += ev.n_rhs
+        if not ev.ok:
+            return NewtonResult(z, False, it, ev, n_rhs, f"integration failed (flow status {ev.status_code})")
+        if it == max_iter:
+            break
+        M = np.vstack([scaled_jacobian(problem, ev.jacobian), (c * S)[None, :]])
+        rhs = -np.concatenate([ev.residual / Sr, [c @ z - b]])
+        try:
+            dw = np.linalg.solve(M, rhs)
+        except np.linalg.LinAlgError:
+            return NewtonResult(z, False, it, ev, n_rhs, "singular bordered Jacobian")
+        if not np.all(np.isfinite(dw)):
+            return NewtonResult(z, False, it, ev, n_rhs, "non-finite Newton update")
+        step = float(np.max(np.abs(dw)))
+        if step > max_update:
+            return NewtonResult(z, False, it, ev, n_rhs, f"Newton update {step:.3g} (scaled) too large")
+        z = z + dw * S
+        # converged: below tol, or at the integrator's noise floor (the update has stopped
+        # shrinking quadratically while already small; unstable cycles with large multipliers
+        # amplify the integration error and cannot reach tol)
+        noise_floor = it >= 2 and step < 1e3 * tol and step > 0.25 * prev_step
+        prev_step = step
+        if step < tol or noise_floor:
+            ev = evaluate(problem, z, settings, jacobian=True)
+            n_rhs += ev.n_rhs
+            if not ev.ok:
+                return NewtonResult(z, False, it + 1, ev, n_rhs, f"integration failed (flow status {ev.status_code})")
+            return NewtonResult(z, True, it + 1, ev, n_rhs)
+    return NewtonResult(z, False, max_iter, ev, n_rhs, f"no convergence in {max_iter} iterations")
+
+
+def tangent(problem, J: np.ndarray, t_prev: np.ndarray) -> np.ndarray:
+    """Unit tangent (scaled variables) of the solution curve at a point with shooting Jacobian J,
+    oriented along ``t_prev`` (solves [J_w; t_prev^T] t = [0; 1])."""
+    Jw = scaled_jacobian(problem, J)
+    M = np.vstack([Jw, t_prev[None, :]])
+    rhs = np.zeros(M.shape[0])
+    rhs[-1] = 1.0
+    t = np.linalg.solve(M, rhs)
+    return t / np.linalg.norm(t)
+
+
+def null_tangent(problem, J: np.ndarray) -> np.ndarray:
+    """Unit null vector of the scaled Jacobian (orientation arbitrary): the last right singular vector."""
+    _, _, vt = np.linalg.svd(scaled_jacobian(problem, J))
+    return vt[-1] / np.linalg.norm(vt[-1])

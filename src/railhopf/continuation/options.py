@@ -1,0 +1,79 @@
+"""Options of a continuation run (the *how*); a frozen dataclass, change it with dataclasses.replace."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import ParameterError
+
+#: special points detected by default
+DETECT_ALL = ("fold", "period_doubling", "neimark_sacker", "grazing")
+
+
+@dataclass(frozen=True)
+class ContinuationOptions:
+    """Pseudo-arclength continuation of cycles.
+
+    Arclength quantities are in scaled units (each unknown divided by ``problem.z_scale``: for the
+    wheelset one unit is delta in y, 10 m/s in speed, 0.2 s in period).
+
+    Attributes
+    ----------
+    ds, ds_min, ds_max : initial, smallest and largest arclength step (default 0.05, 1e-7, 0.4)
+    max_points : cap on the number of cycles on the branch (default 400; MAX_STEPS status)
+    target_iterations : Newton iterations aimed at by the step control (default 4)
+    max_angle_rad : largest angle between consecutive tangents before the step is halved (0.3)
+    newton_tol : scaled Newton update tolerance (1e-9)
+    newton_max_iter : Newton iterations per corrector (8)
+    rtol, atol : integrator tolerances of the shooting flows (1e-10, 1e-12)
+    start_amplitude : amplitude of the first cycle at a Hopf start, in units of the y scale (0.05)
+    min_amplitude : stop when max|y| falls below this (y-scale units; default 0.5 * start)
+    max_amplitude : stop when max|y| exceeds this (y-scale units; default 100)
+    max_period_factor : stop when T exceeds this times the period scale (20; towards a homoclinic)
+    max_multiplier : stop when a Floquet multiplier exceeds this modulus (1e4): beyond it single
+        shooting loses accuracy and the steps shrink (multiple shooting would be needed)
+    locate_tol : arclength tolerance of special-point location (1e-10)
+    locate_max_iter : iterations of the Illinois/secant location (40)
+    detect : kinds of special points to detect and locate
+    transient_periods : simulated periods before the cycle is taken from a simulation start (300)
+    """
+
+    ds: float = 0.05
+    ds_min: float = 1e-7
+    ds_max: float = 0.4
+    max_points: int = 400
+    target_iterations: int = 4
+    max_angle_rad: float = 0.3
+    newton_tol: float = 1e-9
+    newton_max_iter: int = 8
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    start_amplitude: float = 0.05
+    min_amplitude: float | None = None
+    max_amplitude: float = 100.0
+    max_period_factor: float = 20.0
+    max_multiplier: float = 1e4
+    locate_tol: float = 1e-10
+    locate_max_iter: int = 40
+    detect: tuple = DETECT_ALL
+    transient_periods: float = 300.0
+
+    def __post_init__(self):
+        for name in ("ds", "ds_min", "ds_max", "rtol", "atol", "start_amplitude", "max_amplitude", "newton_tol",
+                     "locate_tol", "max_angle_rad", "max_period_factor", "transient_periods", "max_multiplier"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and v > 0):
+                raise ParameterError(f"ContinuationOptions.{name}={v!r} must be a number > 0")
+        if not self.ds_min <= self.ds <= self.ds_max:
+            raise ParameterError(f"need ds_min <= ds <= ds_max, got {self.ds_min}, {self.ds}, {self.ds_max}")
+        for name in ("max_points", "target_iterations", "newton_max_iter", "locate_max_iter"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 1):
+                raise ParameterError(f"ContinuationOptions.{name}={v!r} must be an integer >= 1")
+        unknown = [k for k in self.detect if k not in DETECT_ALL]
+        if unknown:
+            raise ParameterError(f"ContinuationOptions.detect has unknown kinds {unknown}; allowed: {DETECT_ALL}")
+
+    @property
+    def amplitude_floor(self) -> float:
+        return 0.5 * self.start_amplitude if self.min_amplitude is None else self.min_amplitude

@@ -1,0 +1,115 @@
+"""Pseudo-arclength continuation (Keller 1977; Seydel 2010, Ch. 4; Doedel's AUTO).
+
+Predictor: a step ds along the unit tangent t_k (scaled variables w = z / z_scale).
+Corrector: Newton on F(w) = 0 together with the plane t_k . (w - w_k) = ds, which stays regular
+at a fold of cycles, so the branch turns around folds without any special treatment.
+Step control: ds grows by 1.4 after a corrector that needed at most ``target_iterations``
+Newton iterations, shrinks by target/iterations (>= 0.5) after a slower one, and is
+halved after a failure or when consecutive tangents turn by more than ``max_angle_rad``.
+The new tangent solves [J_w; t_k^T] t = [0; 1], which keeps the orientation through folds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .floquet import FloquetResult, floquet_multipliers
+from .newton import NewtonResult, newton, tangent
+from .shooting import IntegratorSettings, ShootingEval
+
+
+@dataclass
+class BranchPoint:
+    """A converged cycle on the branch with its tangent (scaled) and Floquet multipliers."""
+
+    z: np.ndarray
+    t: np.ndarray
+    ev: ShootingEval
+    floquet: FloquetResult
+    iterations: int
+
+    def lam(self) -> float:
+        return float(self.z[-1])
+
+    def period(self) -> float:
+        return float(self.z[-2])
+
+    def max_abs_y(self) -> float:
+        return max(abs(self.ev.y_max), abs(self.ev.y_min))
+
+
+def settings_of(options) -> IntegratorSettings:
+    return IntegratorSettings(rtol=options.rtol, atol=options.atol)
+
+
+def make_point(problem, res: NewtonResult, t_prev: np.ndarray | None, t: np.ndarray | None = None) -> BranchPoint:
+    if t is None:
+        t = tangent(problem, res.ev.jacobian, t_prev)
+    d = res.ev.monodromy.shape[0]
+    f_end = res.ev.jacobian[:d, d]  # f(phi(T)) = f(x0) on the cycle: the trivial eigenvector
+    return BranchPoint(res.z.copy(), t, res.ev, floquet_multipliers(res.ev.monodromy, f_end), res.iterations)
+
+
+def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess=None) -> NewtonResult:
+    """Corrector on the plane t_base . (w - w_base) = ds from the predictor (or ``guess``)."""
+    S = problem.z_scale
+    settings = settings or settings_of(options)
+    z_pred = base.z + ds * base.t * S if guess is None else guess
+    c = base.t / S
+    return newton(problem, z_pred, c, float(c @ base.z + ds), settings, tol=options.newton_tol,
+                  max_iter=options.newton_max_iter)
+
+
+@dataclass
+class PalcRun:
+    points: list
+    status_code: str  # 'ok' | 'max_points' | 'step_too_small'
+    reason: str
+    n_rejected: int
+    n_newton: int
+    n_rhs: int
+
+
+def run(problem, first: BranchPoint, options, stop) -> PalcRun:
+    """Follow the branch from ``first`` along ``first.t`` until ``stop(point) -> str | None``
+    returns a reason, the step falls below ``ds_min`` or ``max_points`` cycles are on the branch."""
+    settings = settings_of(options)
+    pts = [first]
+    ds = options.ds
+    cos_max = math.cos(options.max_angle_rad)
+    n_rej = n_newton = n_rhs = 0
+    while len(pts) < options.max_points:
+        base = pts[-1]
+        res = correct(problem, base, ds, options, settings)
+        n_newton += res.iterations
+        n_rhs += res.n_rhs
+        ok = res.converged
+        if ok:
+            try:
+                t_new = tangent(problem, res.ev.jacobian, base.t)
+            except np.linalg.LinAlgError:
+                ok = False
+            else:
+                ok = bool(np.all(np.isfinite(t_new))) and float(t_new @ base.t) >= cos_max
+        if not ok:
+            n_rej += 1
+            ds *= 0.5
+            if ds < options.ds_min:
+                return PalcRun(pts, "step_too_small",
+                               f"the arclength step fell below ds_min={options.ds_min:g} "
+                               f"({res.reason or 'tangent turned too fast'})", n_rej, n_newton, n_rhs)
+            continue
+        pt = make_point(problem, res, base.t, t_new)
+        pts.append(pt)
+        why = stop(pt)
+        if why:
+            return PalcRun(pts, "ok", why, n_rej, n_newton, n_rhs)
+        if res.iterations <= options.target_iterations:
+            factor = 1.4
+        else:
+            factor = max(0.5, options.target_iterations / res.iterations)
+        ds = min(options.ds_max, ds * factor)
+    return PalcRun(pts, "max_points", f"max_points={options.max_points} cycles reached", n_rej, n_newton, n_rhs)

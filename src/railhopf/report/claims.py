@@ -1,0 +1,452 @@
+"""The claims table: each statement of the survey checked against the computed evidence.
+
+A claim is split into *parts* (e.g. "Vc does not change" and "the amplitude falls"); each part is
+True/False when its evidence was computed and None when the stage behind it is not available.
+The verdict is
+
+* ``supported`` — every part checked and true;
+* ``not supported`` — every checked part false;
+* ``partly supported`` — some checked parts true, some false;
+* ``not checked`` — nothing false, but some part could not be checked (its stage is missing).
+
+The evidence text carries the numbers. Thresholds (written once, here): a critical speed that
+moves by less than ``VC_NEGLIGIBLE`` (2 %) over the studied range has "no significant effect";
+a direction ("raises", "lowers") needs a change above the resolution: ``VC_RESOLUTION`` (0.2 %)
+for the linear Vc (exact to 1e-9), the speed step for a brute-force nonlinear Vc, and
+``AMP_RESOLUTION`` (0.5 %) for an amplitude (five times the brute-force convergence rtol 1e-3).
+The amplitude evidence is the brute-force study (what the survey did) when it ran, else the
+averaging study, labelled as such.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+SUPPORTED, NOT_SUPPORTED, PARTLY, NOT_CHECKED = "supported", "not supported", "partly supported", "not checked"
+VERDICTS = (SUPPORTED, NOT_SUPPORTED, PARTLY, NOT_CHECKED)
+
+VC_NEGLIGIBLE = 0.02
+VC_RESOLUTION = 0.002
+AMP_RESOLUTION = 0.005
+VC_TARGET_KMH = 160.0
+VC_TOL_KMH = 1.0  # "Vc = 160 km/h": the survey reads it off a diagram; 1 km/h is finer than its axis
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One statement of the survey with its verdict and the evidence (numbers) behind it."""
+
+    id: str
+    claim: str
+    source: str
+    verdict: str
+    evidence: str
+    parts: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "claim": self.claim, "source": self.source, "verdict": self.verdict,
+                "evidence": self.evidence, "parts": self.parts}
+
+
+def verdict_of(parts: dict) -> str:
+    vals = list(parts.values())
+    checked = [v for v in vals if v is not None]
+    if not checked:
+        return NOT_CHECKED
+    if all(checked):
+        return SUPPORTED if len(checked) == len(vals) else NOT_CHECKED
+    if not any(checked):
+        return NOT_SUPPORTED
+    return PARTLY
+
+
+# ---------------------------------------------------------------------------------------------
+def _res(outcomes, name):
+    o = outcomes.get(name)
+    return o.result if o is not None and o.ok else None
+
+
+def _why(outcomes, name) -> str:
+    o = outcomes.get(name)
+    if o is None:
+        return f"stage '{name}' was not run"
+    return f"stage '{name}' {o.status}: {o.reason}"
+
+
+def _f(x, spec=".1f"):
+    return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
+def trend(xs, ys, rel_tol):
+    """'up', 'down', 'flat' or 'mixed' for ys over increasing xs; flat if the spread < rel_tol."""
+    pairs = sorted((float(x), float(y)) for x, y in zip(xs, ys) if y is not None and math.isfinite(float(y)))
+    if len(pairs) < 2:
+        return None
+    y = [p[1] for p in pairs]
+    scale = max(abs(v) for v in y)
+    if scale == 0 or (max(y) - min(y)) <= rel_tol * scale:
+        return "flat"
+    d = [b - a for a, b in zip(y, y[1:])]
+    tol = 0.25 * rel_tol * scale  # steps below this are noise, not a reversal
+    if all(s >= -tol for s in d):
+        return "up"
+    if all(s <= tol for s in d):
+        return "down"
+    return "mixed"
+
+
+def _rel_spread(ys):
+    y = [float(v) for v in ys if v is not None and math.isfinite(float(v))]
+    if len(y) < 2 or max(abs(v) for v in y) == 0:
+        return None
+    return (max(y) - min(y)) / max(abs(v) for v in y)
+
+
+def _lin_study(outcomes, name):
+    r = _res(outcomes, "linear_sensitivity")
+    if r is None or name not in r.get("studies", {}):
+        return None
+    s = r["studies"][name]
+    return s["factors"], s["critical_speed_kmh"], r["elasticity"].get(name)
+
+
+#: the nonlinear studies, preferred first: brute force (as the survey did), then averaging
+NL_SOURCES = (("studies", "brute force"), ("averaging_studies", "averaging"))
+
+
+def _nl_sources(outcomes, name):
+    """[(label, study of ``name``, reference speed)] for every nonlinear study that ran."""
+    out = []
+    for stage, label in NL_SOURCES:
+        r = _res(outcomes, stage)
+        if r is not None and name in r.get("studies", {}):
+            out.append((label, r["studies"][name], r.get("reference_speed_kmh")))
+    return out
+
+
+def _nl_study(outcomes, name):
+    src = _nl_sources(outcomes, name)
+    return (src[0][1], src[0][2], src[0][0]) if src else None
+
+
+def _series(pairs, fmt_y) -> str:
+    """'x → y' for each pair; first, middle and last only when there are more than three."""
+    pairs = list(pairs)
+    if len(pairs) > 3:
+        k = len(pairs) // 2
+        shown = [pairs[0], pairs[k], pairs[-1]]
+        return ", ".join(f"{x:.4g} → {fmt_y(y)}" for x, y in shown[:1]) + ", …, " + \
+            f"{shown[1][0]:.4g} → {fmt_y(shown[1][1])}, …, {shown[2][0]:.4g} → {fmt_y(shown[2][1])}"
+    return ", ".join(f"{x:.4g} → {fmt_y(y)}" for x, y in pairs)
+
+
+def _amp_text(st, vref, unit_scale=1e3):
+    pairs = zip(st["values"], st["amplitude_m"])
+    return _series(pairs, lambda a: _f(a * unit_scale if a is not None else None, '.2f')) + \
+        f" mm at {_f(vref, '.0f')} km/h"
+
+
+def _vc_part(outcomes, name, expect):
+    """Part 'Vc <expect>' ('flat', 'up', 'down'): the linear Vc, and the nonlinear Vc of each
+    nonlinear study where its change is resolved (larger than the speed step of the diagrams)."""
+    lin = _lin_study(outcomes, name)
+    if lin is None:
+        return None, f"Vc: not checked ({_why(outcomes, 'linear_sensitivity')})"
+    factors, vcs, e = lin
+    t = trend(factors, vcs, VC_NEGLIGIBLE if expect == "flat" else VC_RESOLUTION)
+    spread = _rel_spread(vcs)
+    txt = (f"linear Vc {_f(min(vcs))}-{_f(max(vcs))} km/h for {name} × {factors[0]:g}-{factors[-1]:g} "
+           f"({WORD.get(t, t)}; spread {_f(100 * spread if spread is not None else None, '.2f')} %, elasticity "
+           f"{_f(e, '+.3f')})")
+    if name in ("Kr", "delta"):
+        txt += " — the flange acts only for |y| > δ, outside the linearisation"
+    cont = _res(outcomes, "continuation")
+    if name == "Kr" and cont and cont.get("folds") and cont.get("grazing_speed_kmh") is not None:
+        fold = min(f["speed_kmh"] for f in cont["folds"])
+        if abs(fold - cont["grazing_speed_kmh"]) < 0.05:
+            txt += (f"; the fold of cycles sits at the grazing point (fold {fold:.3f} km/h, grazing "
+                    f"{cont['grazing_speed_kmh']:.3f} km/h), where the flange force is still zero, so Kr cannot "
+                    "move the nonlinear critical speed either")
+    ok = t == expect
+    for label, st, _ in _nl_sources(outcomes, name):
+        nvc = st.get("nonlinear_critical_speed_kmh")
+        pairs = [(v, x) for v, x in zip(st["values"], nvc or []) if x is not None]
+        if len(pairs) < 2:
+            continue
+        res = float(st.get("resolution_kmh") or 0.0)
+        xs = [x for _, x in pairs]
+        scale = max(abs(x) for x in xs)
+        tol = max(VC_NEGLIGIBLE if expect == "flat" else VC_RESOLUTION, res / scale if scale else 0.0)
+        tn = trend([v for v, _ in pairs], xs, tol)
+        txt += (f"; nonlinear Vc ({label}) " + _series(pairs, _f) + " km/h"
+                + (f" (resolution {res:g} km/h)" if res else ""))
+        if tn == "flat" and expect != "flat":
+            txt += " — change not resolved"
+            continue
+        txt += f" ({WORD.get(tn, tn)})"
+        ok = ok and tn == expect
+    return ok, txt
+
+
+def _amp_part(outcomes, name, expect):
+    src = _nl_sources(outcomes, name)
+    if not src:
+        return None, f"amplitude: not checked ({_why(outcomes, 'studies')}; {_why(outcomes, 'averaging_studies')})"
+    texts = []
+    verdict = None
+    for i, (label, st, vref) in enumerate(src):
+        t = trend(st["values"], st["amplitude_m"], AMP_RESOLUTION)
+        rng = _rel_spread(st["amplitude_m"])
+        texts.append(f"amplitude ({label}{'' if i == 0 else ', for comparison'}) {_amp_text(st, vref)} "
+                     f"({WORD.get(t, 'no data') if t else 'no data'}"
+                     + (f", {100 * rng:.1f} % over the range" if rng is not None else "") + ")")
+        if i == 0:
+            verdict = (t == expect) if t is not None else None
+    if src[0][0] != "brute force":
+        texts.append(f"brute force not available ({_why(outcomes, 'studies')})")
+    return verdict, "; ".join(texts)
+
+
+def _claim(cid, text, source, parts_txt):
+    parts = {k: v[0] for k, v in parts_txt.items()}
+    evidence = "; ".join(v[1] for v in parts_txt.values())
+    return Claim(cid, text, source, verdict_of(parts), evidence, parts)
+
+
+WORD = {"up": "rises", "down": "falls", "flat": "does not change significantly", "mixed": "is not monotonic"}
+
+
+# ---------------------------------------------------------------------------------------------
+def check_claims(params, outcomes: dict) -> list[Claim]:
+    """Every claim of the survey's results and conclusions, checked against ``outcomes``."""
+    out = []
+    lin = _res(outcomes, "linear")
+    bif = _res(outcomes, "bifurcation")
+
+    # C1 ------------------------------------------------------------------------------------
+    parts = {}
+    if lin is None:
+        parts["linear"] = (None, f"not checked ({_why(outcomes, 'linear')})")
+    else:
+        vc = lin["linear_critical_speed_kmh"]
+        ok = vc is not None and abs(vc - VC_TARGET_KMH) <= VC_TOL_KMH
+        prov = params.provenance.get("Kx", "")
+        note = (" — Kx was calibrated to give this value, so the agreement checks the calibration, not an "
+                "independent prediction") if ok and "calibrated" in prov else ""
+        parts["linear"] = (ok, f"linear critical speed {_f(vc, '.2f')} km/h{note}")
+    if bif is None:
+        parts["numerical"] = (None, f"numerical diagram: not checked ({_why(outcomes, 'bifurcation')})")
+    else:
+        on = bif.get("onset_speed_kmh")
+        nl = bif.get("nonlinear_critical_speed_kmh")
+        step = bif.get("speed_step_kmh") or 2.0
+        lo = (bif.get("summary") or {}).get("hunting_onset_interval_kmh", [None, None])[0]
+        lo = on - step if lo is None and on is not None else lo
+        # the up-sweep brackets the onset in (previous grid speed, first hunting speed]
+        ok = on is not None and lo - VC_TOL_KMH <= VC_TARGET_KMH <= on + VC_TOL_KMH
+        parts["numerical"] = (ok, f"brute-force diagram (Fig 5): hunting starts in ({_f(lo)}, {_f(on)}] km/h on the "
+                                  f"up-sweep (speed step {_f(step, 'g')} km/h) and persists down to {_f(nl)} km/h on "
+                                  "the down-sweep")
+    out.append(_claim("vc_160", "The critical speed of the main parameter set is Vc = 160 km/h (Fig 5).",
+                      "Results, Fig 5", parts))
+
+    # C2 ------------------------------------------------------------------------------------
+    if lin is None:
+        parts = {"shift": (None, f"not checked ({_why(outcomes, 'linear')})")}
+    else:
+        g = lin["linear_critical_speed_gyroscopic_kmh"]
+        ya = lin["linear_critical_speed_yang_ahmadian_kmh"]
+        d = lin["gyroscopic_shift_kmh"]
+        ok = d is not None and abs(d) >= VC_TOL_KMH
+        parts = {"shift": (ok, f"linear Vc {_f(g, '.2f')} km/h with the gyroscopic term (I_wy - I_wx)(λ/a)(V/R0)ẏ, "
+                               f"{_f(ya, '.2f')} km/h without it (Yang-Ahmadian): the term changes Vc by "
+                               f"{_f(d, '+.2f')} km/h ({_f(100 * d / ya if ya else None, '+.1f')} %)")}
+    out.append(_claim("gyroscopic", "The gyroscopic term omitted by Yang and Ahmadian changes the critical speed.",
+                      "Sect. 2 (after eq 9)", parts))
+
+    # C3 Kr ----------------------------------------------------------------------------------
+    out.append(_claim("kr", "The rail lateral stiffness Kr has no remarkable effect on the hunting speed but "
+                            "reduces the hunting amplitude (Fig 6).", "Results, Fig 6; Conclusion 3",
+                      {"vc": _vc_part(outcomes, "Kr", "flat"), "amplitude": _amp_part(outcomes, "Kr", "down")}))
+
+    # C4 clearance ---------------------------------------------------------------------------
+    out.append(_claim("delta_results", "Smaller flange clearance reduces the limit-cycle amplitude with no "
+                                       "significant effect on the critical speed (Fig 7).", "Results, Fig 7",
+                      {"vc": _vc_part(outcomes, "delta", "flat"), "amplitude": _amp_part(outcomes, "delta", "up")}))
+    out.append(_claim("delta_conclusion", "Increasing gauge clearance reduces the hunting amplitude and does not "
+                                          "significantly affect the critical speed.", "Conclusion 1",
+                      {"vc": _vc_part(outcomes, "delta", "flat"), "amplitude": _amp_part(outcomes, "delta", "down")}))
+
+    # C5 Cy, Ky, Kx -------------------------------------------------------------------------
+    for n, fig, label in (("Cy", 8, "lateral damping Cy"), ("Ky", 9, "lateral stiffness Ky"),
+                          ("Kx", 10, "yaw (longitudinal) stiffness Kx")):
+        out.append(_claim(f"{n.lower()}_raises_vc", f"Increasing the {label} raises the critical speed and lowers "
+                                                   f"the hunting amplitude (Fig {fig}).", f"Results, Fig {fig}",
+                          {"vc": _vc_part(outcomes, n, "up"), "amplitude": _amp_part(outcomes, n, "down")}))
+
+    # C6 Kx vs Cy ---------------------------------------------------------------------------
+    ls = _res(outcomes, "linear_sensitivity")
+    if ls is None:
+        parts = {"elasticity": (None, f"not checked ({_why(outcomes, 'linear_sensitivity')})")}
+    else:
+        e = ls["elasticity"]
+        ex, ec = e.get("Kx"), e.get("Cy")
+        sx = ls["studies"]["Kx"]["range_kmh"]
+        sc = ls["studies"]["Cy"]["range_kmh"]
+        ok = ex is not None and ec is not None and abs(ex) > abs(ec)
+        parts = {"elasticity": (ok, f"elasticity d ln Vc/d ln p: Kx {_f(ex, '+.3f')}, Cy {_f(ec, '+.3f')} "
+                                    f"(ratio {_f(abs(ex / ec) if ec else None, '.1f')}); over the same factor range "
+                                    f"Vc spans {_f(sx[0])}-{_f(sx[1])} km/h for Kx and {_f(sc[0])}-{_f(sc[1])} km/h "
+                                    "for Cy")}
+    out.append(_claim("kx_vs_cy", "The critical speed is more sensitive to the yaw stiffness Kx than to the lateral "
+                                  "damping Cy.", "Results (Figs 8, 10); Conclusion 2", parts))
+
+    # C7 conicity ----------------------------------------------------------------------------
+    out.append(_claim("conicity", "Increasing the wheel conicity lowers the critical speed and raises the hunting "
+                                  "amplitude (Fig 11).", "Results, Fig 11",
+                      {"vc": _vc_part(outcomes, "conicity", "down"), "amplitude": _amp_part(outcomes, "conicity", "up")}))
+    if ls is None:
+        parts = {"vc": (None, f"not checked ({_why(outcomes, 'linear_sensitivity')})")}
+    else:
+        e = {k: v for k, v in ls["elasticity"].items() if v is not None and math.isfinite(v)}
+        top = max(e, key=lambda k: abs(e[k])) if e else None
+        order = ", ".join(f"{k} {e[k]:+.3f}" for k in sorted(e, key=lambda k: -abs(e[k])))
+        parts = {"vc": (top == "conicity", f"elasticity of the linear Vc, largest first: {order}")}
+    amp_el = _amp_elasticities(outcomes)
+    if amp_el is None:
+        parts["amplitude"] = (None, f"amplitude sensitivity: not checked ({_why(outcomes, 'studies')})")
+    # C7b names the hunting speed too: the linear elasticities above
+    else:
+        el, vref, label = amp_el
+        top = max(el, key=lambda k: abs(el[k])) if el else None
+        order = ", ".join(f"{k} {el[k]:+.3f}" for k in sorted(el, key=lambda k: -abs(el[k])))
+        susp = {k: v for k, v in el.items() if k in ("Cy", "Ky", "Kx", "conicity")}
+        top_s = max(susp, key=lambda k: abs(susp[k])) if susp else None
+        note = ""
+        if top != "conicity" and top_s == "conicity":
+            note = (f" — conicity leads among the suspension/profile parameters (Cy, Ky, Kx, λ), but {top} moves the "
+                    "amplitude more")
+        parts["amplitude"] = (top == "conicity" if top else None,
+                              f"elasticity d ln A/d ln p of the amplitude ({label}) at {_f(vref, '.0f')} km/h over "
+                              f"the studied range, largest first: {order}{note}")
+    out.append(_claim("conicity_most_sensitive", "The hunting speed and amplitude are most sensitive to the wheel "
+                                                 "conicity.", "Results, Fig 11", parts))
+
+    # C8 Fig 4 -------------------------------------------------------------------------------
+    av = _res(outcomes, "averaging")
+    if av is None:
+        parts = {"fig4": (None, f"not checked ({_why(outcomes, 'averaging')})")}
+    else:
+        f4 = av["fig4"]
+        err = f4.get("relative_amplitude_error")
+        if err is None:
+            parts = {"fig4": (None, f"not checked: {f4.get('message')}")}
+        else:
+            ok = abs(err) <= 0.05
+            fa, fs = f4.get("frequency_avg_hz"), f4.get("frequency_sim_hz")
+            parts = {"fig4": (ok, f"at {_f(f4['speed_kmh'])} km/h max|y| = {_f(1e3 * f4['max_abs_y_avg_m'], '.3f')} mm "
+                                  f"(averaging) vs {_f(1e3 * f4['max_abs_y_sim_m'], '.3f')} mm ({f4['simulator']}), "
+                                  f"error {_f(100 * err, '+.1f')} % (threshold 5 %); frequency {_f(fa, '.3f')} vs "
+                                  f"{_f(fs, '.3f')} Hz")}
+    out.append(_claim("fig4_averaging", "The averaging (Bogoliubov-Mitropolsky) limit cycle agrees with the "
+                                        "numerical one (Fig 4).", "Sect. 3, Fig 4", parts))
+    return out
+
+
+def _amp_elasticities(outcomes):
+    r, label = None, None
+    for stage, lab in NL_SOURCES:
+        r, label = _res(outcomes, stage), lab
+        if r is not None:
+            break
+    if r is None:
+        return None
+    el = {}
+    for n, st in r.get("studies", {}).items():
+        vals, amps = st["values"], st["amplitude_m"]
+        pts = [(v, a) for v, a in zip(vals, amps) if a is not None and a > 0 and v > 0]
+        if len(pts) >= 2:
+            (v0, a0), (v1, a1) = min(pts), max(pts)
+            if v1 != v0:
+                el[n] = math.log(a1 / a0) / math.log(v1 / v0)
+    return el, r.get("reference_speed_kmh"), label
+
+
+def clearance_verdict(claims: list[Claim], outcomes: dict) -> str:
+    """The paragraph on the survey's self-contradiction about the flange clearance."""
+    res = {c.id: c for c in claims}
+    nl = _nl_study(outcomes, "delta")
+    if nl is None:
+        return ("The survey contradicts itself on the flange clearance: its results (Fig 7) say a smaller clearance "
+                "reduces the amplitude, its conclusion 1 that a larger gauge clearance does. This run could not "
+                f"decide: {_why(outcomes, 'studies')}; {_why(outcomes, 'averaging_studies')}.")
+    st, vref, label = nl
+    rows = []
+    for v, a in zip(st["values"], st["amplitude_m"]):
+        if a is None:
+            continue
+        rows.append(f"δ = {v * 1e3:.2f} mm: max|y| = {a * 1e3:.2f} mm (flange penetration max|y| - δ = "
+                    f"{(a - v) * 1e3:.2f} mm)" if a > 0 else f"δ = {v * 1e3:.2f} mm: no hunting")
+    r, c = res.get("delta_results"), res.get("delta_conclusion")
+    t = trend(st["values"], st["amplitude_m"], AMP_RESOLUTION)
+    if t == "up":
+        which = ("The model supports the results section (smaller clearance, smaller amplitude) and contradicts "
+                 "conclusion 1")
+    elif t == "down":
+        which = ("The model supports conclusion 1 (larger clearance, smaller amplitude) and contradicts the results "
+                 "section")
+    else:
+        which = f"The model supports neither statement (the amplitude {WORD.get(t, 'is undetermined')})"
+    hunt = [(v, a) for v, a in zip(st["values"], st["amplitude_m"]) if a is not None and a > 0]
+    why = ""
+    if len(hunt) >= 2:
+        ratios = [a / v for v, a in hunt]
+        pen = [a - v for v, a in hunt]
+        same = (pen[-1] - pen[0]) * (hunt[-1][0] - hunt[0][0]) > 0
+        why = (" Why: the cycle crosses the dead zone and runs into the flange, so max|y| = δ + penetration. "
+               "In the first-harmonic balance the dead zone enters only through δ/max|y| (its describing function "
+               "is Kr·N(δ/A)), so at a fixed speed the ratio max|y|/δ is nearly fixed: here "
+               + ", ".join(f"{r:.3f}" for r in ratios)
+               + f". The penetration {'grows' if same else 'shrinks'} with δ as well ("
+               + ", ".join(f"{q * 1e3:.2f}" for q in pen) + " mm), so the amplitude scales with the clearance; only "
+               "the damper's nonlinear terms (C2-C4), which do not scale with δ, break the proportionality.")
+    return (f"{which}: at {vref:.0f} km/h ({label}), " + "; ".join(rows) + "." + why
+            + f" (Verdicts: results/Fig 7 — {r.verdict if r else 'n/a'}; conclusion 1 — {c.verdict if c else 'n/a'}.)")
+
+
+# ---------------------------------------------------------------------------------------------
+def key_numbers(params, outcomes: dict) -> dict:
+    """The headline numbers with unit suffixes; None where the stage behind them is missing."""
+    k = {
+        "linear_critical_speed_kmh": None, "linear_critical_speed_ms": None, "hunting_frequency_hz": None,
+        "hunting_wavelength_m": None, "linear_critical_speed_yang_ahmadian_kmh": None, "gyroscopic_shift_kmh": None,
+        "hopf_type": None, "nonlinear_critical_speed_kmh": None, "nonlinear_critical_speed_bruteforce_kmh": None,
+        "nonlinear_critical_speed_averaging_kmh": None, "grazing_speed_kmh": None, "onset_speed_bruteforce_kmh": None,
+        "amplitude_m_at_kmh": {}, "continuation_amplitude_m_at_kmh": {}, "averaging_amplitude_m_at_kmh": {},
+        "fig4_relative_amplitude_error": None,
+    }
+    lin = _res(outcomes, "linear")
+    if lin:
+        for name in ("linear_critical_speed_kmh", "linear_critical_speed_ms", "hunting_frequency_hz",
+                     "hunting_wavelength_m", "linear_critical_speed_yang_ahmadian_kmh", "gyroscopic_shift_kmh"):
+            k[name] = lin.get(name)
+    av = _res(outcomes, "averaging")
+    if av:
+        k["hopf_type"] = av.get("hopf_type")
+        k["nonlinear_critical_speed_averaging_kmh"] = av.get("nonlinear_critical_speed_kmh")
+        k["averaging_amplitude_m_at_kmh"] = av.get("stable_amplitude_m_at_kmh", {})
+        k["fig4_relative_amplitude_error"] = av["fig4"].get("relative_amplitude_error")
+    bif = _res(outcomes, "bifurcation")
+    if bif:
+        k["nonlinear_critical_speed_bruteforce_kmh"] = bif.get("nonlinear_critical_speed_kmh")
+        k["onset_speed_bruteforce_kmh"] = bif.get("onset_speed_kmh")
+        k["amplitude_m_at_kmh"] = bif.get("amplitude_m_at_kmh", {})
+    cont = _res(outcomes, "continuation")
+    if cont:
+        k["nonlinear_critical_speed_kmh"] = cont.get("nonlinear_critical_speed_kmh")
+        k["grazing_speed_kmh"] = cont.get("grazing_speed_kmh")
+        k["continuation_amplitude_m_at_kmh"] = cont.get("amplitude_m_at_kmh", {})
+        if cont.get("hopf_type"):
+            k["hopf_type"] = cont["hopf_type"]
+    return k

@@ -1,0 +1,962 @@
+"""The compiled integrator: adaptive DOP853 with dense output and exact location of the switches.
+
+One kernel serves every system of ``railhopf.model._kernels`` (dispatch on the integer system
+id ``sys``; no function is passed to a jitted function, so numba's on-disk cache stays valid
+across processes) and every user: ``simulate`` (time histories), the sweeps (steady measures
+only), and the shooting/continuation code (``flow`` with the variational equations).
+
+Method (Hairer, Norsett & Wanner, *Solving ODEs I*, Sec. II.4, II.6, II.10; the step-size
+controller, error norm and first-step heuristic are those of ``scipy.integrate.DOP853`` so the
+two can be stepped in lockstep, see tests/simulate/test_lockstep.py):
+
+* 12-stage order-8 step, error from the embedded 5th/3rd-order pair (the "8(5,3)" norm),
+  RMS norm with scale ``atol + rtol * max(|z|, |z_new|)``, factor ``0.9 err^(-1/8)`` limited to
+  [0.2, 10] and to <= 1 right after a rejection.
+* 7th-order dense output from three extra stages, built only for a step in which something has
+  to be located (a switch, an extremum, a save point) -- as scipy does for events.
+* Switching surfaces (``_kernels.switch_values``; for the wheelset y - delta, y + delta and
+  psid): the vector field is continuous there but its Jacobian jumps, so a step across a
+  surface loses the method's order. When a surface changes sign in an accepted step (or at
+  an interior extremum of x[0], which catches a flange touch that enters and leaves within one
+  step), the crossing is located by Brent's method on the dense output (to ~1e-13 s), the step
+  is *recomputed* from its start with the shortened length so that it ends on the surface, and
+  the next step restarts there from a fresh evaluation of f (no reuse of the FSAL stage: the
+  "made_jump" of diffrax). Because f is continuous across the surfaces no saltation matrix is
+  needed for the variational equations. Each crossing is recorded (time, surface, direction).
+* A side memory per surface makes the location robust when the restart point lies a rounding
+  error on the old side; a touch that cannot be resolved (entering and leaving a surface within
+  a bracket too small to sample) is recorded at the step start and not truncated.
+
+State vector ``z`` (length n):
+
+* plain mode: ``z = x`` (n = d = state_dim(sys));
+* variational mode: ``z = [x (d), Phi (d*d), dx/dV (d)]`` with ``Phi`` stored **column-major**
+  (``Phi[:, j] = z[d + j*d : d + (j+1)*d]``, the column j is the tangent along x0_j), integrated
+  with Phi' = J(x) Phi, s' = J(x) s + df/dV. Because the variational equations are advanced by
+  the same Runge-Kutta formulas at the same stages, Phi is the exact derivative of the discrete
+  map for the chosen steps (internal differentiation), which is what Newton wants. Error
+  control uses the state part only (the first ``d`` entries), documented in docs/integrator.md.
+
+Speed may vary in time, V(t) = V0 + dVdt (t - t0) (the ramp method); every stage uses V at its
+own time.
+
+Status codes (mapped to ``railhopf.results.Status`` in ``railhopf.simulate.options``):
+ST_SUCCESS, ST_DIVERGED, ST_MAX_STEPS, ST_STEP_TOO_SMALL, ST_BAD_SPEED.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..model import _kernels as K
+from . import _tableaux as T
+
+# --- status codes and flags ------------------------------------------------------------------
+ST_SUCCESS = 0         # reached the end time (or v_stop)
+ST_DIVERGED = 1        # |x_i| > xlim_i or a non-finite state
+ST_MAX_STEPS = 2       # the cap on accepted steps was reached before the end time
+ST_STEP_TOO_SMALL = 3  # the step size fell below 10 ulp of t
+ST_BAD_SPEED = 4       # the speed ramp would reach V <= 0 before the end time (nothing integrated)
+
+STOP_END_TIME = 0      # stop reason: t reached t1
+STOP_V_STOP = 1        # stop reason: the ramp speed reached v_stop (status SUCCESS)
+
+REC_NONE = 0           # store no trajectory (steady measures only)
+REC_STEPS = 1          # store every step end (and every switch point)
+REC_GRID = 2           # store on the uniform grid t0 + k save_dt (dense output)
+
+# tail statistics slots
+TAIL_X0_MAX, TAIL_X0_MIN, TAIL_X2_MAX, TAIL_X2_MIN = 0, 1, 2, 3
+
+# --- tableau as compile-time constants -----------------------------------------------------
+_C = np.ascontiguousarray(T.C, dtype=np.float64)
+_A = np.ascontiguousarray(T.A, dtype=np.float64)
+_B = np.ascontiguousarray(T.B, dtype=np.float64)
+_E3 = np.ascontiguousarray(T.E3, dtype=np.float64)
+_E5 = np.ascontiguousarray(T.E5, dtype=np.float64)
+_D = np.ascontiguousarray(T.D, dtype=np.float64)
+# reassociation and fused multiply-add in the stage sums only: no 'nnan'/'ninf', so the NaN
+# and overflow checks of the step loop keep working. Every kernel uses error_model="numpy": a
+# division by zero gives inf/nan (caught as divergence) instead of raising, and the
+# zero-divisor branches are gone from the hot loop.
+_FM = {"reassoc", "contract"}
+_NST = 12           # stages of the step
+_NEXT = 16          # stages including the dense-output extension
+
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+ERR_EXP = -1.0 / 8.0          # -1 / (error estimator order 7 + 1)
+T_ROOT_TOL = 1e-13            # [s] absolute tolerance of the crossing/extremum times
+T_ZERO_LEN = 1e-12            # [s] a crossing this close to the step start is taken at the start
+T_LAND = 2e-12                # [s] an aimed step ending this close before the surface switches there
+RESTART_FRACTION = 0.6        # least first step after a switch, relative to the proposal before it
+# A stage closer than this (relative) to a surface, or beyond it, is evaluated in the current mode
+# at this distance on the mode's side; it exceeds the 1e-9 delta window in which
+# _kernels.flange_stiffness picks the side from the direction of motion.
+PROJ_OFFSET = 1e-8
+
+
+# --- right-hand side of the (possibly augmented) system ---------------------------------------
+@njit(cache=True, inline="always", error_model="numpy")
+def _rhs(sys, x, V, p, out):
+    """_kernels.rhs with the wheelset called directly: the generic dispatcher costs ~40 % of a
+    step (it cannot be inlined because of the test systems' loops)."""
+    if sys == K.SYS_WHEELSET:
+        K.wheelset_rhs(x, V, p, out)
+    else:
+        K.rhs(sys, x, V, p, out)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _switch_values(sys, x, p, out):
+    if sys == K.SYS_WHEELSET:
+        K.wheelset_switch_values(x, p, out)
+    else:
+        K.switch_values(sys, x, p, out)
+
+
+@njit(cache=True, error_model="numpy")
+def switch_component(sys, k):
+    """State component of which switching function k is an affine function with unit slope.
+
+    Every surface of the model is a level set of one state component (wheelset: y - delta,
+    y + delta -> component 0; psid -> component 3; checked in tests/simulate). This lets the
+    Jacobian of the current mode be evaluated at a state projected onto the mode's side.
+    """
+    if sys == K.SYS_WHEELSET:
+        return 0 if k < 2 else 3
+    return 0
+
+
+@njit(cache=True, fastmath=_FM, inline="always", error_model="numpy")
+def _fz(sys, d, variational, z, V, p, out, J, mode, fv, xw, side, gw):
+    """f(z) for plain or variational mode (layout in the module docstring), evaluated in the
+    integrator's current *mode* when switching is on.
+
+    ``mode`` > 0 selects mode-aware evaluation with ``mode`` surfaces; ``fv`` (d), ``xw`` (d)
+    and ``gw`` (ns) are work arrays, ``side`` (ns) is the side memory of the integrator. The stages of a step that ends on (or starts from) a surface are low-order
+    approximations and can lie up to ~1e-6 m on the far side of it. Evaluated there, f and J
+    would belong to the other mode: f is continuous, but the kink still costs the step its order
+    and an error that the embedded estimate does not see, and J jumps (an O(h * jump) error
+    of the variational equations: ~1 % in a monodromy matrix). Such a stage is evaluated with
+    the smooth extension of the current mode instead: the switching component is moved onto
+    the mode's side of the surface, PROJ_OFFSET from it (state xw), and
+    f(z) = f(xw) + J(xw) (z - xw), J = J(xw).
+    The extension is exact for the flange (piecewise affine in y) and second-order accurate for
+    the damper surface psid = 0 (a kink only in the second derivative).
+    """
+    if mode == 0 and not variational:  # the common case: nothing but f
+        _rhs(sys, z, V, p, out)
+        return
+    projected = False
+    if mode > 0:
+        _switch_values(sys, z, p, gw)
+        for k in range(mode):
+            if side[k] * gw[k] < PROJ_OFFSET * (1.0 + abs(z[switch_component(sys, k)])):
+                projected = True
+        if projected:  # rare: only stages at or beyond a surface
+            for i in range(d):
+                xw[i] = z[i]
+            for k in range(mode):
+                _switch_values(sys, xw, p, gw)
+                c = switch_component(sys, k)
+                eta = PROJ_OFFSET * (1.0 + abs(xw[c]))
+                if side[k] * gw[k] < eta:
+                    xw[c] = xw[c] - gw[k] + side[k] * eta
+    if projected:
+        K.jac(sys, xw, V, p, J)
+        _rhs(sys, xw, V, p, out)
+        for i in range(d):
+            s = out[i]
+            for k in range(d):
+                s += J[i, k] * (z[k] - xw[k])
+            out[i] = s
+    else:
+        _rhs(sys, z, V, p, out)
+        if variational:
+            K.jac(sys, z, V, p, J)
+    if variational:
+        for j in range(d):
+            base = d + j * d
+            for i in range(d):
+                s = 0.0
+                for k in range(d):
+                    s += J[i, k] * z[base + k]
+                out[base + i] = s
+        if projected:
+            K.dfdV(sys, xw, V, p, fv)
+        else:
+            K.dfdV(sys, z, V, p, fv)
+        base = d + d * d
+        for i in range(d):
+            s = fv[i]
+            for k in range(d):
+                s += J[i, k] * z[base + k]
+            out[base + i] = s
+
+
+@njit(cache=True, error_model="numpy")
+def _speed(t, V0, dVdt, t0):
+    return V0 + dVdt * (t - t0)
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy")
+def _rk_step(sys, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw):
+    """One DOP853 step of length h from (t, z) with f = f(z); stages into Kst[0:13]."""
+    n = z.shape[0]
+    for i in range(n):
+        Kst[0, i] = f[i]
+    for s in range(1, _NST):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _A[s, j] * Kst[j, i]
+            tmp[i] = z[i] + h * acc
+        # stage into fnew (scratch until the end) and copy: cheaper than a row view per stage
+        _fz(sys, d, variational, tmp, _speed(t + _C[s] * h, V0, dVdt, t0), p, fnew, J, mode, fv, xw, side, gw)
+        for i in range(n):
+            Kst[s, i] = fnew[i]
+    for i in range(n):
+        acc = 0.0
+        for j in range(_NST):
+            acc += _B[j] * Kst[j, i]
+        znew[i] = z[i] + h * acc
+    _fz(sys, d, variational, znew, _speed(t + h, V0, dVdt, t0), p, fnew, J, mode, fv, xw, side, gw)
+    for i in range(n):
+        Kst[_NST, i] = fnew[i]
+
+
+@njit(cache=True, error_model="numpy")
+def _error_norm(Kst, h, z, znew, rtol, atol, m):
+    """scipy's DOP853 error norm over the first m components."""
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(m):
+        sc = atol + max(abs(z[i]), abs(znew[i])) * rtol
+        a5 = 0.0
+        a3 = 0.0
+        for j in range(_NST + 1):
+            a5 += _E5[j] * Kst[j, i]
+            a3 += _E3[j] * Kst[j, i]
+        a5 /= sc
+        a3 /= sc
+        e5 += a5 * a5
+        e3 += a3 * a3
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * m)
+
+
+@njit(cache=True, error_model="numpy")
+def _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw):
+    """Coefficients F (7 x n) of the 7th-order interpolant on the step just taken."""
+    n = z.shape[0]
+    for s in range(_NST + 1, _NEXT):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _A[s, j] * Kst[j, i]
+            tmp[i] = z[i] + h * acc
+        _fz(sys, d, variational, tmp, _speed(t + _C[s] * h, V0, dVdt, t0), p, Kst[s], J, mode, fv, xw, side, gw)
+    for i in range(n):
+        dy = znew[i] - z[i]
+        F[0, i] = dy
+        F[1, i] = h * f[i] - dy
+        F[2, i] = 2.0 * dy - h * (fnew[i] + f[i])
+        for r in range(4):
+            acc = 0.0
+            for j in range(_NEXT):
+                acc += _D[r, j] * Kst[j, i]
+            F[3 + r, i] = h * acc
+
+
+@njit(cache=True, error_model="numpy")
+def _dense_eval(F, zold, theta, m, out):
+    """Interpolated state at theta in [0, 1] of the step (first m components)."""
+    for i in range(m):
+        v = 0.0
+        for r in range(6, -1, -1):
+            v += F[r, i]
+            if (6 - r) % 2 == 0:
+                v *= theta
+            else:
+                v *= 1.0 - theta
+        out[i] = zold[i] + v
+
+
+@njit(cache=True, error_model="numpy")
+def _dense_comp(F, zold, theta, c):
+    """(value, d value / d theta) of component c of the interpolant (forward-mode derivative)."""
+    v = 0.0
+    dv = 0.0
+    for r in range(6, -1, -1):
+        v += F[r, c]
+        if (6 - r) % 2 == 0:
+            dv = dv * theta + v
+            v = v * theta
+        else:
+            dv = dv * (1.0 - theta) - v
+            v = v * (1.0 - theta)
+    return zold[c] + v, dv
+
+
+@njit(cache=True, error_model="numpy")
+def _event_value(mode, k, sgn, theta, sys, d, p, F, zold, xs, gv):
+    """mode 0: sgn * switch function k; mode 1: d/dtheta of component k (extremum)."""
+    if mode == 0:
+        _dense_eval(F, zold, theta, d, xs)
+        K.switch_values(sys, xs, p, gv)
+        return sgn * gv[k]
+    _, dv = _dense_comp(F, zold, theta, k)
+    return dv
+
+
+@njit(cache=True, error_model="numpy")
+def _brent(mode, k, sgn, xa, xb, xtol, sys, d, p, F, zold, xs, gv):
+    """Brent's root finder (a port of scipy's brentq) for _event_value on [xa, xb]."""
+    xpre = xa
+    xcur = xb
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    rtol = 4.0 * 2.220446049250313e-16
+    fpre = _event_value(mode, k, sgn, xpre, sys, d, p, F, zold, xs, gv)
+    fcur = _event_value(mode, k, sgn, xcur, sys, d, p, F, zold, xs, gv)
+    if fpre == 0.0:
+        return xpre
+    if fcur == 0.0:
+        return xcur
+    for _ in range(200):
+        if fpre != 0.0 and fcur != 0.0 and ((fpre < 0.0) != (fcur < 0.0)):
+            xblk = xpre
+            fblk = fpre
+            spre = xcur - xpre
+            scur = spre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * abs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre = scur
+                scur = stry
+            else:
+                spre = sbis
+                scur = sbis
+        else:
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        elif sbis > 0.0:
+            xcur += delta
+        else:
+            xcur -= delta
+        fcur = _event_value(mode, k, sgn, xcur, sys, d, p, F, zold, xs, gv)
+    return xcur
+
+
+@njit(cache=True, error_model="numpy")
+def _rms_scaled(v, z, rtol, atol, m):
+    s = 0.0
+    for i in range(m):
+        q = v[i] / (atol + abs(z[i]) * rtol)
+        s += q * q
+    return math.sqrt(s / m)
+
+
+@njit(cache=True, error_model="numpy")
+def _initial_step(sys, d, variational, t0, z0, f0, t1, hmax, rtol, atol, V0, dVdt, p, tmp, f1, J, mode, fv, xw, side, gw, m):
+    """First step size of Hairer et al. (Sec. II.4), as scipy's select_initial_step."""
+    n = z0.shape[0]
+    interval = abs(t1 - t0)
+    d0 = _rms_scaled(z0, z0, rtol, atol, m)
+    d1 = _rms_scaled(f0, z0, rtol, atol, m)
+    if d0 < 1e-5 or d1 < 1e-5:
+        h0 = 1e-6
+    else:
+        h0 = 0.01 * d0 / d1
+    h0 = min(h0, interval)
+    for i in range(n):
+        tmp[i] = z0[i] + h0 * f0[i]
+    _fz(sys, d, variational, tmp, _speed(t0 + h0, V0, dVdt, t0), p, f1, J, mode, fv, xw, side, gw)
+    for i in range(n):
+        tmp[i] = f1[i] - f0[i]
+    d2 = _rms_scaled(tmp, z0, rtol, atol, m) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    return min(100.0 * h0, h1, interval, hmax)
+
+
+@njit(cache=True, error_model="numpy")
+def _grow1(a, m):
+    b = np.empty(m, dtype=a.dtype)
+    b[: a.shape[0]] = a
+    return b
+
+
+@njit(cache=True, error_model="numpy")
+def _grow2(a, m):
+    b = np.empty((m, a.shape[1]), dtype=a.dtype)
+    b[: a.shape[0], :] = a
+    return b
+
+
+@njit(cache=True, error_model="numpy")
+def _tail_update(tail, x, d):
+    if x[0] > tail[TAIL_X0_MAX]:
+        tail[TAIL_X0_MAX] = x[0]
+    if x[0] < tail[TAIL_X0_MIN]:
+        tail[TAIL_X0_MIN] = x[0]
+    if d >= 3:
+        if x[2] > tail[TAIL_X2_MAX]:
+            tail[TAIL_X2_MAX] = x[2]
+        if x[2] < tail[TAIL_X2_MIN]:
+            tail[TAIL_X2_MIN] = x[2]
+
+
+@njit(cache=True, error_model="numpy")
+def _sign_change(a, b):
+    """Derivative sign change across a step: a != 0 and (b opposite to a, or b == 0)."""
+    return (a > 0.0 and b <= 0.0) or (a < 0.0 and b >= 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _locate_switch(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, ns,
+                   gnew, gv, gext, xs_buf):
+    """Earliest crossing of a switching surface in the trial step [t, t + h].
+
+    A surface k is crossed when its value at the step end is on the other side than ``side[k]``,
+    or (two crossings within one step, e.g. a short flange touch) when it is on the other side
+    at an interior extremum of x0. Returns ``(k_star, theta_star, touch_k, n_rhs)``: the
+    surface and the fraction of the step at which it is crossed (-1, 2.0 if none), a surface
+    whose crossing could not be bracketed (a touch and return; -1 if none) and the RHS
+    evaluations spent on the dense output (0 if it was not needed; F is valid when > 0).
+    """
+    nr = 0
+    K.switch_values(sys, znew, p, gnew)
+    theta_e = -1.0
+    if _sign_change(f[0], fnew[0]):
+        _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
+        nr = 3
+        theta_e = _brent(1, 0, 1.0, 0.0, 1.0, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
+        _dense_eval(F, z, theta_e, d, xs_buf)
+        K.switch_values(sys, xs_buf, p, gext)
+    theta_star = 2.0
+    k_star = -1
+    touch_k = -1
+    for k in range(ns):
+        hi = -1.0
+        if side[k] * gnew[k] < 0.0:
+            hi = 1.0
+        elif theta_e >= 0.0 and side[k] * gext[k] < 0.0:
+            hi = theta_e
+        if hi < 0.0:
+            continue
+        if nr == 0:
+            _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
+            nr = 3
+        lo = 0.0
+        glo = _event_value(0, k, side[k], 0.0, sys, d, p, F, z, xs_buf, gv)
+        if glo <= 0.0:
+            # the step starts a rounding error on the old side (just after a switch): bracket
+            # from an interior point on the current side, else it is an unresolvable touch
+            found = False
+            for q in range(1, 16):
+                th = hi * q / 16.0
+                if _event_value(0, k, side[k], th, sys, d, p, F, z, xs_buf, gv) > 0.0:
+                    lo = th
+                    found = True
+                    break
+            if not found:
+                touch_k = k
+                continue
+        root = _brent(0, k, side[k], lo, hi, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
+        if root < theta_star:
+            theta_star = root
+            k_star = k
+    return k_star, theta_star, touch_k, nr
+
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def integrate(sys, z0, d, variational, t0, t1, V0, dVdt, v_stop, p, rtol, atol, h0, hmax, max_steps,
+              switching, xlim, record, save_dt, t_tail):
+    """Integrate z' = f(z; V(t)) from t0 to t1 with DOP853 (see the module docstring).
+
+    Parameters (all SI): sys system id; z0 initial state (length d, or d + d*d + d when
+    variational); t0 < t1 [s]; V0 speed at t0 [m/s] and dVdt its rate [m/s^2]; v_stop > 0 ends
+    the run with SUCCESS/STOP_V_STOP when the ramp speed reaches it (<= 0: unused); p packed
+    parameters; rtol, atol tolerances (state part); h0 first step (<= 0: automatic); hmax
+    maximum step (<= 0: none); max_steps cap on accepted steps; switching locate the switches;
+    xlim (d,) divergence limits on |x_i| (inf: none); record REC_NONE/REC_STEPS/REC_GRID;
+    save_dt grid spacing for REC_GRID [s]; t_tail start of the window of the tail statistics.
+
+    Returns ``(status, stop_reason, t_end, z_end, stats, ts, xs, cross_t, cross_k, cross_dir,
+    poinc_t, poinc_x, tail, ext0_t, ext0_v, ext2_t, ext2_v)`` with stats = [n_accepted, n_rejected, n_rhs, n_switch] (int64),
+    ts/xs the stored samples (state part only), the crossings (time, surface index, direction
+    +1 if the switch function increases), the Poincare points (section d x0/dt = 0 from + to -
+    with x0 > 0: times and states) and tail = [max x0, min x0, max x2, min x2] over
+    [max(t_tail, t0), t_end] (x2 entries NaN when d < 3), and every interior extremum of x0 and
+    of x2 (times and values), all located on the dense output.
+    """
+    n = z0.shape[0]
+    m = d  # components in the error norm and the first-step heuristic
+    ns = K.n_switch(sys)
+    status = ST_SUCCESS
+    stop_reason = STOP_END_TIME
+    n_acc = 0
+    n_rej = 0
+    n_rhs = 0
+    n_sw = 0
+
+    # --- speed ramp: end time from v_stop, guard against V <= 0 ---
+    if dVdt != 0.0 and v_stop > 0.0:
+        t_v = t0 + (v_stop - V0) / dVdt
+        if t_v > t0 and t_v < t1:
+            t1 = t_v
+            stop_reason = STOP_V_STOP
+    # only the wheelset needs V > 0 (creep forces ~ 1/V); for the test systems V is mu or eps
+    bad_speed = False
+    if sys == K.SYS_WHEELSET:
+        bad_speed = V0 <= 0.0 or _speed(t1, V0, dVdt, t0) <= 0.0
+
+    # --- work arrays ---
+    z = z0.copy()
+    f = np.empty(n)
+    znew = np.empty(n)
+    fnew = np.empty(n)
+    tmp = np.empty(n)
+    Kst = np.empty((_NEXT, n))
+    F = np.empty((7, n))
+    J = np.empty((d, d))
+    xs_buf = np.empty(max(n, 4))
+    nsw = max(ns, 1)
+    mode = ns if switching else 0  # mode-aware evaluation of f and J (see _fz)
+    fv = np.empty(d)
+    xw = np.empty(d)
+    side = np.ones(nsw)
+    gw = np.empty(nsw)
+    gv = np.empty(nsw)
+    gnew = np.empty(nsw)
+    gext = np.empty(nsw)
+    tail = np.empty(4)
+    tail[TAIL_X0_MAX] = -np.inf
+    tail[TAIL_X0_MIN] = np.inf
+    tail[TAIL_X2_MAX] = -np.inf
+    tail[TAIL_X2_MIN] = np.inf
+    if t_tail < t0:
+        t_tail = t0
+
+    # --- outputs ---
+    if record == REC_GRID:
+        n_grid = int(math.floor((t1 - t0) / save_dt + 1e-9)) + 1
+        cap = n_grid
+    elif record == REC_STEPS:
+        n_grid = 0
+        cap = 1024
+    else:
+        n_grid = 0
+        cap = 1
+    ts = np.empty(cap)
+    xs = np.empty((cap, d))
+    n_saved = 0
+    ct = np.empty(64)
+    ck = np.empty(64, dtype=np.int64)
+    cdir = np.empty(64, dtype=np.int64)
+    n_cr = 0
+    pt = np.empty(64)
+    px = np.empty((64, d))
+    n_pc = 0
+    e0t = np.empty(64)   # every extremum of x0: time and value
+    e0v = np.empty(64)
+    n_e0 = 0
+    e2t = np.empty(64)   # every extremum of x2 (d >= 3)
+    e2v = np.empty(64)
+    n_e2 = 0
+
+    if bad_speed or not (t1 > t0):
+        status = ST_BAD_SPEED if bad_speed else ST_SUCCESS
+        stats = np.array([0, 0, 0, 0], dtype=np.int64)
+        _tail_update(tail, z, d)
+        if d < 3:
+            tail[TAIL_X2_MAX] = np.nan
+            tail[TAIL_X2_MIN] = np.nan
+        return (status, stop_reason, t0, z, stats, ts[:0], xs[:0], ct[:0], ck[:0], cdir[:0], pt[:0],
+                px[:0], tail, e0t[:0], e0v[:0], e2t[:0], e2v[:0])
+
+    t = t0
+    _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
+    n_rhs += 1
+    hmax_eff = hmax if hmax > 0.0 else np.inf
+    if h0 > 0.0:
+        h_abs = min(h0, hmax_eff)
+    else:
+        h_abs = _initial_step(sys, d, variational, t0, z, f, t1, hmax_eff, rtol, atol, V0, dVdt, p, tmp,
+                              fnew, J, mode, fv, xw, side, gw, m)
+        n_rhs += 1
+
+    # side of each surface at the start (a zero value takes the side the flow moves into)
+    if ns > 0:
+        K.switch_values(sys, z, p, gv)
+        for k in range(ns):
+            if gv[k] > 0.0:
+                side[k] = 1.0
+            elif gv[k] < 0.0:
+                side[k] = -1.0
+            else:
+                for i in range(d):
+                    tmp[i] = z[i] + 1e-9 * f[i]
+                K.switch_values(sys, tmp, p, gnew)
+                side[k] = 1.0 if gnew[k] >= 0.0 else -1.0
+
+    if t_tail <= t0:
+        _tail_update(tail, z, d)
+    if record != REC_NONE:
+        ts[0] = t0
+        for i in range(d):
+            xs[0, i] = z[i]
+        n_saved = 1
+
+    while True:
+        if not (t < t1):
+            break
+        if n_acc >= max_steps:
+            status = ST_MAX_STEPS
+            break
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs > hmax_eff:
+            h_abs = hmax_eff
+        elif h_abs < min_step:
+            h_abs = min_step
+
+        # --- attempt steps until one is accepted ---
+        accepted = False
+        rejected = False
+        too_small = False
+        h = h_abs
+        t_new = t
+        h_next = h_abs
+        h_pre = h_abs  # step proposal of the smooth region, restored after a switch
+        n_aim = 0
+        aim_limited = False  # the accepted step length was set by aiming at a crossing
+        k_aim = -1
+        k_star = -1
+        t_cross = t
+        dense_ok = False
+        while not accepted:
+            if h_abs < min_step:
+                too_small = True
+                break
+            h = h_abs
+            t_new = t + h
+            if t_new > t1:
+                t_new = t1
+            h = t_new - t
+            h_abs = abs(h)
+            _rk_step(sys, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw)
+            n_rhs += 12
+            err = _error_norm(Kst, h, z, znew, rtol, atol, m)
+            dense_ok = False
+            k_star = -1
+            if ns > 0 and switching and n_aim < 8:
+                # A trial that crosses a surface has an error estimate polluted by the kink, so
+                # it is neither accepted nor rejected on it: the crossing is located on its
+                # interpolant and the step is retried with the length that ends there. The
+                # retry's own crossing estimate is far more accurate (little of it lies beyond
+                # the kink); the iteration stops when the step ends on the surface to within
+                # T_ROOT_TOL, typically after 2-3 trials.
+                k_star, theta_star, touch_k, nr = _locate_switch(
+                    sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, ns,
+                    gnew, gv, gext, xs_buf)
+                n_rhs += nr
+                dense_ok = nr > 0
+                if touch_k >= 0:
+                    # only touched the surface and is back on the old side: switch back at t
+                    if n_cr >= ct.shape[0]:
+                        ct = _grow1(ct, 2 * n_cr)
+                        ck = _grow1(ck, 2 * n_cr)
+                        cdir = _grow1(cdir, 2 * n_cr)
+                    ct[n_cr] = t
+                    ck[n_cr] = touch_k
+                    cdir[n_cr] = 1 if side[touch_k] < 0.0 else -1
+                    n_cr += 1
+                    n_sw += 1
+                    side[touch_k] = -side[touch_k]
+                    _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
+                    n_rhs += 1
+                    n_aim += 1
+                    k_star = -1
+                    continue
+                if k_star >= 0:
+                    dt_star = theta_star * h
+                    if dt_star <= max(T_ZERO_LEN, min_step):
+                        # the crossing is at the current point: switch side and retry
+                        if n_cr >= ct.shape[0]:
+                            ct = _grow1(ct, 2 * n_cr)
+                            ck = _grow1(ck, 2 * n_cr)
+                            cdir = _grow1(cdir, 2 * n_cr)
+                        ct[n_cr] = t
+                        ck[n_cr] = k_star
+                        cdir[n_cr] = 1 if side[k_star] < 0.0 else -1
+                        n_cr += 1
+                        n_sw += 1
+                        side[k_star] = -side[k_star]
+                        # fresh first stage on the new side (its variational part changes)
+                        _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
+                        n_rhs += 1
+                        n_aim += 1
+                        k_star = -1
+                        continue
+                    if h - dt_star > T_ROOT_TOL:
+                        h_abs = dt_star
+                        n_aim += 1
+                        n_rej += 1
+                        aim_limited = True
+                        k_aim = k_star
+                        continue
+                    t_cross = t + dt_star  # this trial ends on the surface
+            if err < 1.0:  # False for NaN: a non-finite trial is rejected
+                if err == 0.0:
+                    factor = MAX_FACTOR
+                else:
+                    factor = min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_next = h_abs * factor
+                accepted = True
+            else:
+                if math.isfinite(err):
+                    h_abs *= max(MIN_FACTOR, SAFETY * err ** ERR_EXP)
+                else:
+                    h_abs *= MIN_FACTOR
+                rejected = True
+                aim_limited = False
+                n_rej += 1
+        if too_small:
+            status = ST_STEP_TOO_SMALL
+            break
+        truncated = k_star >= 0
+        if not truncated and aim_limited and k_aim >= 0:
+            # the aimed step stopped a hair short of the surface: if it is within T_LAND of it
+            # (moving towards it), switch here rather than spend a trial on a zero-length step
+            K.switch_values(sys, znew, p, gnew)
+            gd = fnew[switch_component(sys, k_aim)]  # dg/dt (g = x_c - const)
+            gk = gnew[k_aim]
+            if side[k_aim] * gk > 0.0 and side[k_aim] * gd < 0.0 and abs(gk) <= abs(gd) * T_LAND:
+                truncated = True
+                k_star = k_aim
+                t_cross = t_new + abs(gk / gd)
+        if aim_limited and h_next < RESTART_FRACTION * h_pre:
+            # the length was set by aiming at a crossing, not by the error: do not let the short
+            # step shrink the next one; restart from (a fraction of) the smooth region's proposal
+            h_next = RESTART_FRACTION * h_pre
+
+        # --- events on the committed step [t, t_new] ---
+        # extrema of x0 (tail statistics, Poincare section dx0/dt = 0 with x0 > 0, maxima only)
+        if _sign_change(f[0], fnew[0]):
+            if not dense_ok:
+                _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
+                n_rhs += 3
+                dense_ok = True
+            th = _brent(1, 0, 1.0, 0.0, 1.0, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
+            _dense_eval(F, z, th, d, xs_buf)
+            te = t + th * h
+            if te >= t_tail:
+                _tail_update(tail, xs_buf, 1)
+            if n_e0 >= e0t.shape[0]:
+                e0t = _grow1(e0t, 2 * n_e0)
+                e0v = _grow1(e0v, 2 * n_e0)
+            e0t[n_e0] = te
+            e0v[n_e0] = xs_buf[0]
+            n_e0 += 1
+            if f[0] > 0.0 and xs_buf[0] > 0.0:
+                if n_pc >= pt.shape[0]:
+                    pt = _grow1(pt, 2 * n_pc)
+                    px = _grow2(px, 2 * n_pc)
+                pt[n_pc] = te
+                for i in range(d):
+                    px[n_pc, i] = xs_buf[i]
+                n_pc += 1
+        # extrema of x2 (yaw angle of the wheelset)
+        if d >= 3 and _sign_change(f[2], fnew[2]):
+            if not dense_ok:
+                _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
+                n_rhs += 3
+                dense_ok = True
+            th = _brent(1, 2, 1.0, 0.0, 1.0, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
+            v2, _ = _dense_comp(F, z, th, 2)
+            if n_e2 >= e2t.shape[0]:
+                e2t = _grow1(e2t, 2 * n_e2)
+                e2v = _grow1(e2v, 2 * n_e2)
+            e2t[n_e2] = t + th * h
+            e2v[n_e2] = v2
+            n_e2 += 1
+            if t + th * h >= t_tail:
+                if v2 > tail[TAIL_X2_MAX]:
+                    tail[TAIL_X2_MAX] = v2
+                if v2 < tail[TAIL_X2_MIN]:
+                    tail[TAIL_X2_MIN] = v2
+        # crossings recorded without step control (switching off)
+        if ns > 0 and not switching:
+            K.switch_values(sys, znew, p, gnew)
+            for k in range(ns):
+                if side[k] * gnew[k] < 0.0:
+                    if not dense_ok:
+                        _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
+                                     J, mode, fv, xw, side, gw)
+                        n_rhs += 3
+                        dense_ok = True
+                    glo = _event_value(0, k, side[k], 0.0, sys, d, p, F, z, xs_buf, gv)
+                    th = 0.0
+                    if glo > 0.0:
+                        th = _brent(0, k, side[k], 0.0, 1.0, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
+                    if n_cr >= ct.shape[0]:
+                        ct = _grow1(ct, 2 * n_cr)
+                        ck = _grow1(ck, 2 * n_cr)
+                        cdir = _grow1(cdir, 2 * n_cr)
+                    ct[n_cr] = t + th * h
+                    ck[n_cr] = k
+                    cdir[n_cr] = 1 if side[k] < 0.0 else -1
+                    n_cr += 1
+                    n_sw += 1
+                    side[k] = -side[k]
+        # start of the tail window inside the step
+        if t < t_tail and t_tail < t_new:
+            if not dense_ok:
+                _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
+                n_rhs += 3
+                dense_ok = True
+            _dense_eval(F, z, (t_tail - t) / h, d, xs_buf)
+            _tail_update(tail, xs_buf, d)
+        # stored samples
+        if record == REC_STEPS:
+            if n_saved >= ts.shape[0]:
+                ts = _grow1(ts, 2 * n_saved)
+                xs = _grow2(xs, 2 * n_saved)
+            ts[n_saved] = t_new
+            for i in range(d):
+                xs[n_saved, i] = znew[i]
+            n_saved += 1
+        elif record == REC_GRID:
+            at_end = t_new >= t1
+            while n_saved < n_grid:
+                tg = t0 + n_saved * save_dt
+                if tg > t_new and not at_end:
+                    break
+                if tg >= t_new:
+                    for i in range(d):
+                        xs[n_saved, i] = znew[i]
+                else:
+                    if not dense_ok:
+                        _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
+                                     J, mode, fv, xw, side, gw)
+                        n_rhs += 3
+                        dense_ok = True
+                    _dense_eval(F, z, max(0.0, (tg - t) / h), d, xs_buf)
+                    for i in range(d):
+                        xs[n_saved, i] = xs_buf[i]
+                ts[n_saved] = tg
+                n_saved += 1
+        if t_new >= t_tail:
+            _tail_update(tail, znew, d)
+
+        # --- commit ---
+        if truncated:
+            if n_cr >= ct.shape[0]:
+                ct = _grow1(ct, 2 * n_cr)
+                ck = _grow1(ck, 2 * n_cr)
+                cdir = _grow1(cdir, 2 * n_cr)
+            ct[n_cr] = t_cross
+            ck[n_cr] = k_star
+            cdir[n_cr] = 1 if side[k_star] < 0.0 else -1
+            n_cr += 1
+            n_sw += 1
+            side[k_star] = -side[k_star]
+        t = t_new
+        for i in range(n):
+            z[i] = znew[i]
+            f[i] = fnew[i]
+        if truncated:
+            # restart on the new side: fresh first stage, no reuse of the FSAL stage (its
+            # variational part used the Jacobian of the old side)
+            _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
+            n_rhs += 1
+        h_abs = h_next
+        n_acc += 1
+        diverged = False
+        for i in range(n):
+            if not math.isfinite(z[i]):
+                diverged = True
+        for i in range(d):
+            if abs(z[i]) > xlim[i]:
+                diverged = True
+        if diverged:
+            status = ST_DIVERGED
+            break
+
+    if d < 3:
+        tail[TAIL_X2_MAX] = np.nan
+        tail[TAIL_X2_MIN] = np.nan
+    stats = np.array([n_acc, n_rej, n_rhs, n_sw], dtype=np.int64)
+    return (status, stop_reason, t, z, stats, ts[:n_saved], xs[:n_saved], ct[:n_cr], ck[:n_cr], cdir[:n_cr],
+            pt[:n_pc], px[:n_pc], tail, e0t[:n_e0], e0v[:n_e0], e2t[:n_e2], e2v[:n_e2])
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def flow(sys, x0, T, V, p, rtol, atol, h0, hmax, max_steps, switching, variational):
+    """Flow map of x' = f(x; V) from 0 to exactly T > 0, optionally with its derivatives.
+
+    Returns ``(status, xT, Phi, dxdV, y_max, y_min, n_accepted, n_rejected, n_rhs, n_switch)``:
+    status an ST_* code; xT (d,) = x(T); Phi (d, d) = dx(T)/dx0 (the monodromy matrix when T is
+    the period) and dxdV (d,) = dx(T)/dV when ``variational`` (NaN otherwise); y_max/y_min the
+    max/min of x[0] over [0, T] including the endpoints, interior extremes located on the dense
+    output (zeros of d x0/dt). Divergence means a non-finite state or |x_i| > 1e10.
+    """
+    d = K.state_dim(sys)
+    n = d + d * d + d if variational else d
+    z0 = np.zeros(n)
+    for i in range(d):
+        z0[i] = x0[i]
+    if variational:
+        for j in range(d):
+            z0[d + j * d + j] = 1.0
+    xlim = np.full(d, 1e10)
+    res = integrate(sys, z0, d, variational, 0.0, T, V, 0.0, 0.0, p, rtol, atol, h0, hmax, max_steps,
+                    switching, xlim, REC_NONE, 0.0, 0.0)
+    zT = res[3]
+    stats = res[4]
+    tail = res[12]
+    xT = zT[:d].copy()
+    Phi = np.full((d, d), np.nan)
+    dxdV = np.full(d, np.nan)
+    if variational:
+        for j in range(d):
+            for i in range(d):
+                Phi[i, j] = zT[d + j * d + i]
+        for i in range(d):
+            dxdV[i] = zT[d + d * d + i]
+    return (res[0], xT, Phi, dxdV, tail[TAIL_X0_MAX], tail[TAIL_X0_MIN], stats[0], stats[1], stats[2],
+            stats[3])

@@ -1,0 +1,237 @@
+"""``simulate`` (a stored run) and ``steady_state`` (measures only): validation, the call into the
+compiled loop ``_loop.integrate``, and the assembly of the result objects."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..model import _kernels as K
+from ..model import check_speed, check_state
+from ..model._pack import pack
+from ..params import WheelsetParams
+from ..results import Provenance
+from . import _loop as L
+from .options import SURFACE_NAMES, IntegratorOptions, status_from_code
+from .trajectory import Crossing, IntegratorStats, SteadyState, Trajectory
+
+_STOP = {L.STOP_END_TIME: "end_time", L.STOP_V_STOP: "v_stop"}
+
+
+def _check_finite(value, name, positive=False):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}={value!r} is not a number") from None
+    if not math.isfinite(v) or (positive and v <= 0.0):
+        raise ParameterError(f"{name}={value!r} is not allowed: need a finite number{' > 0' if positive else ''}")
+    return v
+
+
+def _validate(params, speed, x0, duration, options, switching, speed_rate, t0, v_stop):
+    if not isinstance(params, WheelsetParams):
+        raise ParameterError(f"params must be a WheelsetParams (e.g. railhopf.load_preset('survey2012')), "
+                             f"not {type(params).__name__}")
+    if not isinstance(options, IntegratorOptions):
+        raise ParameterError(f"options must be an IntegratorOptions, not {type(options).__name__}")
+    V0 = check_speed(speed)
+    x = check_state(x0)
+    T = _check_finite(duration, "duration", positive=True)
+    rate = _check_finite(speed_rate, "speed_rate")
+    t0 = _check_finite(t0, "t0")
+    if switching is None:
+        switching = options.switching
+    elif not isinstance(switching, bool):
+        raise ParameterError(f"switching={switching!r} must be True, False or None (use options.switching)")
+    vs = 0.0
+    if v_stop is not None:
+        vs = check_speed(v_stop, "v_stop")
+        if rate == 0.0 or (rate > 0) != (vs > V0):
+            raise ParameterError(f"v_stop={v_stop!r} m/s is never reached from speed={V0:g} m/s with "
+                                 f"speed_rate={rate:g} m/s^2; give a v_stop in the ramp's direction or none")
+    v_end = V0 + rate * T
+    if v_end <= 0.0 and (v_stop is None or vs <= 0.0):
+        raise ParameterError(f"the speed ramp speed={V0:g} m/s, speed_rate={rate:g} m/s^2 reaches V <= 0 "
+                             f"before duration={T:g} s; the creep forces need V > 0: give v_stop > 0 or a "
+                             "shorter duration")
+    return V0, x, T, rate, t0, switching, vs
+
+
+def _call(params, V0, x, T, rate, t0, vs, options, switching, record, t_tail):
+    p = pack(params)
+    xlim = np.array([options.y_limit, options.yd_limit, options.psi_limit, options.psid_limit], dtype=float)
+    h0 = float(options.first_step) if options.first_step is not None else 0.0
+    hmax = float(options.max_step) if options.max_step is not None else 0.0
+    save_dt = float(options.save_dt) if options.save_dt is not None else 0.0
+    return L.integrate(K.SYS_WHEELSET, x.copy(), 4, False, float(t0), float(t0 + T), float(V0), float(rate),
+                       float(vs), p, float(options.rtol), float(options.atol), h0, hmax, int(options.max_steps),
+                       bool(switching), xlim, int(record), save_dt, float(t_tail))
+
+
+def _stop_reason(code, stop):
+    st = status_from_code(code)
+    return _STOP[int(stop)] if st.ok else st.code
+
+
+def _provenance(params, options, switching, **extra):
+    return Provenance.of(params, options, switching_effective=switching, **extra)
+
+
+def simulate(params: WheelsetParams, speed: float, x0, duration: float, *,
+             options: IntegratorOptions = IntegratorOptions(), switching: bool | None = None,
+             speed_rate: float = 0.0, t0: float = 0.0, v_stop: float | None = None,
+             progress=None) -> Trajectory:
+    """Simulate the nonlinear wheelset from ``x0`` for ``duration`` seconds.
+
+    Parameters
+    ----------
+    params : WheelsetParams
+    speed : float
+        Forward speed [m/s] (> 0); with ``speed_rate`` the speed at t0.
+    x0 : sequence of 4 floats
+        Initial state (y [m], yd [m/s], psi [rad], psid [rad/s]).
+    duration : float
+        Simulated time [s] (> 0).
+    options : IntegratorOptions
+        Tolerances, step limits, divergence limits, sampling (``save_dt``).
+    switching : bool or None
+        Overrides ``options.switching`` when given.
+    speed_rate : float
+        dV/dt [m/s^2] for a speed ramp V(t) = speed + speed_rate (t - t0) (default 0).
+    t0 : float
+        Start time [s].
+    v_stop : float or None
+        End the ramp (status SUCCESS, ``stop_reason='v_stop'``) when V reaches it [m/s].
+    progress : callable or None
+        ``progress(t_done_s, duration_s)`` is called after each of ~50 chunks; the run is then
+        integrated chunk by chunk (each restart re-selects the first step, which changes the
+        result only at the level of the tolerances).
+
+    Returns
+    -------
+    Trajectory
+        Samples, located crossings, extrema and Poincare points, statistics, ``status``.
+        A divergent run (|y| > options.y_limit, |psi| > options.psi_limit or a non-finite state)
+        ends with ``Status.DIVERGED`` at ``t_end_s``; the step cap with ``Status.MAX_STEPS``.
+
+    Raises
+    ------
+    ParameterError
+        Bad input: non-positive speed or duration, a state that is not 4 finite numbers, a
+        ramp that reaches V <= 0, a v_stop that is never reached.
+
+    Example
+    -------
+    >>> import railhopf as rh
+    >>> from railhopf.simulate import simulate
+    >>> tr = simulate(rh.load_preset("survey2012"), 170 / 3.6, (0.02, 0, 0, 0), 5.0)
+    >>> tr.status.ok
+    True
+    """
+    V0, x, T, rate, t0, switching, vs = _validate(params, speed, x0, duration, options, switching, speed_rate,
+                                                  t0, v_stop)
+    record = L.REC_GRID if options.save_dt is not None else L.REC_STEPS
+    if progress is None:
+        chunks = [(t0, T)]
+    else:
+        n = 50
+        step = T / n
+        if options.save_dt is not None:
+            step = max(options.save_dt, math.ceil(step / options.save_dt) * options.save_dt)
+        edges = [t0 + k * step for k in range(int(math.ceil(T / step - 1e-9)))] + [t0 + T]
+        chunks = [(a, b - a) for a, b in zip(edges[:-1], edges[1:]) if b - a > 0]
+
+    ts, xs, cr_t, cr_k, cr_d, pt, px, e0t, e0v, e2t, e2v = ([] for _ in range(11))
+    stats = IntegratorStats(0, 0, 0, 0)
+    state = x
+    code, stop, t_end = L.ST_SUCCESS, L.STOP_END_TIME, t0
+    for i, (a, dur) in enumerate(chunks):
+        Va = V0 + rate * (a - t0)
+        res = _call(params, Va, state, dur, rate, a, vs, options, switching, record, a)
+        code, stop, t_end, z = int(res[0]), int(res[1]), float(res[2]), res[3]
+        s = res[4]
+        stats = stats + IntegratorStats(int(s[0]), int(s[1]), int(s[2]), int(s[3]))
+        first = 0 if i == 0 else 1  # a chunk's first sample repeats the previous chunk's last
+        ts.append(res[5][first:])
+        xs.append(res[6][first:])
+        cr_t.append(res[7])
+        cr_k.append(res[8])
+        cr_d.append(res[9])
+        pt.append(res[10])
+        px.append(res[11])
+        e0t.append(res[13])
+        e0v.append(res[14])
+        e2t.append(res[15])
+        e2v.append(res[16])
+        state = z[:4].copy()
+        if progress is not None:
+            progress(t_end - t0, T)
+        if code != L.ST_SUCCESS or stop == L.STOP_V_STOP:
+            break
+    status = status_from_code(code)
+    crossings = tuple(Crossing(float(t), SURFACE_NAMES[int(k)], int(dn))
+                      for t, k, dn in zip(np.concatenate(cr_t), np.concatenate(cr_k), np.concatenate(cr_d)))
+    return Trajectory(
+        t_s=np.concatenate(ts), states=np.concatenate(xs).reshape(-1, 4), crossings=crossings, stats=stats,
+        status=status, stop_reason=_stop_reason(code, stop), t0_s=t0, t_end_s=t_end, duration_s=T, x0=x,
+        final_state=state, speed_ms=V0, speed_rate=rate,
+        poincare_t_s=np.concatenate(pt), poincare_states=np.concatenate(px).reshape(-1, 4),
+        extrema_y_t_s=np.concatenate(e0t), extrema_y_m=np.concatenate(e0v),
+        extrema_psi_t_s=np.concatenate(e2t), extrema_psi_rad=np.concatenate(e2v),
+        provenance=_provenance(params, options, switching, speed_ms=V0, speed_rate_ms2=rate, t0_s=t0,
+                               duration_s=T, x0=x, v_stop_ms=v_stop),
+    )
+
+
+def steady_state(params: WheelsetParams, speed: float, x0, duration: float, *, tail_fraction: float = 0.25,
+                 options: IntegratorOptions = IntegratorOptions(), switching: bool | None = None,
+                 speed_rate: float = 0.0, t0: float = 0.0, v_stop: float | None = None) -> SteadyState:
+    """Run like :func:`simulate` but keep only the steady measures (no time history stored).
+
+    The extremes of y and psi over the last ``tail_fraction`` of the run, every Poincare point
+    (yd = 0, y > 0) and the final state are located inside the compiled loop, so the cost is
+    that of the integration alone -- the mode for sweeps and bifurcation diagrams.
+
+    Returns
+    -------
+    SteadyState
+        ``max_abs_y_m``, ``max_abs_psi_rad``, ``frequency_hz``, ``converged_cycle``,
+        ``poincare_t_s``/``poincare_states``, ``final_state``, ``status``, ``stats``.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`simulate`, or ``tail_fraction`` outside (0, 1].
+    """
+    V0, x, T, rate, t0, switching, vs = _validate(params, speed, x0, duration, options, switching, speed_rate,
+                                                  t0, v_stop)
+    f = float(tail_fraction) if isinstance(tail_fraction, (int, float)) else None
+    if f is None or not (0.0 < f <= 1.0):
+        raise ParameterError(f"tail_fraction={tail_fraction!r} must be in (0, 1]")
+    t_end_planned = t0 + T
+    if vs > 0.0 and rate != 0.0:
+        t_end_planned = min(t_end_planned, t0 + (vs - V0) / rate)
+    t_tail = t_end_planned - f * (t_end_planned - t0)
+    res = _call(params, V0, x, T, rate, t0, vs, options, switching, L.REC_NONE, t_tail)
+    code, stop, t_end, z, s, tail = int(res[0]), int(res[1]), float(res[2]), res[3], res[4], res[12]
+    if t_end < t_end_planned:  # stopped early: the window is the last fraction of what was run
+        t_tail = t_end - f * (t_end - t0)
+        # extremes in the shortened window from the located extrema (the kernel's window was later)
+        e0t, e0v, e2t, e2v = res[13], res[14], res[15], res[16]
+        sel0 = e0t >= t_tail
+        sel2 = e2t >= t_tail
+        ys = np.concatenate([e0v[sel0], [z[0]]])
+        ps = np.concatenate([e2v[sel2], [z[2]]])
+        tail = np.array([ys.max(), ys.min(), ps.max(), ps.min()])
+    return SteadyState(
+        status=status_from_code(code), stop_reason=_stop_reason(code, stop), speed_ms=V0, speed_rate=rate,
+        t0_s=t0, t_end_s=t_end, tail_start_s=t_tail, x0=x, final_state=z[:4].copy(),
+        y_max_m=float(tail[L.TAIL_X0_MAX]), y_min_m=float(tail[L.TAIL_X0_MIN]),
+        psi_max_rad=float(tail[L.TAIL_X2_MAX]), psi_min_rad=float(tail[L.TAIL_X2_MIN]),
+        poincare_t_s=res[10].copy(), poincare_states=res[11].copy(),
+        stats=IntegratorStats(int(s[0]), int(s[1]), int(s[2]), int(s[3])),
+        provenance=_provenance(params, options, switching, speed_ms=V0, speed_rate_ms2=rate, t0_s=t0,
+                               duration_s=T, x0=x, v_stop_ms=v_stop, tail_fraction=f),
+    )

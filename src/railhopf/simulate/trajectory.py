@@ -1,0 +1,268 @@
+"""Result objects of a simulation: ``Trajectory`` (a stored run), ``SteadyState`` (the measures
+of a run without its time history), ``Crossing`` and ``IntegratorStats``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..results import Provenance, Status, to_jsonable
+from ..units import ms_to_kmh
+from . import measures as M
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """A crossing of a switching surface: time [s], surface name, direction (+1 if the switching
+    function increases: y upwards through +-delta, psid from negative to positive)."""
+
+    t_s: float
+    surface: str
+    direction: int
+
+    def to_dict(self) -> dict:
+        return {"t_s": self.t_s, "surface": self.surface, "direction": self.direction}
+
+
+@dataclass(frozen=True)
+class IntegratorStats:
+    """Work done by the integrator: accepted and rejected steps, right-hand-side evaluations
+    (including the three extra stages of each dense output) and surface crossings."""
+
+    n_accepted: int
+    n_rejected: int
+    n_rhs: int
+    n_switch: int
+
+    def __add__(self, other: "IntegratorStats") -> "IntegratorStats":
+        return IntegratorStats(self.n_accepted + other.n_accepted, self.n_rejected + other.n_rejected,
+                               self.n_rhs + other.n_rhs, self.n_switch + other.n_switch)
+
+    def to_dict(self) -> dict:
+        return {"n_accepted": self.n_accepted, "n_rejected": self.n_rejected, "n_rhs": self.n_rhs,
+                "n_switch": self.n_switch}
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A simulated run of the wheelset, x = (y [m], yd [m/s], psi [rad], psid [rad/s]).
+
+    ``t_s``/``states`` are the stored samples (uniform ``save_dt`` grid from the dense output, or
+    every step end); extrema of y and psi and the Poincare points were located by the integrator
+    on its dense output. ``status`` says whether the run reached its end (``t_end_s`` is where it
+    stopped; ``stop_reason`` is ``end_time``, ``v_stop``, ``diverged``, ``max_steps`` or
+    ``step_too_small``). The speed at time t is ``speed_ms + speed_rate * (t - t0_s)``.
+    """
+
+    t_s: np.ndarray
+    states: np.ndarray
+    crossings: tuple
+    stats: IntegratorStats
+    status: Status
+    stop_reason: str
+    t0_s: float
+    t_end_s: float
+    duration_s: float
+    x0: np.ndarray
+    final_state: np.ndarray
+    speed_ms: float
+    speed_rate: float
+    poincare_t_s: np.ndarray
+    poincare_states: np.ndarray
+    extrema_y_t_s: np.ndarray
+    extrema_y_m: np.ndarray
+    extrema_psi_t_s: np.ndarray
+    extrema_psi_rad: np.ndarray
+    provenance: Provenance = field(repr=False, default=None)
+
+    # --- convenience views ---
+    @property
+    def message(self) -> str:
+        return self.status.value
+
+    @property
+    def y_m(self) -> np.ndarray:
+        return self.states[:, 0]
+
+    @property
+    def yd_ms(self) -> np.ndarray:
+        return self.states[:, 1]
+
+    @property
+    def psi_rad(self) -> np.ndarray:
+        return self.states[:, 2]
+
+    @property
+    def psid_rads(self) -> np.ndarray:
+        return self.states[:, 3]
+
+    @property
+    def speed_kmh(self) -> float:
+        return float(ms_to_kmh(self.speed_ms))
+
+    def speed_at(self, t) -> np.ndarray:
+        """Speed [m/s] at time(s) t (constant unless a ramp ``speed_rate`` was given)."""
+        return self.speed_ms + self.speed_rate * (np.asarray(t, float) - self.t0_s)
+
+    @property
+    def n_steps(self) -> int:
+        return self.stats.n_accepted
+
+    @property
+    def n_switches(self) -> int:
+        return self.stats.n_switch
+
+    # --- measures (railhopf.simulate.measures) ---
+    def max_abs_y(self, tail_fraction: float = 0.25) -> float:
+        """max |y| [m] over the last ``tail_fraction`` of the run."""
+        return M.max_abs_y(self, tail_fraction)
+
+    def max_abs_psi(self, tail_fraction: float = 0.25) -> float:
+        """max |psi| [rad] over the last ``tail_fraction`` of the run."""
+        return M.max_abs_psi(self, tail_fraction)
+
+    def rms(self, component: str = "y", tail_fraction: float = 0.25) -> float:
+        return M.rms(self, component, tail_fraction)
+
+    def dominant_frequency(self, tail_fraction: float = 0.5) -> float:
+        """Dominant frequency [Hz] of y over the tail (Poincare times, FFT fallback)."""
+        return M.dominant_frequency(self, tail_fraction)
+
+    def poincare_points(self, tail_fraction: float | None = None):
+        return M.poincare_points(self, tail_fraction)
+
+    def is_converged_cycle(self, n_last: int = 6, rtol: float = 1e-3, min_amplitude_m: float = 1e-5) -> bool:
+        return M.is_converged_cycle(self, n_last, rtol, min_amplitude_m)
+
+    # --- output ---
+    def rows(self) -> list[dict]:
+        v = self.speed_at(self.t_s)
+        return [{"t_s": float(t), "speed_ms": float(s), "y_m": float(x[0]), "yd_ms": float(x[1]),
+                 "psi_rad": float(x[2]), "psid_rads": float(x[3])} for t, s, x in zip(self.t_s, v, self.states)]
+
+    def to_csv(self, path) -> None:
+        from ..io import write_csv
+
+        write_csv(path, self.rows(), fieldnames=["t_s", "speed_ms", "y_m", "yd_ms", "psi_rad", "psid_rads"])
+
+    def summary(self, tail_fraction: float = 0.25) -> dict:
+        """The steady measures over the tail (the keys the CLI prints)."""
+        return {
+            "max_abs_y_m": self.max_abs_y(tail_fraction),
+            "max_abs_psi_rad": self.max_abs_psi(tail_fraction),
+            "rms_y_m": self.rms("y", tail_fraction),
+            "frequency_hz": self.dominant_frequency(min(1.0, 2 * tail_fraction)),
+            "converged_cycle": self.is_converged_cycle(),
+        }
+
+    def to_dict(self) -> dict:
+        counts = {}
+        for c in self.crossings:
+            counts[c.surface] = counts.get(c.surface, 0) + 1
+        d = {
+            "status": self.status,
+            "message": self.message,
+            "stop_reason": self.stop_reason,
+            "speed_ms": self.speed_ms,
+            "speed_kmh": self.speed_kmh,
+            "speed_rate_ms2": self.speed_rate,
+            "t0_s": self.t0_s,
+            "duration_s": self.duration_s,
+            "t_end_s": self.t_end_s,
+            "x0": self.x0,
+            "final_state": self.final_state,
+            "tail_fraction": 0.25,
+            **self.summary(0.25),
+            "n_steps": self.stats.n_accepted,
+            "n_rejected": self.stats.n_rejected,
+            "n_rhs": self.stats.n_rhs,
+            "n_switches": self.stats.n_switch,
+            "switches_by_surface": counts,
+            "n_poincare_points": int(self.poincare_t_s.size),
+            "n_samples": int(self.t_s.size),
+            "provenance": self.provenance.to_dict() if self.provenance is not None else None,
+        }
+        return to_jsonable(d)
+
+    def plot(self, path=None, ax=None):
+        from ..plotting import trajectory_plot
+
+        return trajectory_plot(self, path=path, ax=ax)
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """Steady measures of a run whose time history was not stored (``steady_state``).
+
+    Over the tail window [``tail_start_s``, ``t_end_s``]: ``max_abs_y_m``, ``max_abs_psi_rad``
+    and the extremes, located on the dense output; all Poincare points of the run (section
+    yd = 0, y > 0) with their times; ``frequency_hz`` from the Poincare times in the tail;
+    ``converged_cycle`` as :func:`railhopf.simulate.measures.is_converged_cycle`.
+    """
+
+    status: Status
+    stop_reason: str
+    speed_ms: float
+    speed_rate: float
+    t0_s: float
+    t_end_s: float
+    tail_start_s: float
+    x0: np.ndarray
+    final_state: np.ndarray
+    y_max_m: float
+    y_min_m: float
+    psi_max_rad: float
+    psi_min_rad: float
+    poincare_t_s: np.ndarray
+    poincare_states: np.ndarray
+    stats: IntegratorStats
+    provenance: Provenance = field(repr=False, default=None)
+
+    @property
+    def message(self) -> str:
+        return self.status.value
+
+    @property
+    def max_abs_y_m(self) -> float:
+        return max(abs(self.y_max_m), abs(self.y_min_m))
+
+    @property
+    def max_abs_psi_rad(self) -> float:
+        return max(abs(self.psi_max_rad), abs(self.psi_min_rad))
+
+    @property
+    def speed_kmh(self) -> float:
+        return float(ms_to_kmh(self.speed_ms))
+
+    @property
+    def tail_poincare(self):
+        sel = self.poincare_t_s >= self.tail_start_s
+        return self.poincare_t_s[sel], self.poincare_states[sel]
+
+    @property
+    def frequency_hz(self) -> float:
+        return M.frequency_from_poincare(self.tail_poincare[0])
+
+    def is_converged_cycle(self, n_last: int = 6, rtol: float = 1e-3, min_amplitude_m: float = 1e-5) -> bool:
+        return M.is_converged_cycle(self, n_last, rtol, min_amplitude_m)
+
+    @property
+    def converged_cycle(self) -> bool:
+        return self.is_converged_cycle()
+
+    def to_dict(self) -> dict:
+        return to_jsonable({
+            "status": self.status, "message": self.message, "stop_reason": self.stop_reason,
+            "speed_ms": self.speed_ms, "speed_kmh": self.speed_kmh, "speed_rate_ms2": self.speed_rate,
+            "t0_s": self.t0_s, "t_end_s": self.t_end_s, "tail_start_s": self.tail_start_s,
+            "x0": self.x0, "final_state": self.final_state,
+            "max_abs_y_m": self.max_abs_y_m, "max_abs_psi_rad": self.max_abs_psi_rad,
+            "y_max_m": self.y_max_m, "y_min_m": self.y_min_m,
+            "psi_max_rad": self.psi_max_rad, "psi_min_rad": self.psi_min_rad,
+            "frequency_hz": self.frequency_hz, "converged_cycle": self.converged_cycle,
+            "n_poincare_points": int(self.poincare_t_s.size),
+            "n_steps": self.stats.n_accepted, "n_rejected": self.stats.n_rejected, "n_rhs": self.stats.n_rhs,
+            "n_switches": self.stats.n_switch,
+            "provenance": self.provenance.to_dict() if self.provenance is not None else None,
+        })

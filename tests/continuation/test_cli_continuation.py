@@ -1,0 +1,70 @@
+"""`railhopf continue` and `railhopf stability-map`: the JSON is result.to_dict() with the keys
+the issue names, files are written, bad input is a one-line error with exit code 2."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+import railhopf as rh
+from railhopf.cli import app
+from railhopf.continuation import continue_hunting
+
+runner = CliRunner()
+
+
+def run(*args):
+    return runner.invoke(app, list(args))
+
+
+def test_continue_json_has_the_issue_keys_and_equals_the_api(tmp_path):
+    r = run("continue", "--vmin", "100", "--vmax", "260", "--unit", "kmh", "--json",
+            "--csv", str(tmp_path / "b.csv"), "--plot", str(tmp_path / "b.png"))
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    for k in ("hopf_speed_kmh", "hopf_type", "folds", "grazing", "nonlinear_critical_speed_kmh", "branch"):
+        assert k in d
+    assert d["hopf_type"] in ("subcritical", "supercritical")
+    for item in d["folds"] + d["grazing"]:
+        assert set(("speed_kmh", "max_abs_y_m", "period_s")) <= set(item)
+    assert set(d["branch"][0]) == {"speed_kmh", "max_abs_y_m", "period_s", "stable"}
+    # the CLI prints the API's result: the same numbers from a direct call
+    br = continue_hunting(rh.load_preset("survey2012"), vmin=100 / 3.6, vmax=260 / 3.6)
+    assert d["nonlinear_critical_speed_kmh"] == pytest.approx(br.nonlinear_critical_speed_kmh, rel=1e-12)
+    assert len(d["branch"]) == br.values.size
+    assert (tmp_path / "b.png").stat().st_size > 1000
+    assert (tmp_path / "b.csv").read_text().splitlines()[0].startswith("speed_ms,speed_kmh,max_abs_y_m")
+
+
+def test_continue_from_simulation_and_bad_input():
+    r = run("continue", "--from-simulation", "200", "--json")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["start"] == "simulation"
+    bad = run("continue", "--param", "Kxx", "--speed", "150")
+    assert bad.exit_code == 2 and "Kx" in bad.output
+    bad = run("continue", "--from-simulation", "300")
+    assert bad.exit_code == 2 and "start_value" in bad.output
+
+
+def test_stability_map_json(tmp_path):
+    r = run("stability-map", "--param", "Kx", "--range", "0.8e6:1.2e6", "--n", "2", "--json",
+            "--plot", str(tmp_path / "m.png"))
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert [row["value"] for row in d["rows"]] == [0.8e6, 1.2e6]
+    for row in d["rows"]:
+        assert row["nonlinear_critical_speed_kmh"] <= row["hopf_speed_kmh"]
+    assert (tmp_path / "m.png").stat().st_size > 1000
+    bad = run("stability-map", "--param", "Kx", "--range", "2e6:1e6")
+    assert bad.exit_code == 2 and "--range" in bad.output
+
+
+def test_continue_plot_with_brute_force_overlay(tmp_path):
+    r = run("continue", "--plot", str(tmp_path / "b.svg"), "--brute-force", "180,240")
+    assert r.exit_code == 0, r.output
+    svg = (tmp_path / "b.svg").read_text()
+    assert "simulation (brute force)" in svg  # the overlay's legend entry is drawn
+    bad = run("continue", "--plot", str(tmp_path / "c.png"), "--brute-force", "abc")
+    assert bad.exit_code == 2 and "--brute-force" in bad.output

@@ -1,0 +1,61 @@
+"""Floquet multipliers and the special-point test functions on matrices with known spectra."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from railhopf.continuation import floquet as FQ
+from railhopf.continuation import floquet_multipliers
+
+
+def _similar(eigs, seed=0):
+    rng = np.random.default_rng(seed)
+    from scipy.linalg import block_diag
+
+    blocks = []
+    for e in eigs:
+        if isinstance(e, complex):
+            blocks.append(np.array([[e.real, -e.imag], [e.imag, e.real]]))
+        else:
+            blocks.append(np.array([[e]]))
+    A = block_diag(*blocks)
+    S = rng.normal(size=A.shape) + 3 * np.eye(A.shape[0])
+    return S @ A @ np.linalg.inv(S)
+
+
+def test_trivial_multiplier_first_and_stability():
+    fl = floquet_multipliers(_similar([1.0, 0.5, -0.2, 1e-12]))
+    assert fl.multipliers[0] == pytest.approx(1.0, abs=1e-12)  # similarity transform: rounding only
+    assert fl.trivial_error < 1e-12 and fl.stable and fl.n_unstable == 0
+    np.testing.assert_allclose(np.abs(fl.nontrivial), [0.5, 0.2, 1e-12], atol=1e-12)
+    assert not floquet_multipliers(_similar([1.0, 1.5, 0.3])).stable
+
+
+def test_period_doubling_test_changes_sign_at_minus_one():
+    before = floquet_multipliers(_similar([1.0, -0.9, 0.1]))
+    after = floquet_multipliers(_similar([1.0, -1.1, 0.1]))
+    assert FQ.period_doubling_test(before) * FQ.period_doubling_test(after) < 0
+
+
+def test_neimark_sacker_test_changes_sign_on_unit_circle():
+    inside = floquet_multipliers(_similar([1.0, complex(0.6, 0.7), 0.1]))
+    outside = floquet_multipliers(_similar([1.0, complex(0.65, 0.8), 0.1]))
+    assert FQ.n_complex_pairs(inside) == FQ.n_complex_pairs(outside) == 1
+    assert FQ.neimark_sacker_test(inside) < 0 < FQ.neimark_sacker_test(outside)
+    # a real pair is no torus: the test is undefined (nan), so no sign change is reported
+    assert np.isnan(FQ.neimark_sacker_test(floquet_multipliers(_similar([1.0, 0.5, 0.2]))))
+
+
+def test_trivial_multiplier_found_by_its_eigenvector_near_a_fold():
+    """Near a fold a second multiplier approaches 1; the trivial one is told apart by its
+    eigenvector, the vector field f(x0)."""
+    rng = np.random.default_rng(1)
+    S = rng.normal(size=(3, 3)) + 3 * np.eye(3)
+    # an inaccurate trivial multiplier 1 + 2e-4 and a nontrivial 0.99995, closer to 1 by value
+    M = S @ np.diag([1.0 + 2e-4, 0.99995, 0.2]) @ np.linalg.inv(S)
+    fl = floquet_multipliers(M, direction=S[:, 0])
+    assert fl.multipliers[0] == pytest.approx(1.0 + 2e-4, abs=1e-12)  # rounding of a 3x3 eig
+    assert fl.nontrivial[0] == pytest.approx(0.99995, abs=1e-12) and fl.stable
+    # by value alone the nontrivial one would be mistaken for the trivial one
+    assert floquet_multipliers(M).multipliers[0] == pytest.approx(0.99995, abs=1e-12)

@@ -1,0 +1,251 @@
+"""Continuation of the survey2012 hunting cycles against independent references: the linear
+critical speed, scipy brute-force simulation of the plain-Python model, and our own two starts."""
+
+from __future__ import annotations
+
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import railhopf as rh
+from helpers import rhs_python, survey
+from railhopf import linear
+from railhopf.continuation import (
+    ContinuationOptions, continue_hunting, stability_map, wheelset_problem,
+)
+
+VMIN, VMAX = 100 / 3.6, 260 / 3.6
+
+
+@pytest.fixture(scope="module")
+def branch():
+    return continue_hunting(survey(), vmin=VMIN, vmax=VMAX)
+
+
+def brute_force_cycle(params, speed, y0=0.012, t_end=4.0):
+    """Simulate the plain-Python model with scipy DOP853 (rtol 1e-11) from a flange-touching
+    disturbance and measure the settled cycle: max|y| at the extrema (events yd = 0) and the
+    period between the last two maxima."""
+    ev = lambda t, x: x[1]  # noqa: E731
+    sol = solve_ivp(lambda t, x: rhs_python(params, speed, x), (0, t_end), [y0, 0, 0, 0], method="DOP853",
+                    rtol=1e-11, atol=1e-13, events=ev)
+    te, ye = sol.t_events[0], sol.y_events[0]
+    maxima = [(t, y[0]) for t, y in zip(te, ye) if y[0] > 0]
+    (t1, _), (t2, y2) = maxima[-2], maxima[-1]
+    mins = [abs(y[0]) for y in ye[-4:] if y[0] < 0]
+    return max(y2, max(mins)), t2 - t1
+
+
+def test_hopf_point_is_the_linear_critical_speed(branch):
+    vc = linear.critical_speed(survey(), vmin=VMIN, vmax=VMAX)
+    assert branch.hopf.value == pytest.approx(vc.critical_speed_ms, abs=1e-8)  # both Brent, xtol <= 1e-9
+    assert branch.hopf.frequency_hz == pytest.approx(vc.frequency_hz, rel=1e-9)
+    assert branch.hopf.value * 3.6 == pytest.approx(160.0, abs=1e-3)  # the survey's calibration
+
+
+def test_branch_starts_at_hopf_subcritical_with_fold_below(branch):
+    assert branch.status.ok, branch.message
+    assert branch.hopf_type == "subcritical"
+    assert branch.hopf.first_cycle_stable is False
+    # the first cycle has amplitude 0.05 delta; the subcritical branch leaves the Hopf point
+    # linearly (the v|v| damper term), so its speed is within ~0.5 km/h of 160 km/h
+    assert branch.values[0] < branch.hopf.value
+    assert branch.speed_kmh[0] == pytest.approx(160.0, abs=0.5)
+    assert branch.max_abs_y_m[0] == pytest.approx(0.05 * 0.0091, rel=1e-6)
+    # the branch reaches the requested end exactly
+    assert branch.speed_kmh[-1] == pytest.approx(260.0, abs=1e-6)
+    folds = branch.folds
+    assert len(folds) == 1 and folds[0].status.ok
+    assert folds[0].speed_kmh < 160.0
+    assert branch.nonlinear_critical_speed_kmh == pytest.approx(folds[0].speed_kmh, abs=1e-9)
+    # the small cycles are unstable, the large ones beyond the fold stable
+    k = int(np.argmin(branch.values))
+    assert not branch.stable[:k].any() and branch.stable[k + 1:].all()
+
+
+def test_grazing_located_where_max_y_crosses_delta(branch):
+    gz = branch.grazing
+    assert len(gz) == 1 and gz[0].status.ok
+    assert gz[0].max_abs_y_m == pytest.approx(0.0091, abs=1e-10)  # Illinois on max|y| - delta
+    # consistent with the neighbours on the branch: max|y| < delta before, > delta after
+    k = gz[0].index
+    assert branch.max_abs_y_m[k] < 0.0091 < branch.max_abs_y_m[k + 1]
+
+
+def test_floquet_trivial_multiplier(branch):
+    # the issue asks for ~1e-8; the flows run at rtol 1e-10 over ~90 steps with 6 switches, so
+    # the monodromy is good to a few 1e-9 (measured 3e-9): 1e-7 leaves a margin for other CPUs
+    assert branch.trivial_error.max() < 1e-7, branch.trivial_error.max()
+    # the branch's stability agrees with the moduli of the nontrivial multipliers
+    mods = np.abs(branch.floquet_multipliers[:, 1:])
+    np.testing.assert_array_equal(branch.stable, mods.max(axis=1) < 1)
+
+
+@pytest.mark.slow
+def test_stable_cycles_match_brute_force_simulation(branch):
+    params = survey()
+    for kmh in (180.0, 240.0):
+        amp_bf, period_bf = brute_force_cycle(params, kmh / 3.6)
+        amps = branch.interpolate_amplitude(kmh / 3.6, stable_only=True)
+        assert amps.size == 1
+        # the cycle exactly at this speed: continue in V to it (the branch point nearest)
+        k = int(np.argmin(np.abs(branch.speed_kmh - kmh) + 1e9 * (~branch.stable)))
+        from railhopf.continuation import cycle_at
+
+        pt, why = cycle_at(wheelset_problem(params), kmh / 3.6, branch.x0[k], branch.period_s[k], ContinuationOptions())
+        assert pt is not None, why
+        assert pt.floquet.stable
+        # issue: max|y| within 0.5 %, period within 0.1 %. After 4 s (~20 periods, nontrivial
+        # multipliers <= 0.4) the transient has decayed far below that.
+        assert pt.max_abs_y() == pytest.approx(amp_bf, rel=5e-3)
+        assert pt.period() == pytest.approx(period_bf, rel=1e-3)
+        # and the branch's linear interpolation between its cycles is close to it as well
+        assert amps[0] == pytest.approx(pt.max_abs_y(), rel=5e-3)
+
+
+def test_fold_consistent_with_down_sweep_hysteresis(branch):
+    """Below the fold every disturbance dies out; just above it the flange-touching cycle survives."""
+    params = survey()
+    vf = branch.folds[0].value
+    amp_above, _ = brute_force_cycle(params, vf + 0.3 / 3.6, y0=branch.folds[0].max_abs_y_m * 1.05, t_end=3.0)
+    assert amp_above > 0.0091
+    # 2 km/h below the fold the flange-touching start decays, slowly (the ghost of the fold):
+    # max|y| over each second keeps falling and is below delta / 2 after 6 s
+    sol = solve_ivp(lambda t, x: rhs_python(params, vf - 2.0 / 3.6, x), (0, 6.0),
+                    [branch.folds[0].max_abs_y_m * 1.05, 0, 0, 0], method="DOP853", rtol=1e-10, atol=1e-13)
+    per_second = [np.abs(sol.y[0][(sol.t > t - 1) & (sol.t <= t)]).max() for t in range(1, 7)]
+    assert np.all(np.diff(per_second) < 0)
+    assert per_second[-1] < 0.5 * 0.0091
+
+
+def test_start_from_simulation_lands_on_the_same_branch(branch):
+    br2 = continue_hunting(survey(), vmin=VMIN, vmax=VMAX, start="simulation", start_value=200 / 3.6)
+    assert br2.status.ok, br2.message
+    assert br2.start == "simulation"
+    # same fold and grazing, located independently on the two runs
+    assert len(br2.folds) == 1 and len(br2.grazing) == 1
+    # grazing is located on max|y| - delta (no derivative involved): to the Newton tolerance
+    assert br2.grazing[0].value == pytest.approx(branch.grazing[0].value, rel=1e-9)
+    # the fold is located on the tangent (dV/ds = 0), from different bracketing cycles in the two
+    # runs; the Illinois iteration stops at an arclength bracket of 1e-10: 1e-9 relative
+    assert br2.folds[0].value == pytest.approx(branch.folds[0].value, rel=1e-9)
+    # the simulated cycle at 200 km/h lies on the Hopf-started branch (interpolation between
+    # branch cycles spaced up to ~15 km/h apart: 0.5 %)
+    k = int(np.argmin(np.abs(br2.speed_kmh - 200.0)))
+    assert br2.speed_kmh[k] == pytest.approx(200.0, abs=1e-9)
+    assert branch.interpolate_amplitude(200 / 3.6, stable_only=True)[0] == pytest.approx(br2.max_abs_y_m[k], rel=5e-3)
+    # going down it followed the branch back to the Hopf point
+    assert br2.hopf_type == "subcritical"
+    assert br2.max_abs_y_m[0] < 0.1 * 0.0091
+
+
+def test_continuation_in_kx_starts_at_the_calibrated_hopf_value():
+    """At the speed where survey2012 is critical, the Hopf point in Kx is survey2012's Kx
+    (found by ``linear.calibrate``, an independent Brent search on the critical speed)."""
+    params = survey()
+    speed = linear.critical_speed(params).critical_speed_ms
+    cal = linear.calibrate(params, "Kx", speed)
+    br = continue_hunting(params, vmin=0.6e6, vmax=1.5e6, param="Kx", speed=speed)
+    assert br.hopf.status.ok
+    assert br.hopf.value == pytest.approx(cal.value, rel=1e-7)
+    assert br.status.ok, br.message
+    assert br.values.size > 5 and br.trivial_error.max() < 1e-7
+    # at fixed speed the cycles exist up to a fold in Kx above the Hopf value (subcritical)
+    assert br.hopf_type == "subcritical"
+    assert len(br.folds) == 1 and br.folds[0].value > cal.value
+
+
+def test_stability_map_hopf_curve_matches_linear_critical_speed():
+    params = survey()
+    vals = np.array([0.8e6, 1.2e6])
+    m = stability_map(params, "Kx", vals, vmin=50 / 3.6, vmax=300 / 3.6)
+    assert m.status.ok
+    for v, vc in zip(vals, m.hopf_speed_ms):
+        ref = linear.critical_speed(params.replace(Kx=float(v)), vmin=50 / 3.6, vmax=300 / 3.6)
+        assert vc == pytest.approx(ref.critical_speed_ms, abs=1e-7)
+    # subcritical everywhere here: a bistable band between the two curves
+    assert np.all(m.nonlinear_critical_speed_ms < m.hopf_speed_ms)
+    assert m.region(0, 0.5 * (m.nonlinear_critical_speed_ms[0] + m.hopf_speed_ms[0])) == "bistable"
+    assert m.region(0, 0.9 * m.nonlinear_critical_speed_ms[0]) == "stable"
+    assert m.region(0, 1.01 * m.hopf_speed_ms[0]) == "hunting"
+
+
+def test_bad_input_raises_with_the_argument_named():
+    with pytest.raises(rh.errors.ParameterError, match="param='Kxx'.*Kx"):
+        wheelset_problem(survey(), "Kxx", speed=40.0)
+    with pytest.raises(ValueError, match="vmin"):
+        continue_hunting(survey(), vmin=60.0, vmax=50.0)
+    with pytest.raises(ValueError, match="start_value"):
+        continue_hunting(survey(), vmin=30.0, vmax=60.0, start="simulation", start_value=80.0)
+
+
+def test_no_saltation_needed_monodromy_equals_finite_differences(branch, standin_flow):
+    """The vector field is continuous at |y| = delta and psid = 0 (only its Jacobian jumps), so
+    the monodromy matrix is the plain solution of the variational equations, integrated piece by
+    piece: it must equal central finite differences of the flow map, and give the trivial
+    multiplier 1. Uses the scipy stand-in (events at the switching surfaces, DOP853) as an
+    integrator independent of the compiled one."""
+    from railhopf.continuation import floquet_multipliers
+
+    pr = wheelset_problem(survey())
+    k = int(np.argmin(np.abs(branch.speed_kmh - 200.0)))
+    x0, T, V = branch.x0[k], branch.period_s[k], branch.values[k]
+    out = standin_flow(pr.sys, x0, T, V, pr.p, 1e-11, 1e-13, 1e-4, T / 8, 10**6, True, True)
+    assert out[-1] >= 4  # the cycle crosses y = +-delta and psid = 0
+    Phi = out[2]
+    fd = np.empty((4, 4))
+    for j in range(4):
+        h = 1e-6 * pr.x_scale[j]
+        e = np.zeros(4)
+        e[j] = h
+        xp = standin_flow(pr.sys, x0 + e, T, V, pr.p, 1e-12, 1e-14, 1e-4, T / 8, 10**6, True, False)[1]
+        xm = standin_flow(pr.sys, x0 - e, T, V, pr.p, 1e-12, 1e-14, 1e-4, T / 8, 10**6, True, False)[1]
+        fd[:, j] = (xp - xm) / (2 * h)
+    # central differences: truncation ~h^2 |phi'''| plus 1e-12/h rounding -> ~1e-6 of |Phi|
+    np.testing.assert_allclose(Phi, fd, atol=1e-5 * np.abs(Phi).max())
+    assert floquet_multipliers(Phi).trivial_error < 1e-8
+
+
+def test_simulation_start_below_the_fold_is_not_found_with_the_reason(branch):
+    """Below the fold no cycle exists: the simulation decays, and the result says so (status,
+    message) instead of returning a branch."""
+    br = continue_hunting(survey(), vmin=VMIN, vmax=VMAX, start="simulation", start_value=140 / 3.6)
+    assert br.status is rh.results.Status.NOT_FOUND
+    assert "decayed" in br.message
+    assert br.values.size == 0 and np.isnan(br.nonlinear_critical_speed_kmh)
+    assert br.hopf.status.ok  # the equilibrium analysis is still reported
+
+
+def test_equilibrium_branch_matches_the_linear_analysis():
+    """The equilibrium branch's eigenvalues (continuation's own Jacobian at x = 0) are those of
+    railhopf.linear.eigen, and its stability changes at the Hopf point."""
+    from railhopf.continuation import equilibrium_branch
+
+    params = survey()
+    speeds = np.linspace(120, 200, 9) / 3.6
+    eq = equilibrium_branch(wheelset_problem(params), speeds)
+    ref = linear.eigen(params, speeds)
+    for a, b in zip(eq.eigenvalues, ref.eigenvalues):
+        np.testing.assert_allclose(np.sort_complex(a), np.sort_complex(b), rtol=1e-10, atol=1e-9)
+    np.testing.assert_array_equal(eq.stable, speeds < eq.hopf.value)
+
+
+def test_random_parameter_sets_give_a_branch_or_a_reason():
+    """Around survey2012 (every value scaled by 0.5..2): each run returns a status with its
+    reason (never an exception), its Hopf point is the linear critical speed, and a subcritical
+    branch's lowest speed lies below the Hopf point."""
+    from helpers import random_params
+
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        p = random_params(rng)
+        br = continue_hunting(p, vmin=20 / 3.6, vmax=400 / 3.6)
+        assert br.status.ok, br.message
+        assert br.message
+        vc = linear.critical_speed(p, vmin=20 / 3.6, vmax=400 / 3.6)
+        assert br.hopf.value == pytest.approx(vc.critical_speed_ms, abs=1e-7)
+        if br.hopf_type == "subcritical":
+            assert br.nonlinear_critical_speed_ms < br.hopf.value
+        # single shooting stays accurate on these branches (multipliers capped at 1e4)
+        assert br.trivial_error.max() < 1e-5

@@ -1,0 +1,69 @@
+"""Our compiled DOP853 stepped in lockstep with scipy.integrate.DOP853 (the numbakit-ode test).
+
+With switching off, our controller, error norm and first-step heuristic are scipy's, so both
+must take the same steps. Not bit for bit: the error estimate is a difference of O(1) stage
+combinations ~1e-8 times smaller than its terms, so the summation order (ours: loops; scipy:
+BLAS dot) changes it by ~1e-7 relative and the next step size by ~1e-8. We therefore compare
+step sizes to 1e-6 relative and the states after removing the first-order effect of the small
+time shift, x_ours(t) - x_ref(t_ref) - f(x_ref) (t - t_ref), which must vanish to ~1e-10.
+"""
+
+import numpy as np
+import pytest
+from scipy.integrate import DOP853
+
+from railhopf.model import _kernels as K
+from railhopf.model._pack import pack
+from railhopf.simulate import _loop as L
+
+from helpers import rhs_python, survey
+
+
+def _scipy_steps(fun, x0, T, rtol, atol):
+    s = DOP853(fun, 0.0, np.asarray(x0, float), T, rtol=rtol, atol=atol)
+    ts, xs = [0.0], [s.y.copy()]
+    while s.status == "running":
+        s.step()
+        ts.append(s.t)
+        xs.append(s.y.copy())
+    return np.array(ts), np.array(xs), s.nfev
+
+
+def _ours_steps(sys, d, x0, T, V, p, rtol, atol, switching=False):
+    res = L.integrate(sys, np.asarray(x0, float), d, False, 0.0, T, V, 0.0, 0.0, p, rtol, atol, 0.0, 0.0, 10**6,
+                      switching, np.full(d, np.inf), L.REC_STEPS, 0.0, 0.0)
+    return res[5], res[6], res[4]
+
+
+def test_lockstep_van_der_pol_every_step():
+    eps = 2.0
+    fun = lambda t, x: np.array([x[1], eps * (1 - x[0] ** 2) * x[1] - x[0]])  # noqa: E731
+    x0, T, rtol, atol = (2.0, 0.0), 30.0, 1e-8, 1e-10
+    ts_ref, xs_ref, nfev = _scipy_steps(fun, x0, T, rtol, atol)
+    ts, xs, stats = _ours_steps(K.SYS_VDP, 2, x0, T, eps, np.zeros(1), rtol, atol)
+    assert ts.size == ts_ref.size  # the same number of accepted steps ...
+    np.testing.assert_allclose(np.diff(ts), np.diff(ts_ref), rtol=1e-6, atol=0)  # ... of the same sizes
+    shift = np.array([fun(0.0, x) for x in xs_ref]) * (ts - ts_ref)[:, None]
+    np.testing.assert_allclose(xs - xs_ref - shift, 0.0, atol=1e-10 * np.abs(xs_ref).max())
+    # same number of step attempts: scipy counts 12 RHS per attempt plus f0 and the first-step probe
+    assert stats[0] + stats[1] == (nfev - 2) // 12
+
+
+def test_lockstep_wheelset_first_steps_without_switching():
+    params = survey()
+    V = 165 / 3.6
+    p = pack(params)
+    fun = lambda t, x: rhs_python(params, V, x)  # noqa: E731
+    x0, T, rtol, atol = (0.0, 0.1, 0.0, 0.3), 0.5, 1e-11, 1e-14
+    ts_ref, xs_ref, _ = _scipy_steps(fun, x0, T, rtol, atol)
+    ts, xs, _ = _ours_steps(K.SYS_WHEELSET, 4, x0, T, V, p, rtol, atol)
+    # A step across a kink is accepted or rejected on an error estimate dominated by the kink, so
+    # the two sequences may part there; they must coincide up to the first step that crosses a
+    # switching surface (y = +-delta, psid = 0).
+    g = np.column_stack([xs_ref[:, 0] - params.delta, xs_ref[:, 0] + params.delta, xs_ref[:, 3]])
+    n = int(np.argmax(np.any(np.diff(np.sign(g), axis=0) != 0, axis=1)))
+    assert n >= 10 and ts.size > n
+    np.testing.assert_allclose(np.diff(ts[:n]), np.diff(ts_ref[:n]), rtol=1e-6, atol=0)
+    shift = np.array([fun(0.0, x) for x in xs_ref[:n]]) * (ts[:n] - ts_ref[:n])[:, None]
+    scale = np.abs(xs_ref).max(axis=0)
+    np.testing.assert_allclose((xs[:n] - xs_ref[:n] - shift) / scale, 0.0, atol=1e-10)

@@ -1,0 +1,89 @@
+"""Statuses and input validation: a numerical failure is a status, bad input an exception."""
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from railhopf.errors import ParameterError
+from railhopf.results import Status
+from railhopf.simulate import IntegratorOptions, simulate, steady_state
+
+from helpers import rhs_python, survey
+
+
+def _negative_damper():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # DamperWarning: negative dissipation is the point here
+        return survey().replace(C1=0.0, C2=-5e5)
+
+
+@pytest.mark.parametrize("speed_kmh", [250.0, 400.0])
+def test_negative_dissipation_damper_diverges_quickly(speed_kmh):
+    tr = simulate(_negative_damper(), speed_kmh / 3.6, (0.001, 0, 0, 0), 60.0)
+    assert tr.status is Status.DIVERGED and tr.stop_reason == "diverged"
+    # psid blows up in finite time (the damper force ~ -v|v| feeds energy): stopped at the limit,
+    # after a fraction of a second of simulated time and a few hundred steps, not at 60 s
+    assert tr.t_end_s < 1.0 and tr.n_steps < 1000
+    assert abs(tr.final_state[3]) > IntegratorOptions().psid_limit
+    ss = steady_state(_negative_damper(), speed_kmh / 3.6, (0.001, 0, 0, 0), 60.0)
+    assert ss.status is Status.DIVERGED and ss.t_end_s == tr.t_end_s
+
+
+def test_displacement_limit_ends_the_run_where_it_is_crossed():
+    opts = IntegratorOptions(y_limit=0.01)  # below the 10.48 mm hunting amplitude
+    tr = simulate(survey(), 170 / 3.6, (0.005, 0, 0, 0), 20.0, options=opts)
+    assert tr.status is Status.DIVERGED and tr.t_end_s < 20.0
+    assert abs(tr.final_state[0]) > 0.01
+    # the limit is checked at step ends (steps here are < 10 ms): before the last step it held
+    assert np.abs(tr.y_m[tr.t_s < tr.t_end_s - 0.01]).max() <= 0.01
+
+
+def test_step_cap_gives_max_steps():
+    tr = simulate(survey(), 170 / 3.6, (0.02, 0, 0, 0), 20.0, options=IntegratorOptions(max_steps=50))
+    assert tr.status is Status.MAX_STEPS and tr.n_steps == 50 and tr.t_end_s < 20.0
+    assert tr.to_dict()["status"] == "max_steps"
+
+
+def test_speed_ramp_matches_scipy_and_stops_at_v_stop():
+    params = survey()
+    V0, rate = 170 / 3.6, -2.0  # m/s, m/s^2
+    te = np.linspace(0.0, 2.0, 201)
+    tr = simulate(params, V0, (0.02, 0, 0, 0), 2.0, speed_rate=rate,
+                  options=IntegratorOptions(rtol=1e-12, atol=1e-14, save_dt=0.01))
+    ref = solve_ivp(lambda t, x: rhs_python(params, V0 + rate * t, x), (0, 2.0), np.array([0.02, 0, 0, 0]),
+                    method="DOP853", rtol=1e-12, atol=1e-14, t_eval=te)
+    scale = np.abs(ref.y.T).max(axis=0)
+    assert (np.abs(tr.states - ref.y.T) / scale).max() < 1e-7  # as the constant-speed agreement test
+    v_stop = V0 - 3.0
+    tr = simulate(params, V0, (0.02, 0, 0, 0), 10.0, speed_rate=rate, v_stop=v_stop)
+    assert tr.status.ok and tr.stop_reason == "v_stop"
+    assert tr.t_end_s == pytest.approx(1.5, abs=1e-12)  # (V0 - v_stop) / |rate|
+    assert tr.speed_at(tr.t_end_s) == pytest.approx(v_stop, abs=1e-9)
+
+
+@pytest.mark.parametrize("kwargs, word", [
+    (dict(speed=0.0), "speed"),
+    (dict(speed=-3.0), "speed"),
+    (dict(x0=(0.0, 0.0, 0.0)), "x0"),
+    (dict(x0=(np.nan, 0, 0, 0)), "x0"),
+    (dict(duration=-1.0), "duration"),
+    (dict(speed_rate=-10.0), "v_stop"),  # reaches V <= 0 within the run
+    (dict(speed_rate=1.0, v_stop=10.0), "v_stop"),  # never reached
+])
+def test_bad_input_raises_naming_the_argument(kwargs, word):
+    args = dict(speed=40.0, x0=(0.005, 0, 0, 0), duration=10.0)
+    args.update(kwargs)
+    with pytest.raises(ParameterError, match=word):
+        simulate(survey(), args.pop("speed"), args.pop("x0"), args.pop("duration"), **args)
+
+
+def test_options_validate_and_reject_misspelt_names():
+    with pytest.raises(ParameterError, match="rtol"):
+        IntegratorOptions(rtol=2.0)
+    with pytest.raises(ParameterError, match="save_dt"):
+        IntegratorOptions(save_dt=0.0)
+    with pytest.raises(ParameterError, match="did you mean 'rtol'"):
+        IntegratorOptions().replace(rtoll=1e-8)
+    assert IntegratorOptions().replace(rtol=1e-8).rtol == 1e-8
