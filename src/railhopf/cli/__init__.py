@@ -4,7 +4,6 @@ calls the public API; see ``_common`` for the shared options and error rendering
 from __future__ import annotations
 
 import importlib
-import importlib.util
 
 import typer
 
@@ -27,8 +26,7 @@ COMMAND_MODULES = (
 )
 
 for _name in COMMAND_MODULES:
-    if importlib.util.find_spec(f"{__name__}.{_name}") is not None:
-        importlib.import_module(f"{__name__}.{_name}").register(app)
+    importlib.import_module(f"{__name__}.{_name}").register(app)
 
 
 def main():  # console-script entry point
