@@ -102,7 +102,7 @@ def main():
     up = speeds[::every]
     down = speeds[::-1][::every]
     t = time.perf_counter()
-    a_up = user_sweep(P, up, [1e-3, 0, 0, 0])
+    user_sweep(P, up, [1e-3, 0, 0, 0])  # timed only; the down-sweep is compared below
     a_down = user_sweep(P, down, [1.5 * P.delta, 0, 0, 0])
     base = time.perf_counter() - t
     n = up.size + down.size

@@ -3,12 +3,11 @@
 import csv
 import json
 
-import numpy as np
 from typer.testing import CliRunner
 
 import railhopf as rh
 from railhopf.cli import app
-from railhopf.simulate import IntegratorOptions, simulate
+from railhopf.simulate import simulate
 
 runner = CliRunner()
 

@@ -9,7 +9,6 @@ time shift, x_ours(t) - x_ref(t_ref) - f(x_ref) (t - t_ref), which must vanish t
 """
 
 import numpy as np
-import pytest
 from scipy.integrate import DOP853
 
 from railhopf.model import _kernels as K

@@ -66,6 +66,15 @@ def parse_speeds(text: str, unit: str, name: str = "--speeds") -> np.ndarray:
     return to_ms(vals, unit)
 
 
+def speed_arg(value, unit: str, name: str = "--speed") -> float:
+    """A speed given on the command line in ``unit`` -> m/s; the error names it as the user typed it."""
+    unit = normalise_unit(unit)
+    label = "km/h" if unit == "kmh" else "m/s"
+    if value is None or not np.isfinite(value) or value <= 0:
+        raise ParameterError(f"{name}={value} {label} is not allowed: a speed must be finite and > 0")
+    return float(to_ms(value, unit))
+
+
 def parse_values(text: str, name: str = "--values") -> np.ndarray:
     """'0.6e6,0.9e6' or 'start:stop:n' (n values, linearly spaced) -> float array."""
     text = str(text).strip()

@@ -13,7 +13,7 @@ from ..errors import ParameterError
 from ..units import from_ms, normalise_unit, to_ms
 from ._common import (
     ConfigOpt, JsonOpt, PresetOpt, SetOpt, UnitOpt, VariantOpt, console, fmt, handle_errors, kv_table,
-    params_from_options, parse_speeds, print_json,
+    params_from_options, parse_speeds, print_json, speed_arg,
 )
 
 
@@ -61,13 +61,13 @@ def continue_cmd(
     if from_ == "simulation" and from_simulation is None:
         raise ParameterError("--from simulation needs the speed: use --from-simulation SPEED")
     if param == "V":
-        lo, hi = to_ms(vmin, unit), to_ms(vmax, unit)
+        lo, hi = speed_arg(vmin, unit, "--vmin"), speed_arg(vmax, unit, "--vmax")
         sp = None
-        sv = to_ms(from_simulation, unit) if from_simulation is not None else None
+        sv = speed_arg(from_simulation, unit, "--from-simulation") if from_simulation is not None else None
     else:
         if speed is None:
             raise ParameterError(f"--param {param} needs --speed (the fixed speed, in --unit)")
-        lo, hi, sp = vmin, vmax, to_ms(speed, unit)
+        lo, hi, sp = vmin, vmax, speed_arg(speed, unit, "--speed")
         sv = from_simulation
     start = "simulation" if from_simulation is not None else "hopf"
     br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv)

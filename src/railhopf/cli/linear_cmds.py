@@ -9,10 +9,10 @@ import typer
 from rich.table import Table
 
 from .. import linear
-from ..units import from_ms, normalise_unit, to_ms
+from ..units import from_ms, normalise_unit
 from ._common import (
     ConfigOpt, JsonOpt, PresetOpt, SetOpt, UnitOpt, VariantOpt, console, fmt, handle_errors, kv_table,
-    params_from_options, parse_speeds, print_json,
+    params_from_options, parse_speeds, print_json, speed_arg,
 )
 
 
@@ -36,7 +36,7 @@ def critical_speed_cmd(
 ):
     """Linear critical speed (Hopf point of the centred run), hunting frequency and wavelength."""
     params = params_from_options(preset, config, set_, variant)
-    res = linear.critical_speed(params, vmin=to_ms(vmin, unit), vmax=to_ms(vmax, unit))
+    res = linear.critical_speed(params, vmin=speed_arg(vmin, unit, "--vmin"), vmax=speed_arg(vmax, unit, "--vmax"))
     if json_:
         print_json(res)
         return
@@ -108,7 +108,7 @@ def calibrate_cmd(
     if lower is not None or upper is not None:
         v = getattr(params, name) if hasattr(params, name) else 1.0
         bounds = (lower if lower is not None else v / 10, upper if upper is not None else v * 10)
-    res = linear.calibrate(params, name, to_ms(target, unit), bounds=bounds)
+    res = linear.calibrate(params, name, speed_arg(target, unit, "--target"), bounds=bounds)
     if json_:
         print_json(res)
         return

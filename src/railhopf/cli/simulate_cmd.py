@@ -10,10 +10,10 @@ import typer
 
 from ..errors import ParameterError
 from ..simulate import IntegratorOptions, simulate
-from ..units import normalise_unit, to_ms
+from ..units import normalise_unit
 from ._common import (
     ConfigOpt, JsonOpt, PresetOpt, SetOpt, UnitOpt, VariantOpt, console, err_console, fmt, handle_errors, kv_table,
-    params_from_options, print_json,
+    params_from_options, print_json, speed_arg,
 )
 
 #: wall time [s] after which a progress bar is shown, and the simulated seconds per wall second
@@ -85,7 +85,7 @@ def simulate_cmd(
     if y0 is not None and x0 is not None:
         raise ParameterError("give either --y0 or --x0, not both")
     state = _parse_x0(x0) if x0 is not None else (0.005 if y0 is None else float(y0), 0.0, 0.0, 0.0)
-    v = to_ms(speed, unit)
+    v = speed_arg(speed, unit, "--speed")
     opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=save_dt, switching=not no_switching)
     progress = _LazyProgress(duration) if duration / _EXPECTED_RATE > _PROGRESS_AFTER_S else None
     try:

@@ -310,7 +310,6 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
 
     # --- special points ---
     specials = []
-    n_loc_rhs = 0
     for k in range(len(pts) - 1):
         a, b = pts[k], pts[k + 1]
         for kind in options.detect:
