@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import railhopf as rh  # noqa: E402
-from railhopf.simulate import IntegratorOptions, simulate, simulate_batch  # noqa: E402
+from railhopf.simulate import simulate, simulate_batch  # noqa: E402
 
 from helpers import rhs_python  # noqa: E402
 

@@ -14,8 +14,13 @@ bifurcation parameter.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
+
+# _nrt=False: these kernels allocate nothing, and without reference counting a call from the
+# integrator's step loop costs no atomic incref/decref per array argument (see
+# simulate/_loop.py). error_model="numpy": a division by zero gives inf/nan instead of raising,
+# which removes the zero-divisor branches (the integrator treats a non-finite state as
+# divergence; no caller relies on the exception, and the APIs reject V <= 0 first).
 
 # --- system ids ------------------------------------------------------------------------------
 SYS_WHEELSET = 0  # the survey's wheelset, state dim 4
@@ -39,14 +44,14 @@ H_OMEGA, H_C1, H_C2, H_D1 = 0, 1, 2, 3
 N_SWITCH_WHEELSET = 3  # y - delta, y + delta, psid
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def state_dim(sys):
     if sys == SYS_WHEELSET or sys == SYS_LINEAR:
         return 4
     return 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def n_switch(sys):
     """Number of switching surfaces (zeros of ``switch_values``) of a system."""
     if sys == SYS_WHEELSET:
@@ -54,7 +59,7 @@ def n_switch(sys):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def flange_force(y, kr, delta):
     """Dead-zone flange force F_T(y) [N] (survey eq 7)."""
     if y > delta:
@@ -64,7 +69,7 @@ def flange_force(y, kr, delta):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def flange_stiffness(y, yd, kr, delta):
     """dF_T/dy: Kr outside the dead zone, 0 inside.
 
@@ -80,7 +85,7 @@ def flange_stiffness(y, yd, kr, delta):
     return kr if d > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def yaw_damper_force(v, c1, c2, c3, c4):
     """Odd yaw damper law F_d(v) = C1 v + C2 v|v| + C3 v^3 + C4 v^3|v| [N], v = b psid."""
     av = abs(v)
@@ -88,14 +93,14 @@ def yaw_damper_force(v, c1, c2, c3, c4):
     return v * (c1 + c2 * av + c3 * v2 + c4 * v2 * av)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def yaw_damper_slope(v, c1, c2, c3, c4):
     """dF_d/dv = C1 + 2 C2 |v| + 3 C3 v^2 + 4 C4 |v|^3 (continuous in v)."""
     av = abs(v)
     return c1 + 2.0 * c2 * av + 3.0 * c3 * v * v + 4.0 * c4 * av * av * av
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def wheelset_rhs(x, V, p, out):
     """dx/dt of the wheelset (docs/model.md, the survey's eqs 5-9 with eq 9 resolved)."""
     y = x[0]
@@ -142,7 +147,7 @@ def wheelset_rhs(x, V, p, out):
     out[3] = psidd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def wheelset_jac(x, V, p, out):
     """Jacobian d(dx/dt)/dx of the wheelset (piecewise: Kr and the damper slope switch)."""
     y = x[0]
@@ -178,12 +183,10 @@ def wheelset_jac(x, V, p, out):
     out[3, 3] = (-2.0 * a * a * f33 / V - 2.0 * f22 / V - 2.0 * b * b * cd) / iz
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def wheelset_dfdV(x, V, p, out):
-    """d(dx/dt)/dV at fixed state [per (m/s)]."""
-    y = x[0]
+    """d(dx/dt)/dV at fixed state [per (m/s)] (y and psi enter only through V-free terms)."""
     yd = x[1]
-    psi = x[2]
     psid = x[3]
     m = p[P_M]
     iz = p[P_IWZ]
@@ -209,7 +212,7 @@ def wheelset_dfdV(x, V, p, out):
     ) / iz
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def wheelset_switch_values(x, p, out):
     """Switching functions whose zeros are the kinks of the vector field."""
     out[0] = x[0] - p[P_DELTA]
@@ -218,7 +221,7 @@ def wheelset_switch_values(x, p, out):
 
 
 # --- smooth test systems -------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _hopf_rhs(x, mu, p, out):
     r2 = x[0] * x[0] + x[1] * x[1]
     g = mu + p[H_C1] * r2 + p[H_C2] * r2 * r2
@@ -227,7 +230,7 @@ def _hopf_rhs(x, mu, p, out):
     out[1] = w * x[0] + g * x[1]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _hopf_jac(x, mu, p, out):
     r2 = x[0] * x[0] + x[1] * x[1]
     g = mu + p[H_C1] * r2 + p[H_C2] * r2 * r2
@@ -240,13 +243,13 @@ def _hopf_jac(x, mu, p, out):
     out[1, 1] = g + 2.0 * x[1] * (dw * x[0] + dg * x[1])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _vdp_rhs(x, eps, p, out):
     out[0] = x[1]
     out[1] = eps * (1.0 - x[0] * x[0]) * x[1] - x[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _vdp_jac(x, eps, p, out):
     out[0, 0] = 0.0
     out[0, 1] = 1.0
@@ -255,7 +258,7 @@ def _vdp_jac(x, eps, p, out):
 
 
 # --- dispatch --------------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rhs(sys, x, V, p, out):
     """dx/dt = f(x; V) of system ``sys`` written into ``out`` (first state_dim entries)."""
     if sys == SYS_WHEELSET:
@@ -272,7 +275,7 @@ def rhs(sys, x, V, p, out):
             out[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def jac(sys, x, V, p, out):
     """Jacobian df/dx (state_dim x state_dim) into ``out``."""
     if sys == SYS_WHEELSET:
@@ -287,7 +290,7 @@ def jac(sys, x, V, p, out):
                 out[i, j] = p[4 * i + j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def dfdV(sys, x, V, p, out):
     """df/dV (the bifurcation parameter: speed for the wheelset, mu or eps for test systems)."""
     if sys == SYS_WHEELSET:
@@ -303,14 +306,14 @@ def dfdV(sys, x, V, p, out):
             out[i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def switch_values(sys, x, p, out):
     """Values of the switching functions (``n_switch(sys)`` of them) into ``out``."""
     if sys == SYS_WHEELSET:
         wheelset_switch_values(x, p, out)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def wheelset_forces(xs, p, out):
     """Flange force and yaw-damper force [N] along a trajectory xs (n x 4) into out (n x 2)."""
     for k in range(xs.shape[0]):

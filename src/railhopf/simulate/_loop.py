@@ -83,6 +83,10 @@ _D = np.ascontiguousarray(T.D, dtype=np.float64)
 # division by zero gives inf/nan (caught as divergence) instead of raising, and the
 # zero-divisor branches are gone from the hot loop.
 _FM = {"reassoc", "contract"}
+# Every helper that allocates nothing is compiled with _nrt=False (no reference counting): with
+# NRT on, each call with array arguments inside the step loop did an atomic incref/decref per
+# array, which was ~70 % of the run time (measured with gdb samples: NRT_incref/NRT_decref).
+# Only integrate, flow and _grow1/_grow2 allocate and keep NRT.
 _NST = 12           # stages of the step
 _NEXT = 16          # stages including the dense-output extension
 
@@ -101,7 +105,7 @@ PROJ_OFFSET = 1e-8
 
 
 # --- right-hand side of the (possibly augmented) system ---------------------------------------
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
 def _rhs(sys, x, V, p, out):
     """_kernels.rhs with the wheelset called directly: the generic dispatcher costs ~40 % of a
     step (it cannot be inlined because of the test systems' loops)."""
@@ -111,7 +115,7 @@ def _rhs(sys, x, V, p, out):
         K.rhs(sys, x, V, p, out)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
 def _switch_values(sys, x, p, out):
     if sys == K.SYS_WHEELSET:
         K.wheelset_switch_values(x, p, out)
@@ -119,7 +123,7 @@ def _switch_values(sys, x, p, out):
         K.switch_values(sys, x, p, out)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def switch_component(sys, k):
     """State component of which switching function k is an affine function with unit slope.
 
@@ -132,7 +136,7 @@ def switch_component(sys, k):
     return 0
 
 
-@njit(cache=True, fastmath=_FM, inline="always", error_model="numpy")
+@njit(cache=True, fastmath=_FM, inline="always", error_model="numpy", _nrt=False)
 def _fz(sys, d, variational, z, V, p, out, J, mode, fv, xw, side, gw):
     """f(z) for plain or variational mode (layout in the module docstring), evaluated in the
     integrator's current *mode* when switching is on.
@@ -154,10 +158,19 @@ def _fz(sys, d, variational, z, V, p, out, J, mode, fv, xw, side, gw):
         return
     projected = False
     if mode > 0:
-        _switch_values(sys, z, p, gw)
-        for k in range(mode):
-            if side[k] * gw[k] < PROJ_OFFSET * (1.0 + abs(z[switch_component(sys, k)])):
-                projected = True
+        if sys == K.SYS_WHEELSET and mode == K.N_SWITCH_WHEELSET:
+            # the same test written out on scalars, with the arithmetic of
+            # wheelset_switch_values (so the same decisions), as it runs on every stage
+            y = z[0]
+            dl = p[K.P_DELTA]
+            ey = PROJ_OFFSET * (1.0 + abs(y))
+            projected = ((side[0] * (y - dl) < ey) or (side[1] * (y + dl) < ey)
+                         or (side[2] * z[3] < PROJ_OFFSET * (1.0 + abs(z[3]))))
+        else:
+            _switch_values(sys, z, p, gw)
+            for k in range(mode):
+                if side[k] * gw[k] < PROJ_OFFSET * (1.0 + abs(z[switch_component(sys, k)])):
+                    projected = True
         if projected:  # rare: only stages at or beyond a surface
             for i in range(d):
                 xw[i] = z[i]
@@ -199,12 +212,12 @@ def _fz(sys, d, variational, z, V, p, out, J, mode, fv, xw, side, gw):
             out[base + i] = s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _speed(t, V0, dVdt, t0):
     return V0 + dVdt * (t - t0)
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
 def _rk_step(sys, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw):
     """One DOP853 step of length h from (t, z) with f = f(z); stages into Kst[0:13]."""
     n = z.shape[0]
@@ -230,7 +243,7 @@ def _rk_step(sys, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, 
         Kst[_NST, i] = fnew[i]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _error_norm(Kst, h, z, znew, rtol, atol, m):
     """scipy's DOP853 error norm over the first m components."""
     e5 = 0.0
@@ -251,7 +264,7 @@ def _error_norm(Kst, h, z, znew, rtol, atol, m):
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * m)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw):
     """Coefficients F (7 x n) of the 7th-order interpolant on the step just taken."""
     n = z.shape[0]
@@ -274,7 +287,7 @@ def _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, K
             F[3 + r, i] = h * acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _dense_eval(F, zold, theta, m, out):
     """Interpolated state at theta in [0, 1] of the step (first m components)."""
     for i in range(m):
@@ -288,7 +301,7 @@ def _dense_eval(F, zold, theta, m, out):
         out[i] = zold[i] + v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _dense_comp(F, zold, theta, c):
     """(value, d value / d theta) of component c of the interpolant (forward-mode derivative)."""
     v = 0.0
@@ -304,7 +317,7 @@ def _dense_comp(F, zold, theta, c):
     return zold[c] + v, dv
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _event_value(mode, k, sgn, theta, sys, d, p, F, zold, xs, gv):
     """mode 0: sgn * switch function k; mode 1: d/dtheta of component k (extremum)."""
     if mode == 0:
@@ -315,7 +328,7 @@ def _event_value(mode, k, sgn, theta, sys, d, p, F, zold, xs, gv):
     return dv
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _brent(mode, k, sgn, xa, xb, xtol, sys, d, p, F, zold, xs, gv):
     """Brent's root finder (a port of scipy's brentq) for _event_value on [xa, xb]."""
     xpre = xa
@@ -376,7 +389,7 @@ def _brent(mode, k, sgn, xa, xb, xtol, sys, d, p, F, zold, xs, gv):
     return xcur
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _rms_scaled(v, z, rtol, atol, m):
     s = 0.0
     for i in range(m):
@@ -385,7 +398,7 @@ def _rms_scaled(v, z, rtol, atol, m):
     return math.sqrt(s / m)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _initial_step(sys, d, variational, t0, z0, f0, t1, hmax, rtol, atol, V0, dVdt, p, tmp, f1, J, mode, fv, xw, side, gw, m):
     """First step size of Hairer et al. (Sec. II.4), as scipy's select_initial_step."""
     n = z0.shape[0]
@@ -424,7 +437,7 @@ def _grow2(a, m):
     return b
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _tail_update(tail, x, d):
     if x[0] > tail[TAIL_X0_MAX]:
         tail[TAIL_X0_MAX] = x[0]
@@ -437,13 +450,13 @@ def _tail_update(tail, x, d):
             tail[TAIL_X2_MIN] = x[2]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _sign_change(a, b):
     """Derivative sign change across a step: a != 0 and (b opposite to a, or b == 0)."""
     return (a > 0.0 and b <= 0.0) or (a < 0.0 and b >= 0.0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _locate_switch(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, ns,
                    gnew, gv, gext, xs_buf):
     """Earliest crossing of a switching surface in the trial step [t, t + h].
@@ -640,282 +653,281 @@ def integrate(sys, z0, d, variational, t0, t1, V0, dVdt, v_stop, p, rtol, atol, 
             xs[0, i] = z[i]
         n_saved = 1
 
-    while True:
-        if not (t < t1):
-            break
-        if n_acc >= max_steps:
-            status = ST_MAX_STEPS
-            break
-        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
-        if h_abs > hmax_eff:
-            h_abs = hmax_eff
-        elif h_abs < min_step:
-            h_abs = min_step
-
-        # --- attempt steps until one is accepted ---
-        accepted = False
-        rejected = False
-        too_small = False
-        h = h_abs
-        t_new = t
-        h_next = h_abs
-        h_pre = h_abs  # step proposal of the smooth region, restored after a switch
-        n_aim = 0
-        aim_limited = False  # the accepted step length was set by aiming at a crossing
-        k_aim = -1
-        k_star = -1
-        t_cross = t
-        dense_ok = False
-        while not accepted:
-            if h_abs < min_step:
-                too_small = True
+    # Output capacity is checked once per step, against the most a step can record (crossings:
+    # <= 8 aims/switches in the attempt loop + ns without step control + 1 at the commit; one
+    # extremum of x0 and of x2, one Poincare point, one stored step). The arrays are grown only
+    # outside the step loop: an array reassigned inside it is reference-counted (two atomic
+    # operations) on every iteration, which cost ~15 % of the run.
+    cr_room = 8 + ns + 2
+    while True:  # growth loop (rare)
+        need_grow = False
+        while True:
+            if not (t < t1):
                 break
+            if n_acc >= max_steps:
+                status = ST_MAX_STEPS
+                break
+            if (n_cr + cr_room > ct.shape[0] or n_pc + 1 > pt.shape[0] or n_e0 + 1 > e0t.shape[0]
+                    or n_e2 + 1 > e2t.shape[0] or (record == REC_STEPS and n_saved + 1 > ts.shape[0])):
+                need_grow = True
+                break
+            min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+            if h_abs > hmax_eff:
+                h_abs = hmax_eff
+            elif h_abs < min_step:
+                h_abs = min_step
+
+            # --- attempt steps until one is accepted ---
+            accepted = False
+            rejected = False
+            too_small = False
             h = h_abs
-            t_new = t + h
-            if t_new > t1:
-                t_new = t1
-            h = t_new - t
-            h_abs = abs(h)
-            _rk_step(sys, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw)
-            n_rhs += 12
-            err = _error_norm(Kst, h, z, znew, rtol, atol, m)
-            dense_ok = False
+            t_new = t
+            h_next = h_abs
+            h_pre = h_abs  # step proposal of the smooth region, restored after a switch
+            n_aim = 0
+            aim_limited = False  # the accepted step length was set by aiming at a crossing
+            k_aim = -1
             k_star = -1
-            if ns > 0 and switching and n_aim < 8:
-                # A trial that crosses a surface has an error estimate polluted by the kink, so
-                # it is neither accepted nor rejected on it: the crossing is located on its
-                # interpolant and the step is retried with the length that ends there. The
-                # retry's own crossing estimate is far more accurate (little of it lies beyond
-                # the kink); the iteration stops when the step ends on the surface to within
-                # T_ROOT_TOL, typically after 2-3 trials.
-                k_star, theta_star, touch_k, nr = _locate_switch(
-                    sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, ns,
-                    gnew, gv, gext, xs_buf)
-                n_rhs += nr
-                dense_ok = nr > 0
-                if touch_k >= 0:
-                    # only touched the surface and is back on the old side: switch back at t
-                    if n_cr >= ct.shape[0]:
-                        ct = _grow1(ct, 2 * n_cr)
-                        ck = _grow1(ck, 2 * n_cr)
-                        cdir = _grow1(cdir, 2 * n_cr)
-                    ct[n_cr] = t
-                    ck[n_cr] = touch_k
-                    cdir[n_cr] = 1 if side[touch_k] < 0.0 else -1
-                    n_cr += 1
-                    n_sw += 1
-                    side[touch_k] = -side[touch_k]
-                    _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
-                    n_rhs += 1
-                    n_aim += 1
-                    k_star = -1
-                    continue
-                if k_star >= 0:
-                    dt_star = theta_star * h
-                    if dt_star <= max(T_ZERO_LEN, min_step):
-                        # the crossing is at the current point: switch side and retry
-                        if n_cr >= ct.shape[0]:
-                            ct = _grow1(ct, 2 * n_cr)
-                            ck = _grow1(ck, 2 * n_cr)
-                            cdir = _grow1(cdir, 2 * n_cr)
+            t_cross = t
+            dense_ok = False
+            while not accepted:
+                if h_abs < min_step:
+                    too_small = True
+                    break
+                h = h_abs
+                t_new = t + h
+                if t_new > t1:
+                    t_new = t1
+                h = t_new - t
+                h_abs = abs(h)
+                _rk_step(sys, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw)
+                n_rhs += 12
+                err = _error_norm(Kst, h, z, znew, rtol, atol, m)
+                dense_ok = False
+                k_star = -1
+                if ns > 0 and switching and n_aim < 8:
+                    # A trial that crosses a surface has an error estimate polluted by the kink, so
+                    # it is neither accepted nor rejected on it: the crossing is located on its
+                    # interpolant and the step is retried with the length that ends there. The
+                    # retry's own crossing estimate is far more accurate (little of it lies beyond
+                    # the kink); the iteration stops when the step ends on the surface to within
+                    # T_ROOT_TOL, typically after 2-3 trials.
+                    k_star, theta_star, touch_k, nr = _locate_switch(
+                        sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, ns,
+                        gnew, gv, gext, xs_buf)
+                    n_rhs += nr
+                    dense_ok = nr > 0
+                    if touch_k >= 0:
+                        # only touched the surface and is back on the old side: switch back at t
                         ct[n_cr] = t
-                        ck[n_cr] = k_star
-                        cdir[n_cr] = 1 if side[k_star] < 0.0 else -1
+                        ck[n_cr] = touch_k
+                        cdir[n_cr] = 1 if side[touch_k] < 0.0 else -1
                         n_cr += 1
                         n_sw += 1
-                        side[k_star] = -side[k_star]
-                        # fresh first stage on the new side (its variational part changes)
+                        side[touch_k] = -side[touch_k]
                         _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
                         n_rhs += 1
                         n_aim += 1
                         k_star = -1
                         continue
-                    if h - dt_star > T_ROOT_TOL:
-                        h_abs = dt_star
-                        n_aim += 1
-                        n_rej += 1
-                        aim_limited = True
-                        k_aim = k_star
-                        continue
-                    t_cross = t + dt_star  # this trial ends on the surface
-            if err < 1.0:  # False for NaN: a non-finite trial is rejected
-                if err == 0.0:
-                    factor = MAX_FACTOR
+                    if k_star >= 0:
+                        dt_star = theta_star * h
+                        if dt_star <= max(T_ZERO_LEN, min_step):
+                            # the crossing is at the current point: switch side and retry
+                            ct[n_cr] = t
+                            ck[n_cr] = k_star
+                            cdir[n_cr] = 1 if side[k_star] < 0.0 else -1
+                            n_cr += 1
+                            n_sw += 1
+                            side[k_star] = -side[k_star]
+                            # fresh first stage on the new side (its variational part changes)
+                            _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
+                            n_rhs += 1
+                            n_aim += 1
+                            k_star = -1
+                            continue
+                        if h - dt_star > T_ROOT_TOL:
+                            h_abs = dt_star
+                            n_aim += 1
+                            n_rej += 1
+                            aim_limited = True
+                            k_aim = k_star
+                            continue
+                        t_cross = t + dt_star  # this trial ends on the surface
+                if err < 1.0:  # False for NaN: a non-finite trial is rejected
+                    if err == 0.0:
+                        factor = MAX_FACTOR
+                    else:
+                        factor = min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
+                    if rejected:
+                        factor = min(1.0, factor)
+                    h_next = h_abs * factor
+                    accepted = True
                 else:
-                    factor = min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
-                if rejected:
-                    factor = min(1.0, factor)
-                h_next = h_abs * factor
-                accepted = True
-            else:
-                if math.isfinite(err):
-                    h_abs *= max(MIN_FACTOR, SAFETY * err ** ERR_EXP)
-                else:
-                    h_abs *= MIN_FACTOR
-                rejected = True
-                aim_limited = False
-                n_rej += 1
-        if too_small:
-            status = ST_STEP_TOO_SMALL
-            break
-        truncated = k_star >= 0
-        if not truncated and aim_limited and k_aim >= 0:
-            # the aimed step stopped a hair short of the surface: if it is within T_LAND of it
-            # (moving towards it), switch here rather than spend a trial on a zero-length step
-            K.switch_values(sys, znew, p, gnew)
-            gd = fnew[switch_component(sys, k_aim)]  # dg/dt (g = x_c - const)
-            gk = gnew[k_aim]
-            if side[k_aim] * gk > 0.0 and side[k_aim] * gd < 0.0 and abs(gk) <= abs(gd) * T_LAND:
-                truncated = True
-                k_star = k_aim
-                t_cross = t_new + abs(gk / gd)
-        if aim_limited and h_next < RESTART_FRACTION * h_pre:
-            # the length was set by aiming at a crossing, not by the error: do not let the short
-            # step shrink the next one; restart from (a fraction of) the smooth region's proposal
-            h_next = RESTART_FRACTION * h_pre
+                    if math.isfinite(err):
+                        h_abs *= max(MIN_FACTOR, SAFETY * err ** ERR_EXP)
+                    else:
+                        h_abs *= MIN_FACTOR
+                    rejected = True
+                    aim_limited = False
+                    n_rej += 1
+            if too_small:
+                status = ST_STEP_TOO_SMALL
+                break
+            truncated = k_star >= 0
+            if not truncated and aim_limited and k_aim >= 0:
+                # the aimed step stopped a hair short of the surface: if it is within T_LAND of it
+                # (moving towards it), switch here rather than spend a trial on a zero-length step
+                K.switch_values(sys, znew, p, gnew)
+                gd = fnew[switch_component(sys, k_aim)]  # dg/dt (g = x_c - const)
+                gk = gnew[k_aim]
+                if side[k_aim] * gk > 0.0 and side[k_aim] * gd < 0.0 and abs(gk) <= abs(gd) * T_LAND:
+                    truncated = True
+                    k_star = k_aim
+                    t_cross = t_new + abs(gk / gd)
+            if aim_limited and h_next < RESTART_FRACTION * h_pre:
+                # the length was set by aiming at a crossing, not by the error: do not let the short
+                # step shrink the next one; restart from (a fraction of) the smooth region's proposal
+                h_next = RESTART_FRACTION * h_pre
 
-        # --- events on the committed step [t, t_new] ---
-        # extrema of x0 (tail statistics, Poincare section dx0/dt = 0 with x0 > 0, maxima only)
-        if _sign_change(f[0], fnew[0]):
-            if not dense_ok:
-                _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
-                n_rhs += 3
-                dense_ok = True
-            th = _brent(1, 0, 1.0, 0.0, 1.0, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
-            _dense_eval(F, z, th, d, xs_buf)
-            te = t + th * h
-            if te >= t_tail:
-                _tail_update(tail, xs_buf, 1)
-            if n_e0 >= e0t.shape[0]:
-                e0t = _grow1(e0t, 2 * n_e0)
-                e0v = _grow1(e0v, 2 * n_e0)
-            e0t[n_e0] = te
-            e0v[n_e0] = xs_buf[0]
-            n_e0 += 1
-            if f[0] > 0.0 and xs_buf[0] > 0.0:
-                if n_pc >= pt.shape[0]:
-                    pt = _grow1(pt, 2 * n_pc)
-                    px = _grow2(px, 2 * n_pc)
-                pt[n_pc] = te
+            # --- events on the committed step [t, t_new] ---
+            # extrema of x0 (tail statistics, Poincare section dx0/dt = 0 with x0 > 0, maxima only)
+            if _sign_change(f[0], fnew[0]):
+                if not dense_ok:
+                    _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
+                    n_rhs += 3
+                    dense_ok = True
+                th = _brent(1, 0, 1.0, 0.0, 1.0, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
+                _dense_eval(F, z, th, d, xs_buf)
+                te = t + th * h
+                if te >= t_tail:
+                    _tail_update(tail, xs_buf, 1)
+                e0t[n_e0] = te
+                e0v[n_e0] = xs_buf[0]
+                n_e0 += 1
+                if f[0] > 0.0 and xs_buf[0] > 0.0:
+                    pt[n_pc] = te
+                    for i in range(d):
+                        px[n_pc, i] = xs_buf[i]
+                    n_pc += 1
+            # extrema of x2 (yaw angle of the wheelset)
+            if d >= 3 and _sign_change(f[2], fnew[2]):
+                if not dense_ok:
+                    _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
+                    n_rhs += 3
+                    dense_ok = True
+                th = _brent(1, 2, 1.0, 0.0, 1.0, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
+                v2, _ = _dense_comp(F, z, th, 2)
+                e2t[n_e2] = t + th * h
+                e2v[n_e2] = v2
+                n_e2 += 1
+                if t + th * h >= t_tail:
+                    if v2 > tail[TAIL_X2_MAX]:
+                        tail[TAIL_X2_MAX] = v2
+                    if v2 < tail[TAIL_X2_MIN]:
+                        tail[TAIL_X2_MIN] = v2
+            # crossings recorded without step control (switching off)
+            if ns > 0 and not switching:
+                K.switch_values(sys, znew, p, gnew)
+                for k in range(ns):
+                    if side[k] * gnew[k] < 0.0:
+                        if not dense_ok:
+                            _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
+                                         J, mode, fv, xw, side, gw)
+                            n_rhs += 3
+                            dense_ok = True
+                        glo = _event_value(0, k, side[k], 0.0, sys, d, p, F, z, xs_buf, gv)
+                        th = 0.0
+                        if glo > 0.0:
+                            th = _brent(0, k, side[k], 0.0, 1.0, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
+                        ct[n_cr] = t + th * h
+                        ck[n_cr] = k
+                        cdir[n_cr] = 1 if side[k] < 0.0 else -1
+                        n_cr += 1
+                        n_sw += 1
+                        side[k] = -side[k]
+            # start of the tail window inside the step
+            if t < t_tail and t_tail < t_new:
+                if not dense_ok:
+                    _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
+                    n_rhs += 3
+                    dense_ok = True
+                _dense_eval(F, z, (t_tail - t) / h, d, xs_buf)
+                _tail_update(tail, xs_buf, d)
+            # stored samples
+            if record == REC_STEPS:
+                ts[n_saved] = t_new
                 for i in range(d):
-                    px[n_pc, i] = xs_buf[i]
-                n_pc += 1
-        # extrema of x2 (yaw angle of the wheelset)
-        if d >= 3 and _sign_change(f[2], fnew[2]):
-            if not dense_ok:
-                _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
-                n_rhs += 3
-                dense_ok = True
-            th = _brent(1, 2, 1.0, 0.0, 1.0, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
-            v2, _ = _dense_comp(F, z, th, 2)
-            if n_e2 >= e2t.shape[0]:
-                e2t = _grow1(e2t, 2 * n_e2)
-                e2v = _grow1(e2v, 2 * n_e2)
-            e2t[n_e2] = t + th * h
-            e2v[n_e2] = v2
-            n_e2 += 1
-            if t + th * h >= t_tail:
-                if v2 > tail[TAIL_X2_MAX]:
-                    tail[TAIL_X2_MAX] = v2
-                if v2 < tail[TAIL_X2_MIN]:
-                    tail[TAIL_X2_MIN] = v2
-        # crossings recorded without step control (switching off)
-        if ns > 0 and not switching:
-            K.switch_values(sys, znew, p, gnew)
-            for k in range(ns):
-                if side[k] * gnew[k] < 0.0:
-                    if not dense_ok:
-                        _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
-                                     J, mode, fv, xw, side, gw)
-                        n_rhs += 3
-                        dense_ok = True
-                    glo = _event_value(0, k, side[k], 0.0, sys, d, p, F, z, xs_buf, gv)
-                    th = 0.0
-                    if glo > 0.0:
-                        th = _brent(0, k, side[k], 0.0, 1.0, T_ROOT_TOL / h, sys, d, p, F, z, xs_buf, gv)
-                    if n_cr >= ct.shape[0]:
-                        ct = _grow1(ct, 2 * n_cr)
-                        ck = _grow1(ck, 2 * n_cr)
-                        cdir = _grow1(cdir, 2 * n_cr)
-                    ct[n_cr] = t + th * h
-                    ck[n_cr] = k
-                    cdir[n_cr] = 1 if side[k] < 0.0 else -1
-                    n_cr += 1
-                    n_sw += 1
-                    side[k] = -side[k]
-        # start of the tail window inside the step
-        if t < t_tail and t_tail < t_new:
-            if not dense_ok:
-                _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw)
-                n_rhs += 3
-                dense_ok = True
-            _dense_eval(F, z, (t_tail - t) / h, d, xs_buf)
-            _tail_update(tail, xs_buf, d)
-        # stored samples
-        if record == REC_STEPS:
-            if n_saved >= ts.shape[0]:
-                ts = _grow1(ts, 2 * n_saved)
-                xs = _grow2(xs, 2 * n_saved)
-            ts[n_saved] = t_new
-            for i in range(d):
-                xs[n_saved, i] = znew[i]
-            n_saved += 1
-        elif record == REC_GRID:
-            at_end = t_new >= t1
-            while n_saved < n_grid:
-                tg = t0 + n_saved * save_dt
-                if tg > t_new and not at_end:
-                    break
-                if tg >= t_new:
-                    for i in range(d):
-                        xs[n_saved, i] = znew[i]
-                else:
-                    if not dense_ok:
-                        _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
-                                     J, mode, fv, xw, side, gw)
-                        n_rhs += 3
-                        dense_ok = True
-                    _dense_eval(F, z, max(0.0, (tg - t) / h), d, xs_buf)
-                    for i in range(d):
-                        xs[n_saved, i] = xs_buf[i]
-                ts[n_saved] = tg
+                    xs[n_saved, i] = znew[i]
                 n_saved += 1
-        if t_new >= t_tail:
-            _tail_update(tail, znew, d)
+            elif record == REC_GRID:
+                at_end = t_new >= t1
+                while n_saved < n_grid:
+                    tg = t0 + n_saved * save_dt
+                    if tg > t_new and not at_end:
+                        break
+                    if tg >= t_new:
+                        for i in range(d):
+                            xs[n_saved, i] = znew[i]
+                    else:
+                        if not dense_ok:
+                            _build_dense(sys, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
+                                         J, mode, fv, xw, side, gw)
+                            n_rhs += 3
+                            dense_ok = True
+                        _dense_eval(F, z, max(0.0, (tg - t) / h), d, xs_buf)
+                        for i in range(d):
+                            xs[n_saved, i] = xs_buf[i]
+                    ts[n_saved] = tg
+                    n_saved += 1
+            if t_new >= t_tail:
+                _tail_update(tail, znew, d)
 
-        # --- commit ---
-        if truncated:
-            if n_cr >= ct.shape[0]:
-                ct = _grow1(ct, 2 * n_cr)
-                ck = _grow1(ck, 2 * n_cr)
-                cdir = _grow1(cdir, 2 * n_cr)
-            ct[n_cr] = t_cross
-            ck[n_cr] = k_star
-            cdir[n_cr] = 1 if side[k_star] < 0.0 else -1
-            n_cr += 1
-            n_sw += 1
-            side[k_star] = -side[k_star]
-        t = t_new
-        for i in range(n):
-            z[i] = znew[i]
-            f[i] = fnew[i]
-        if truncated:
-            # restart on the new side: fresh first stage, no reuse of the FSAL stage (its
-            # variational part used the Jacobian of the old side)
-            _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
-            n_rhs += 1
-        h_abs = h_next
-        n_acc += 1
-        diverged = False
-        for i in range(n):
-            if not math.isfinite(z[i]):
-                diverged = True
-        for i in range(d):
-            if abs(z[i]) > xlim[i]:
-                diverged = True
-        if diverged:
-            status = ST_DIVERGED
+            # --- commit ---
+            if truncated:
+                ct[n_cr] = t_cross
+                ck[n_cr] = k_star
+                cdir[n_cr] = 1 if side[k_star] < 0.0 else -1
+                n_cr += 1
+                n_sw += 1
+                side[k_star] = -side[k_star]
+            t = t_new
+            for i in range(n):
+                z[i] = znew[i]
+                f[i] = fnew[i]
+            if truncated:
+                # restart on the new side: fresh first stage, no reuse of the FSAL stage (its
+                # variational part used the Jacobian of the old side)
+                _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
+                n_rhs += 1
+            h_abs = h_next
+            n_acc += 1
+            diverged = False
+            for i in range(n):
+                if not math.isfinite(z[i]):
+                    diverged = True
+            for i in range(d):
+                if abs(z[i]) > xlim[i]:
+                    diverged = True
+            if diverged:
+                status = ST_DIVERGED
+                break
+
+        if not need_grow:
             break
+        ct = _grow1(ct, 2 * ct.shape[0])
+        ck = _grow1(ck, 2 * ck.shape[0])
+        cdir = _grow1(cdir, 2 * cdir.shape[0])
+        pt = _grow1(pt, 2 * pt.shape[0])
+        px = _grow2(px, 2 * px.shape[0])
+        e0t = _grow1(e0t, 2 * e0t.shape[0])
+        e0v = _grow1(e0v, 2 * e0v.shape[0])
+        e2t = _grow1(e2t, 2 * e2t.shape[0])
+        e2v = _grow1(e2v, 2 * e2v.shape[0])
+        if record == REC_STEPS:
+            ts = _grow1(ts, 2 * ts.shape[0])
+            xs = _grow2(xs, 2 * xs.shape[0])
 
     if d < 3:
         tail[TAIL_X2_MAX] = np.nan
