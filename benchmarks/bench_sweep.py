@@ -17,7 +17,9 @@ import argparse
 import os
 import platform
 import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -26,32 +28,18 @@ import railhopf as rh
 from railhopf.studies import parameter_study
 from railhopf.sweep import bifurcation_diagram
 
+# the baseline's right-hand side: the plain-Python model of the tests, as a user would write it
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from helpers import rhs_python  # noqa: E402
+
 KMH = 1 / 3.6
-
-
-def user_rhs(t, x, V, P):
-    """The model as a user would type it (plain Python, SI)."""
-    y, yd, psi, psid = x
-    lam, a, R0, b = P.conicity, P.a, P.R0, P.b
-    W = P.m_w * P.g
-    G = P.I_wy - P.I_wx
-    xi_y = (1 + R0 * lam / a) * yd - V * psi
-    xi_sp = psid + lam * V * y / (a * R0)
-    FT = P.Kr * (y - P.delta) if y > P.delta else (P.Kr * (y + P.delta) if y < -P.delta else 0.0)
-    v = b * psid
-    Fd = P.C1 * v + P.C2 * v * abs(v) + P.C3 * v**3 + P.C4 * v**3 * abs(v)
-    ydd = (-(2 * P.f11 / V) * xi_y - (2 * P.f12 / V) * xi_sp - W * lam * y / a - 2 * P.Ky * y - 2 * P.Cy * yd - FT) / P.m_w
-    psidd = (-G * (lam / a) * (V / R0) * yd - (2 * a * P.f33 * lam / R0) * y - (2 * a * a * P.f33 / V) * psid
-             + (2 * P.f12 / V) * xi_y - (2 * P.f22 / V) * xi_sp + W * lam * a * psi - 2 * P.Kx * b * b * psi
-             - 2 * b * Fd) / P.I_wz
-    return [yd, ydd, psid, psidd]
 
 
 def user_sweep(P, speeds, x0, T=20.0, tail=5.0):
     x = np.asarray(x0, float)
     amps = []
     for V in speeds:
-        sol = solve_ivp(user_rhs, (0.0, T), x, method="DOP853", rtol=1e-8, atol=1e-10, args=(V, P),
+        sol = solve_ivp(lambda t, z: rhs_python(P, V, z), (0.0, T), x, method="DOP853", rtol=1e-8, atol=1e-10,
                         t_eval=np.linspace(T - tail, T, 1001))
         amps.append(np.abs(sol.y[0]).max())
         x = sol.y[:, -1]

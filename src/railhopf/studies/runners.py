@@ -76,7 +76,29 @@ class SerialRunner:
         return {"runner": self.name, "workers": 1}
 
 
-class ThreadRunner:
+class _PoolRunner:
+    """What the thread and process runners share: a concurrent.futures pool of ``workers``."""
+
+    name = "pool"
+
+    def __init__(self, workers: int | None = None):
+        n = (os.cpu_count() or 1) if workers is None else int(workers)
+        if n < 1:
+            raise ParameterError(f"workers={workers!r} must be >= 1")
+        self.workers = n
+
+    def submit(self, fn, arg):
+        return self._pool.submit(fn, arg)
+
+    def wait_first(self, futures):
+        done, pending = cf.wait(list(futures), return_when=cf.FIRST_COMPLETED)
+        return list(done), list(pending)
+
+    def describe(self) -> dict:
+        return {"runner": self.name, "workers": self.workers}
+
+
+class ThreadRunner(_PoolRunner):
     """A pool of threads in this process (default: one per core) — the default local runner.
 
     The integrator kernel is compiled with ``nogil=True``, so the threads integrate truly in
@@ -88,27 +110,14 @@ class ThreadRunner:
     name = "threads"
 
     def __init__(self, workers: int | None = None):
-        n = (os.cpu_count() or 1) if workers is None else int(workers)
-        if n < 1:
-            raise ParameterError(f"workers={workers!r} must be >= 1")
-        self.workers = n
-        self._pool = cf.ThreadPoolExecutor(max_workers=n, thread_name_prefix="railhopf-study")
-
-    def submit(self, fn, arg):
-        return self._pool.submit(fn, arg)
-
-    def wait_first(self, futures):
-        done, pending = cf.wait(list(futures), return_when=cf.FIRST_COMPLETED)
-        return list(done), list(pending)
+        super().__init__(workers)
+        self._pool = cf.ThreadPoolExecutor(max_workers=self.workers, thread_name_prefix="railhopf-study")
 
     def close(self, cancel: bool = False):
         self._pool.shutdown(wait=True, cancel_futures=cancel)
 
-    def describe(self) -> dict:
-        return {"runner": self.name, "workers": self.workers}
 
-
-class LocalRunner:
+class LocalRunner(_PoolRunner):
     """A pool of worker processes on this machine (default: one per core); ``--scheduler processes``.
 
     Workers are started with the ``spawn`` method: forking a process whose numba thread pool
@@ -120,24 +129,11 @@ class LocalRunner:
     name = "processes"
 
     def __init__(self, workers: int | None = None):
-        n = (os.cpu_count() or 1) if workers is None else int(workers)
-        if n < 1:
-            raise ParameterError(f"workers={workers!r} must be >= 1")
-        self.workers = n
-        self._pool = cf.ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"))
-
-    def submit(self, fn, arg):
-        return self._pool.submit(fn, arg)
-
-    def wait_first(self, futures):
-        done, pending = cf.wait(list(futures), return_when=cf.FIRST_COMPLETED)
-        return list(done), list(pending)
+        super().__init__(workers)
+        self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"))
 
     def close(self, cancel: bool = False):
         self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
-
-    def describe(self) -> dict:
-        return {"runner": self.name, "workers": self.workers}
 
 
 class DaskRunner:
