@@ -718,14 +718,20 @@ def integrate(sys, z0, d, variational, t0, t1, V0, dVdt, v_stop, p, rtol, atol, 
                         gnew, gv, gext, xs_buf)
                     n_rhs += nr
                     dense_ok = nr > 0
-                    if touch_k >= 0:
-                        # only touched the surface and is back on the old side: switch back at t
+                    # switch side at the current point t and retry the step: when the trial only
+                    # touched the surface (and is back on the old side), or when the crossing
+                    # found lies at t itself
+                    k_now = touch_k
+                    if k_now < 0 and k_star >= 0 and theta_star * h <= max(T_ZERO_LEN, min_step):
+                        k_now = k_star
+                    if k_now >= 0:
                         ct[n_cr] = t
-                        ck[n_cr] = touch_k
-                        cdir[n_cr] = 1 if side[touch_k] < 0.0 else -1
+                        ck[n_cr] = k_now
+                        cdir[n_cr] = 1 if side[k_now] < 0.0 else -1
                         n_cr += 1
                         n_sw += 1
-                        side[touch_k] = -side[touch_k]
+                        side[k_now] = -side[k_now]
+                        # fresh first stage on the new side (its variational part changes)
                         _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
                         n_rhs += 1
                         n_aim += 1
@@ -733,20 +739,6 @@ def integrate(sys, z0, d, variational, t0, t1, V0, dVdt, v_stop, p, rtol, atol, 
                         continue
                     if k_star >= 0:
                         dt_star = theta_star * h
-                        if dt_star <= max(T_ZERO_LEN, min_step):
-                            # the crossing is at the current point: switch side and retry
-                            ct[n_cr] = t
-                            ck[n_cr] = k_star
-                            cdir[n_cr] = 1 if side[k_star] < 0.0 else -1
-                            n_cr += 1
-                            n_sw += 1
-                            side[k_star] = -side[k_star]
-                            # fresh first stage on the new side (its variational part changes)
-                            _fz(sys, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw)
-                            n_rhs += 1
-                            n_aim += 1
-                            k_star = -1
-                            continue
                         if h - dt_star > T_ROOT_TOL:
                             h_abs = dt_star
                             n_aim += 1
