@@ -235,10 +235,10 @@ def critical_speed(
                                    stable, code == 2, rng, Status.NOT_FOUND, msg, prov, stats)
     A = S.linear_matrix(vc, p)
     w, V = np.linalg.eig(A)
-    j = int(np.argmax(w.real - 1e-9 * np.sign(w.imag)))  # the member with Im > 0 on ties
+    # the critical eigenvalue: largest real part; of a complex pair, the member with Im > 0
     cand = [k for k in range(4) if abs(w[k].real - w.real.max()) < 1e-6 * max(1.0, abs(w).max())]
     pos = [k for k in cand if w[k].imag > 0]
-    j = pos[0] if pos else j
+    j = pos[0] if pos else int(np.argmax(w.real))
     lam = complex(w[j])
     f = abs(lam.imag) / (2 * math.pi)
     kind = "hopf" if f > 1e-9 else "divergence"
