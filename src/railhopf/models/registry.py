@@ -23,6 +23,9 @@ _BUILTINS = {
     "hopf-normal-form": "railhopf.models.reference:HOPF_NORMAL_FORM",
     "van-der-pol": "railhopf.models.reference:VAN_DER_POL",
     "linear": "railhopf.models.reference:LINEAR",
+    "cooperrider-car": "railhopf.models.vehicle.builtin:COOPERRIDER_CAR",
+    "cooperrider-bogie": "railhopf.models.vehicle.builtin:COOPERRIDER_BOGIE",
+    "survey-wheelset-blocks": "railhopf.models.vehicle.builtin:SURVEY_WHEELSET_BLOCKS",
 }
 _entry_points_loaded = False
 

@@ -1,0 +1,491 @@
+"""The compiled vector field of every vehicle built from a description (docs/vehicles.md).
+
+One set of kernels serves all vehicles: the description is packed into the parameter vector p
+(bodies, links, contacts, surfaces and the contact tables' cubic coefficients, see ``H_*``,
+``B_*``, ``L_*``, ``C_*``), so a vehicle compiles nothing of its own and a study over any
+parameter (a stiffness, a lever arm, the curve radius) only repacks p.
+
+The vector field is written once, generic in the number type, and evaluated in float64 by
+``vehicle_rhs`` and in complex128 by ``vehicle_jac`` / ``vehicle_dfdV``: the Jacobian is the
+complex-step derivative Im f(x + i h e_j) / h with h = 1e-30, exact to rounding (no
+subtraction), which is why every branch below tests a real part and |s| is written
+``_rabs(s)``. Kinks (dead band, flange contact, wheel lift) are taken on the side of the real
+part, and within 1e-9 of a dead-band edge on the side the motion points to, as the survey
+wheelset's hand-written Jacobian does.
+
+Kinematics (small rotations, DYTSI's convention): a body with centre c0 + (0, y, z) and angles
+theta = (phi, chi, psi) carries a point r of its frame to c0 + (0, y, z) + T r with
+T = I + [theta]x; its velocity is (0, yd, zd) + [thetad]x r. A link's force F acts on its two
+bodies with opposite signs; each body takes the moment r x (T^T F) about its centre (the force
+in the body's frame, the nominal lever arm).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..kernels import DFDV_SIG, JAC_SIG, RHS_SIG, SWITCH_SIG
+
+# --- layout of the packed vector ---------------------------------------------------------------
+H_NB, H_NL, H_NC, H_NS, H_OB, H_OL, H_OC, H_OS, H_KAPPA, H_CANT, H_G, H_DIM = range(12)
+H_LEN = 16
+
+B_KIND, B_M, B_IX, B_IY, B_IZ, B_IP, B_GR, B_GY, B_GC, B_R0, B_CX, B_CY, B_CZ = range(13)
+B_POS = 13        # 5 entries: state index of y, z, phi, chi, psi (-1: not a DOF)
+B_VEL = 18        # 5 entries: their velocities
+B_BETA = 23
+BW = 24
+BODY_RIGID, BODY_WHEELSET = 0, 1
+
+L_KIND, L_AXIS, L_A, L_B = range(4)
+L_RA = 4          # 3 entries
+L_RB = 7          # 3 entries
+L_VAL, L_PRE, L_X1, L_X2, L_X3 = 10, 11, 12, 13, 14
+L_L0 = 15         # 3 entries: nominal vector from point a to point b
+L_LEN0 = 18
+LW = 20
+LINK_SPRING, LINK_DAMPER, LINK_SPRING_LINE, LINK_DAMPER_LINE, LINK_DEADBAND, LINK_DAMPER_POLY = range(6)
+
+C_KIND, C_BODY, C_LAW = 0, 1, 2
+# table contact
+C_MU, C_G, C_KA, C_KS, C_PA, C_PB, C_XT, C_SPIN, C_HALF, C_ROLL = 3, 4, 5, 6, 7, 8, 9, 10, 11, 12
+C_TOFF, C_NCELL = 13, 14
+C_GRID = 15       # 4 entries: y0, dy, y_min, y_max
+# conical contact (the survey's linear theory)
+C_LAM, C_A, C_CR0, C_F11, C_F12, C_F22, C_F33, C_W, C_GYRO = 3, 4, 5, 6, 7, 8, 9, 10, 11
+CW = 20
+CONTACT_TABLE, CONTACT_CONICAL = 0, 1
+LAW_LINEAR, LAW_SHE, LAW_VJ, LAW_POLACH = 0, 1, 2, 3
+
+SW = 2            # surface: component, offset
+
+# columns of the contact table (railhopf.models.vehicle.contact_table.COLUMNS)
+T_N0, T_DELTA, T_A, T_B, T_AW, T_R, T_C11, T_C22, T_C23, T_Z, T_Q0, T_YR = range(12)
+NCOL = 12
+
+#: a wheel whose normal force is below this [N] exerts no force (DYTSI's threshold)
+N_MIN = 1.0
+
+#: the side of a dead-band edge within this relative window is taken from the motion
+EDGE_WINDOW = 1e-9
+
+_OPTS = {"cache": True, "error_model": "numpy"}
+
+
+@njit(**_OPTS)
+def _rabs(s):
+    """|s| for real s, and its analytic continuation for a complex step (the sign of the real part)."""
+    return s if s.real >= 0.0 else -s
+
+
+@njit(**_OPTS)
+def _get(x, p, base, slot):
+    i = int(p[base + slot])
+    if i >= 0:
+        return x[i]
+    return 0.0 * x[0]
+
+
+@njit(**_OPTS)
+def _table(p, c, y, k):
+    """Column k of the contact table of contact record c at lateral position y (cubic per cell)."""
+    toff = int(p[c + C_TOFF])
+    ncell = int(p[c + C_NCELL])
+    y0 = p[c + C_GRID]
+    dy = p[c + C_GRID + 1]
+    i = int(np.floor((y.real - y0) / dy))
+    if i > ncell - 1:
+        i = ncell - 1
+    elif i < 0:
+        i = 0
+    t = y - (y0 + i * dy)
+    base = toff + i * 4 * NCOL + k
+    return p[base] + t * (p[base + NCOL] + t * (p[base + 2 * NCOL] + t * p[base + 3 * NCOL]))
+
+
+@njit(**_OPTS)
+def _saturate_she(fx, fy, mu_n):
+    """Shen-Hedrick-Elkins: |F| = mu N (u - u^2/3 + u^3/27), u = |F_lin| / (mu N) < 3; mu N beyond."""
+    if not mu_n.real > 0.0:
+        return 0.0 * fx, 0.0 * fy
+    u = np.sqrt(fx * fx + fy * fy) / mu_n
+    if u.real < 3.0:
+        s = 1.0 - u / 3.0 + u * u / 27.0
+    else:
+        s = 1.0 / u
+    return s * fx, s * fy
+
+
+@njit(**_OPTS)
+def _creep(p, c, law, xi_x, xi_y, xi_s, a, b, c11, c22, c23, N, V):
+    """Creep forces (Fx, Fy) [N] on the wheel in the contact plane (railhopf.models.vehicle.creep)."""
+    G = p[c + C_G]
+    mu = p[c + C_MU]
+    gab = G * a * b
+    if law == LAW_LINEAR:
+        return -gab * c11 * xi_x, -gab * (c22 * xi_y + np.sqrt(a * b) * c23 * xi_s)
+    if law == LAW_SHE:
+        return _saturate_she(-gab * c11 * xi_x, -gab * (c22 * xi_y + np.sqrt(a * b) * c23 * xi_s), mu * N)
+    if law == LAW_VJ:
+        return _saturate_she(-gab * c11 * xi_x, -gab * c22 * xi_y, mu * N)
+    # Polach (2005), the formulas of railhopf.models.vehicle.creep.creep_polach
+    if not N.real > 0.0:
+        return 0.0 * xi_x, 0.0 * xi_y
+    kA = p[c + C_KA]
+    kS = p[c + C_KS]
+    sy_spin = xi_y + xi_s * a
+    sy_c = sy_spin if _rabs(sy_spin).real > _rabs(xi_y).real else xi_y
+    s_c = np.sqrt(xi_x * xi_x + sy_c * sy_c)
+    if s_c.real == 0.0:
+        return 0.0 * xi_x, 0.0 * xi_y
+    s = np.sqrt(xi_x * xi_x + xi_y * xi_y)
+    if s.real > 0.0:
+        cjj = np.sqrt((c11 * xi_x / s) ** 2 + (c22 * xi_y / s) ** 2)
+    else:
+        cjj = c22 + 0.0 * s
+    mu_s = mu * ((1.0 - p[c + C_PA]) * np.exp(-p[c + C_PB] * V * s_c) + p[c + C_PA])
+    q_mu = N * mu_s
+    eps = G * np.pi * a * b * cjj * s_c / (4.0 * q_mu)
+    ke = kA * eps
+    f = 2.0 * q_mu / np.pi * (ke / (1.0 + ke * ke) + np.arctan(kS * eps))
+    fx = -f * xi_x / s_c
+    fy = -f * xi_y / s_c
+    if xi_s.real != 0.0 or xi_s.imag != 0.0:
+        shape = 1.0 + 6.3 * (1.0 - np.exp(-a / b))
+        eps_m = 8.0 / 3.0 * G * b * np.sqrt(a * b) * c23 * _rabs(sy_c) / (q_mu * shape)
+        em2 = 1.0 + eps_m * eps_m
+        k_m = 2.0 / 3.0 * _rabs(eps_m) / (em2 * em2)
+        fy = fy - 9.0 / 16.0 * a * q_mu * k_m * shape * xi_s / s_c
+    return fx, fy
+
+
+@njit(**_OPTS)
+def _table_contact(x, V, p, c, FM):
+    """Both wheels of a wheelset on tabulated contact geometry (DYTSI's formulation).
+
+    The left wheel reads the table at y, the right wheel at -y (magnitudes). Normal contact
+    N = N0 (1 + dq/q0)^{3/2} (0 when the wheel lifts), semi-axes scaled by (N/N0)^{1/3}.
+    """
+    ob = int(p[H_OB])
+    w = ob + BW * int(p[c + C_BODY])
+    bi = int(p[c + C_BODY])
+    y = _get(x, p, w, B_POS)
+    z = _get(x, p, w, B_POS + 1)
+    phi = _get(x, p, w, B_POS + 2)
+    psi0 = _get(x, p, w, B_POS + 4)
+    yd = _get(x, p, w, B_VEL)
+    zd = _get(x, p, w, B_VEL + 1)
+    phid = _get(x, p, w, B_VEL + 2)
+    psid = _get(x, p, w, B_VEL + 4)
+    beta = _get(x, p, w, B_BETA)
+    kappa = p[H_KAPPA]
+    cos_cant = np.cos(p[H_CANT])
+    half = p[c + C_HALF]
+    roll_lever = p[c + C_ROLL]
+    spin = p[c + C_SPIN]
+    omega = V / p[w + B_R0] + beta
+    psi_c = psi0 + p[c + C_XT] * kappa        # yaw relative to the radial position in a curve
+    law = int(p[c + C_LAW])
+    for side in range(2):
+        sg = 1.0 if side == 0 else -1.0       # +1 left wheel (table at y), -1 right wheel (at -y)
+        ys = sg * y
+        phis = sg * phi
+        N0 = _table(p, c, ys, T_N0)
+        if not N0.real > 1.0:                 # no contact point in the table here
+            continue
+        delta = _table(p, c, ys, T_DELTA)
+        aw = _table(p, c, ys, T_AW)
+        r = _table(p, c, ys, T_R)
+        q0 = _table(p, c, ys, T_Q0)
+        # lateral position of the contact point on the rail, from the rolled wheelset
+        at = (r - np.tan(phis) * aw) * np.sin(phis) + aw / np.cos(phis) + ys
+        if side == 0:
+            dq = -(at - y - aw - phi * r) * np.sin(delta + phi) + (-z - phi * aw) * np.cos(delta + phi)
+        else:
+            dq = (-at - y + aw - phi * r) * np.sin(delta - phi) + (-z + phi * aw) * np.cos(delta - phi)
+        s = 1.0 + dq / q0
+        if not s.real > 0.0:                  # the wheel lifts off
+            continue
+        N = N0 * s * np.sqrt(s)
+        if not N.real > N_MIN:                # DYTSI's cut-off: no force from a wheel below 1 N
+            continue
+        scale = (N / N0) ** (1.0 / 3.0)
+        ea = _table(p, c, ys, T_A) * scale
+        eb = _table(p, c, ys, T_B) * scale
+        c11 = _table(p, c, ys, T_C11)
+        c22 = _table(p, c, ys, T_C22)
+        c23 = _table(p, c, ys, T_C23)
+        cd = np.cos(delta)
+        sd = np.sin(delta)
+        xi_x = (V + psi_c * yd + r * (psi_c * phid - omega) - sg * aw * psid + sg * half * V * cos_cant * kappa) / V
+        xi_y = ((-V * psi_c * (1.0 + sg * half * cos_cant * kappa) + phi * zd + yd + phid * r) * cd
+                + sg * (-phi * yd + zd + sg * aw * phid) * sd) / V
+        xi_s = (-sg * (omega - psi_c * phid) * sd + psid * cd) / V * spin
+        fcx, fcy = _creep(p, c, law, xi_x, xi_y, xi_s, ea, eb, c11, c22, c23, N, V)
+        ang = delta + sg * phi
+        fx = fcx - fcy * psi0 * cd
+        fy = fcx * psi0 + fcy * np.cos(ang)
+        fz = sg * fcy * np.sin(ang)
+        ny = -sg * N * np.sin(ang)
+        nz = N * np.cos(ang)
+        FM[bi, 0] += fx
+        FM[bi, 1] += fy + ny
+        FM[bi, 2] += fz + nz
+        # roll: a_w (F_z + N_z) - a_w phi (F_y + N_y), plus (roll_lever = 1) the lateral forces'
+        # arm r about the wheelset centre, which DYTSI leaves out (roll_lever = 0)
+        FM[bi, 3] += sg * aw * (fz + nz - (fy + ny) * phi) + roll_lever * r * (fy + ny)
+        FM[bi, 5] += -sg * aw * (fx + (fy + ny) * psi0)
+        FM[bi, 6] += -r * (fx + (fy + ny) * psi0)
+
+
+@njit(**_OPTS)
+def _conical_contact(x, V, p, c, FM):
+    """The survey's linearised conical contact: Kalker's linear creep (f11, f12, f22, f33), the
+    gravitational stiffness of the axle load and the gyroscopic moment of the constrained roll."""
+    ob = int(p[H_OB])
+    bi = int(p[c + C_BODY])
+    w = ob + BW * bi
+    y = _get(x, p, w, B_POS)
+    yd = _get(x, p, w, B_VEL)
+    psi = _get(x, p, w, B_POS + 4)
+    psid = _get(x, p, w, B_VEL + 4)
+    lam = p[c + C_LAM]
+    a = p[c + C_A]
+    r0 = p[c + C_CR0]
+    f11 = p[c + C_F11]
+    f12 = p[c + C_F12]
+    f22 = p[c + C_F22]
+    f33 = p[c + C_F33]
+    wl = p[c + C_W]
+    gy = p[c + C_GYRO]
+    xi_y = (1.0 + r0 * lam / a) * yd - V * psi
+    xi_sp = psid + lam * V * y / (a * r0)
+    FM[bi, 1] += -(2.0 * f11 / V) * xi_y - (2.0 * f12 / V) * xi_sp - wl * lam * y / a
+    FM[bi, 5] += (-gy * (lam / a) * (V / r0) * yd - (2.0 * a * f33 * lam / r0) * y - (2.0 * a * a * f33 / V) * psid
+                  + (2.0 * f12 / V) * xi_y - (2.0 * f22 / V) * xi_sp + wl * lam * a * psi)
+
+
+@njit(**_OPTS)
+def _point(x, p, bo, r0x, r0y, r0z):
+    """Displacement and velocity of body point r (track frame), relative to its nominal position."""
+    y = _get(x, p, bo, B_POS)
+    z = _get(x, p, bo, B_POS + 1)
+    ph = _get(x, p, bo, B_POS + 2)
+    ch = _get(x, p, bo, B_POS + 3)
+    ps = _get(x, p, bo, B_POS + 4)
+    yd = _get(x, p, bo, B_VEL)
+    zd = _get(x, p, bo, B_VEL + 1)
+    phd = _get(x, p, bo, B_VEL + 2)
+    chd = _get(x, p, bo, B_VEL + 3)
+    psd = _get(x, p, bo, B_VEL + 4)
+    dx = ch * r0z - ps * r0y
+    dy = y + ps * r0x - ph * r0z
+    dz = z + ph * r0y - ch * r0x
+    vx = chd * r0z - psd * r0y
+    vy = yd + psd * r0x - phd * r0z
+    vz = zd + phd * r0y - chd * r0x
+    return dx, dy, dz, vx, vy, vz
+
+
+@njit(**_OPTS)
+def _apply(x, p, FM, bi, rx, ry, rz, fx, fy, fz):
+    """Add force F (track frame) at body point r: F, and the moment r x (T^T F)."""
+    bo = int(p[H_OB]) + BW * bi
+    ph = _get(x, p, bo, B_POS + 2)
+    ch = _get(x, p, bo, B_POS + 3)
+    ps = _get(x, p, bo, B_POS + 4)
+    # T^T F = F - theta x F
+    gx = fx - (ch * fz - ps * fy)
+    gy = fy - (ps * fx - ph * fz)
+    gz = fz - (ph * fy - ch * fx)
+    FM[bi, 0] += fx
+    FM[bi, 1] += fy
+    FM[bi, 2] += fz
+    FM[bi, 3] += ry * gz - rz * gy
+    FM[bi, 4] += rz * gx - rx * gz
+    FM[bi, 5] += rx * gy - ry * gx
+
+
+@njit(**_OPTS)
+def _links(x, p, FM):
+    ob = int(p[H_OB])
+    ol = int(p[H_OL])
+    for k in range(int(p[H_NL])):
+        e = ol + LW * k
+        kind = int(p[e + L_KIND])
+        ia = int(p[e + L_A])
+        ib = int(p[e + L_B])
+        rax, ray, raz = p[e + L_RA], p[e + L_RA + 1], p[e + L_RA + 2]
+        rbx, rby, rbz = p[e + L_RB], p[e + L_RB + 1], p[e + L_RB + 2]
+        z0 = 0.0 * x[0]
+        dax = day = daz = vax = vay = vaz = z0
+        dbx = dby = dbz = vbx = vby = vbz = z0
+        if ia >= 0:
+            dax, day, daz, vax, vay, vaz = _point(x, p, ob + BW * ia, rax, ray, raz)
+        if ib >= 0:
+            dbx, dby, dbz, vbx, vby, vbz = _point(x, p, ob + BW * ib, rbx, rby, rbz)
+        # relative displacement and velocity of point b with respect to point a
+        sx, sy, sz = dbx - dax, dby - day, dbz - daz
+        wx, wy, wz = vbx - vax, vby - vay, vbz - vaz
+        val = p[e + L_VAL]
+        if kind == LINK_SPRING_LINE or kind == LINK_DAMPER_LINE:
+            lx = p[e + L_L0] + sx
+            ly = p[e + L_L0 + 1] + sy
+            lz = p[e + L_L0 + 2] + sz
+            ln = np.sqrt(lx * lx + ly * ly + lz * lz)
+            if not ln.real > 0.0:
+                continue
+            ux, uy, uz = lx / ln, ly / ln, lz / ln
+            if kind == LINK_SPRING_LINE:
+                f = -val * (ln - p[e + L_LEN0]) + p[e + L_PRE]
+            else:
+                f = -val * (wx * ux + wy * uy + wz * uz)
+            fbx, fby, fbz = f * ux, f * uy, f * uz
+        else:
+            axis = int(p[e + L_AXIS])
+            if axis == 0:
+                s, v = sx, wx
+            elif axis == 1:
+                s, v = sy, wy
+            else:
+                s, v = sz, wz
+            if kind == LINK_SPRING:
+                f = -val * s + p[e + L_PRE]
+            elif kind == LINK_DAMPER:
+                f = -val * v
+            elif kind == LINK_DEADBAND:
+                gap = p[e + L_X1]
+                d = _rabs(s) - gap
+                tol = EDGE_WINDOW * gap + 1e-15
+                if _rabs(d).real <= tol:
+                    contact = s.real * v.real > 0.0
+                else:
+                    contact = d.real > 0.0
+                if contact:
+                    f = -val * (s - gap) if s.real > 0.0 else -val * (s + gap)
+                else:
+                    f = z0
+            else:  # LINK_DAMPER_POLY: an odd law C1 v + C2 v|v| + C3 v^3 + C4 v^3 |v|
+                av = _rabs(v)
+                f = -v * (val + p[e + L_X1] * av + p[e + L_X2] * v * v + p[e + L_X3] * v * v * av)
+            fbx = fby = fbz = z0
+            if axis == 0:
+                fbx = f
+            elif axis == 1:
+                fby = f
+            else:
+                fbz = f
+        if ib >= 0:
+            _apply(x, p, FM, ib, rbx, rby, rbz, fbx, fby, fbz)
+        if ia >= 0:
+            _apply(x, p, FM, ia, rax, ray, raz, -fbx, -fby, -fbz)
+
+
+@njit(**_OPTS)
+def vehicle_field(x, V, p, out, FM):
+    """dx/dt of the packed vehicle into out; FM is (n_bodies, 7) scratch of x's number type."""
+    nb = int(p[H_NB])
+    ob = int(p[H_OB])
+    oc = int(p[H_OC])
+    for i in range(nb):
+        for j in range(7):
+            FM[i, j] = 0.0 * x[0]
+    _links(x, p, FM)
+    for k in range(int(p[H_NC])):
+        c = oc + CW * k
+        if int(p[c + C_KIND]) == CONTACT_TABLE:
+            _table_contact(x, V, p, c, FM)
+        else:
+            _conical_contact(x, V, p, c, FM)
+    kappa = p[H_KAPPA]
+    cant = p[H_CANT]
+    g = p[H_G]
+    sc = np.sin(cant)
+    cc = np.cos(cant)
+    for i in range(nb):
+        bo = ob + BW * i
+        m = p[bo + B_M]
+        fy = FM[i, 1] - m * g * sc + m * V * V * kappa * cc
+        fz = FM[i, 2] - m * g * cc - m * V * V * kappa * sc
+        mx = FM[i, 3]
+        mz = FM[i, 5]
+        if int(p[bo + B_KIND]) == BODY_WHEELSET:
+            omega = V / p[bo + B_R0] + _get(x, p, bo, B_BETA) if p[bo + B_R0] > 0.0 else 0.0 * x[0]
+            yaw_rate = V * kappa * cc
+            mx = mx + p[bo + B_GR] * omega * (_get(x, p, bo, B_VEL + 4) - yaw_rate) + p[bo + B_GC] * omega * yaw_rate
+            mz = mz + p[bo + B_GY] * omega * _get(x, p, bo, B_VEL + 2)
+            ib = int(p[bo + B_BETA])
+            if ib >= 0:
+                out[ib] = FM[i, 6] / p[bo + B_IY]
+        acc0 = fy / m
+        acc1 = fz / m
+        acc2 = mx / p[bo + B_IX]
+        acc3 = FM[i, 4] / p[bo + B_IP]
+        acc4 = mz / p[bo + B_IZ]
+        for j in range(5):
+            ip = int(p[bo + B_POS + j])
+            if ip < 0:
+                continue
+            iv = int(p[bo + B_VEL + j])
+            out[ip] = x[iv]
+            if j == 0:
+                out[iv] = acc0
+            elif j == 1:
+                out[iv] = acc1
+            elif j == 2:
+                out[iv] = acc2
+            elif j == 3:
+                out[iv] = acc3
+            else:
+                out[iv] = acc4
+
+
+@njit(RHS_SIG, **_OPTS)
+def vehicle_rhs(x, V, p, out):
+    FM = np.empty((int(p[H_NB]), 7))
+    vehicle_field(x, V, p, out, FM)
+
+
+#: complex step: Im f(x + i h e_j) / h is df/dx_j to rounding for any h far below the scales
+CSTEP = 1e-30
+
+
+@njit(JAC_SIG, **_OPTS)
+def vehicle_jac(x, V, p, out):
+    d = int(p[H_DIM])
+    xc = np.empty(d, dtype=np.complex128)
+    for i in range(d):
+        xc[i] = x[i]
+    fc = np.empty(d, dtype=np.complex128)
+    FM = np.empty((int(p[H_NB]), 7), dtype=np.complex128)
+    vc = V + 0.0j
+    for j in range(d):
+        xc[j] = x[j] + CSTEP * 1j
+        vehicle_field(xc, vc, p, fc, FM)
+        for i in range(d):
+            out[i, j] = fc[i].imag / CSTEP
+        xc[j] = x[j]
+
+
+@njit(DFDV_SIG, **_OPTS)
+def vehicle_dfdV(x, V, p, out):
+    d = int(p[H_DIM])
+    xc = np.empty(d, dtype=np.complex128)
+    for i in range(d):
+        xc[i] = x[i]
+    fc = np.empty(d, dtype=np.complex128)
+    FM = np.empty((int(p[H_NB]), 7), dtype=np.complex128)
+    vehicle_field(xc, V + CSTEP * 1j, p, fc, FM)
+    for i in range(d):
+        out[i] = fc[i].imag / CSTEP
+
+
+@njit(SWITCH_SIG, **_OPTS)
+def vehicle_switch_values(x, p, out):
+    os_ = int(p[H_OS])
+    for k in range(int(p[H_NS])):
+        out[k] = x[int(p[os_ + SW * k])] - p[os_ + SW * k + 1]
+
+
+__all__ = ["vehicle_rhs", "vehicle_jac", "vehicle_dfdV", "vehicle_switch_values", "vehicle_field", "CSTEP"]
