@@ -36,6 +36,7 @@ CS_RESTABILISES = 3     # unstable at vmin, stable again later, no loss of stabi
 
 NEWTON_TOL = 1e-12   # |f| relative to 1 + |x| at which the equilibrium is accepted
 NEWTON_MAXIT = 50
+NEWTON_STEP_TOL = 1e-12  # a Newton step this small relative to 1 + |x| ends the iteration
 
 
 @njit(cache=True)
@@ -59,7 +60,16 @@ def equilibrium(kf, d, V, p):
             break
         J = np.empty((d, d))  # only when Newton iterates: at x = 0 with f(0) = 0 it does not
         _jac(kf)(x, V, p, J)
-        x = x - np.linalg.solve(J, f)
+        dx = np.linalg.solve(J, f)
+        x = x - dx
+        # a stiff model's residual floors at the rounding of its large cancelling forces (a
+        # vehicle's contact forces: |f| ~ 1e-12 m/s^2 at the root); a Newton step at the
+        # rounding of x is convergence as well
+        dmax = 0.0
+        for i in range(d):
+            dmax = max(dmax, abs(dx[i]))
+        if dmax <= NEWTON_STEP_TOL * (1.0 + xmax):
+            return True, x
     return False, x
 
 
