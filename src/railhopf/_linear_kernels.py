@@ -37,40 +37,99 @@ CS_RESTABILISES = 3     # unstable at vmin, stable again later, no loss of stabi
 NEWTON_TOL = 1e-12   # |f| relative to 1 + |x| at which the equilibrium is accepted
 NEWTON_MAXIT = 50
 NEWTON_STEP_TOL = 1e-12  # a Newton step this small relative to 1 + |x| ends the iteration
+NEWTON_HALVINGS = 30     # step halvings before Newton gives up
+HOMOTOPY_STEPS = 8       # speed steps of the fallback from V / 8 to V
 
 
 @njit(cache=True)
-def equilibrium(kf, d, V, p):
-    """(ok, x): the equilibrium f(x; V) = 0 by Newton's method from x = 0 (x = 0 itself, without
-    evaluating f, for a model that declares it the equilibrium at every speed: kf[2])."""
-    x = np.zeros(d)
-    if kf[2]:
-        return True, x
+def _norm(f, d):
+    s = 0.0
+    for i in range(d):
+        s += f[i] * f[i]
+    return np.sqrt(s)
+
+
+@njit(cache=True)
+def _newton(kf, d, V, p, x):
+    """Damped Newton's method on f(x; V) = 0 from x (updated in place); True when converged.
+
+    A full step is taken whenever it reduces |f|; otherwise it is halved until it does (a
+    vehicle in a curve: from x = 0 the saturating creep forces make the full step overshoot by
+    centimetres).
+    """
     f = np.empty(d)
+    fn = np.empty(d)
+    xn = np.empty(d)
+    J = np.empty((d, d))
+    _rhs(kf)(x, V, p, f)
+    nf = _norm(f, d)
     for _ in range(NEWTON_MAXIT):
-        _rhs(kf)(x, V, p, f)
         fmax = 0.0
         xmax = 0.0
         for i in range(d):
             fmax = max(fmax, abs(f[i]))
             xmax = max(xmax, abs(x[i]))
         if fmax <= NEWTON_TOL * (1.0 + xmax):
-            return True, x
+            return True
         if not np.isfinite(fmax):
-            break
-        J = np.empty((d, d))  # only when Newton iterates: at x = 0 with f(0) = 0 it does not
+            return False
         _jac(kf)(x, V, p, J)
-        dx = np.linalg.solve(J, f)
-        x = x - dx
-        # a stiff model's residual floors at the rounding of its large cancelling forces (a
-        # vehicle's contact forces: |f| ~ 1e-12 m/s^2 at the root); a Newton step at the
-        # rounding of x is convergence as well
+        if not _finite(J):
+            return False
+        try:
+            dx = np.linalg.solve(J, f)
+        except Exception:  # singular Jacobian: no Newton step
+            return False
+        lam = 1.0
+        accepted = False
+        for _h in range(NEWTON_HALVINGS):
+            for i in range(d):
+                xn[i] = x[i] - lam * dx[i]
+            _rhs(kf)(xn, V, p, fn)
+            nfn = _norm(fn, d)
+            if np.isfinite(nfn) and nfn < (1.0 - 1e-4 * lam) * nf:
+                accepted = True
+                break
+            lam *= 0.5
         dmax = 0.0
         for i in range(d):
-            dmax = max(dmax, abs(dx[i]))
+            dmax = max(dmax, abs(lam * dx[i]))
+        # a stiff model's residual floors at the rounding of its large cancelling forces (a
+        # vehicle's contact forces: |f| ~ 1e-11 at the root); a Newton step at the rounding of
+        # x is convergence as well
         if dmax <= NEWTON_STEP_TOL * (1.0 + xmax):
-            return True, x
-    return False, x
+            if accepted:
+                for i in range(d):
+                    x[i] = xn[i]
+            return True
+        if not accepted:
+            return False
+        for i in range(d):
+            x[i] = xn[i]
+            f[i] = fn[i]
+        nf = nfn
+    return False
+
+
+@njit(cache=True)
+def equilibrium(kf, d, V, p):
+    """(ok, x): the equilibrium f(x; V) = 0 by damped Newton from x = 0 (x = 0 itself, without
+    evaluating f, for a model that declares it the equilibrium at every speed: kf[2]).
+
+    When Newton fails from x = 0 the speed is raised to V in HOMOTOPY_STEPS steps from V /
+    HOMOTOPY_STEPS, each solve starting from the previous equilibrium (quasi-static curving at
+    high cant deficiency starts far from x = 0).
+    """
+    x = np.zeros(d)
+    if kf[2]:
+        return True, x
+    if _newton(kf, d, V, p, x):
+        return True, x
+    x[:] = 0.0
+    for k in range(1, HOMOTOPY_STEPS + 1):
+        if not _newton(kf, d, V * k / HOMOTOPY_STEPS, p, x):
+            return False, x
+    return True, x
 
 
 @njit(cache=True)

@@ -250,6 +250,13 @@ def critical_speed(
         return CriticalSpeedResult(nan, nan, nan, float(vr), complex(nan, nan), np.full(model.dim, nan, complex),
                                    "none", stable, code == K.CS_UNSTABLE, rng, Status.NOT_FOUND, msg, prov, stats)
     A = _S(model).matrix_at(*_kernels(model), vc, p)
+    if not np.all(np.isfinite(A)):
+        # the scan saw "not stable" where Newton found no equilibrium (a vehicle in a curve whose
+        # quasi-static equilibrium is lost, e.g. in flange contact at a high cant deficiency)
+        msg = (f"no equilibrium found at {ms_to_kmh(vc):.6g} km/h (damped Newton from x = 0 and a speed "
+               "homotopy did not converge); the equilibrium is stable below it in the range searched")
+        return CriticalSpeedResult(nan, nan, nan, nan, complex(nan, nan), np.full(model.dim, nan, complex), "none",
+                                   False, False, rng, Status.NEWTON_FAILED, msg, prov, {**stats, "v_lost_ms": float(vc)})
     w, V = np.linalg.eig(A)
     # the critical eigenvalue: largest real part; of a complex pair, the member with Im > 0
     cand = [k for k in range(model.dim) if abs(w[k].real - w.real.max()) < 1e-6 * max(1.0, abs(w).max())]

@@ -52,24 +52,67 @@ RANGE_HELP = "start:stop:step, start:stop/n (n values) or a,b,c"
 CURRENT_MODEL: contextvars.ContextVar = contextvars.ContextVar("railhopf_cli_model", default=None)
 
 
+RadiusOpt = typer.Option(None, "--radius", help="Curve radius [m] of the track (a vehicle model; 0 = straight "
+                         "track, the default). The curve's centre is on the -y side.")
+CantOpt = typer.Option(None, "--cant", help="Track cant [rad] (a vehicle model; e.g. 0.0734 = 110 mm on the "
+                       "standard gauge).")
+CURRENT_TRACK: contextvars.ContextVar = contextvars.ContextVar("railhopf_track", default=(None, None))
+
+
 def with_model_option(func):
-    """Give a command the ``--model`` option (applied to every command at registration, so that no
-    command has to declare it); ``params_from_options`` then resolves parameters of that model."""
+    """Give a command the ``--model`` option, and the track options ``--radius``/``--cant`` when it
+    resolves parameters (applied to every command at registration, so that no command has to
+    declare them); ``params_from_options`` then resolves parameters of that model on that track."""
     sig = inspect.signature(func)
     if "model" in sig.parameters:
         return func
-    extra = inspect.Parameter("model", inspect.Parameter.KEYWORD_ONLY, default=ModelOpt, annotation=Optional[str])
+    extra = [inspect.Parameter("model", inspect.Parameter.KEYWORD_ONLY, default=ModelOpt, annotation=Optional[str])]
+    track = "preset" in sig.parameters
+    if track:
+        extra += [inspect.Parameter("radius", inspect.Parameter.KEYWORD_ONLY, default=RadiusOpt,
+                                    annotation=Optional[float]),
+                  inspect.Parameter("cant", inspect.Parameter.KEYWORD_ONLY, default=CantOpt,
+                                    annotation=Optional[float])]
 
     @functools.wraps(func)
-    def wrapper(*args, model: Optional[str] = None, **kwargs):
+    def wrapper(*args, model: Optional[str] = None, radius: Optional[float] = None, cant: Optional[float] = None,
+                **kwargs):
         token = CURRENT_MODEL.set(model)
+        ttoken = CURRENT_TRACK.set((radius, cant))
         try:
             return func(*args, **kwargs)
         finally:
             CURRENT_MODEL.reset(token)
+            CURRENT_TRACK.reset(ttoken)
 
-    wrapper.__signature__ = sig.replace(parameters=[*sig.parameters.values(), extra])
+    wrapper.__signature__ = sig.replace(parameters=[*sig.parameters.values(), *extra])
     return wrapper
+
+
+def _track_overrides(params) -> dict:
+    """curve_radius / cant from --radius / --cant, checked against the model."""
+    radius, cant = CURRENT_TRACK.get()
+    if radius is None and cant is None:
+        return {}
+    model = params.model
+    if "curve_radius" not in model.parameter_names:
+        raise ParameterError(f"--radius/--cant: model {model.name!r} has no track (the vehicles built from a "
+                             "description have: see 'railhopf models')")
+    out = {}
+    if radius is not None:
+        if not (math.isfinite(radius) and radius >= 0):
+            raise ParameterError(f"--radius {radius!r} is not allowed: a curve radius is a finite number >= 0 m "
+                                 "(0 = straight track)")
+        if 0 < radius < 50:
+            raise ParameterError(f"--radius {radius:g} m is not a railway curve: give a radius >= 50 m (or 0 for "
+                                 "straight track)")
+        out["curve_radius"] = float(radius)
+    if cant is not None:
+        if not (math.isfinite(cant) and abs(cant) < 0.2):
+            raise ParameterError(f"--cant {cant!r} is not allowed: a track cant is an angle in rad with |cant| < 0.2 "
+                                 "(0.0734 rad is 110 mm on the standard gauge)")
+        out["cant"] = float(cant)
+    return out
 
 
 def params_from_options(preset: Optional[str], config: Optional[Path], sets: Optional[List[str]], variant: Optional[str]):
@@ -77,8 +120,10 @@ def params_from_options(preset: Optional[str], config: Optional[Path], sets: Opt
         from ._guard import check_input_file
 
         check_input_file(config, "--config")
-    return resolve_params(preset=preset, config=config, overrides=sets or (), variant=variant,
-                          model=CURRENT_MODEL.get())
+    params = resolve_params(preset=preset, config=config, overrides=sets or (), variant=variant,
+                            model=CURRENT_MODEL.get())
+    track = _track_overrides(params)
+    return params.replace(**track) if track else params
 
 
 def parse_range(text: str, name: str, limit: float | None = None, what: str = "values",

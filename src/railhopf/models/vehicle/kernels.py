@@ -71,6 +71,7 @@ N_MIN = 1.0
 EDGE_WINDOW = 1e-9
 
 _OPTS = {"cache": True, "error_model": "numpy"}
+NFM = 17  # columns of the per-body scratch of vehicle_field
 
 
 @njit(**_OPTS)
@@ -88,8 +89,8 @@ def _get(x, p, base, slot):
 
 
 @njit(**_OPTS)
-def _table(p, c, y, k):
-    """Column k of the contact table of contact record c at lateral position y (cubic per cell)."""
+def _cell(p, c, y):
+    """(offset of the cubic coefficients of the cell holding y, y - cell start) for contact record c."""
     toff = int(p[c + C_TOFF])
     ncell = int(p[c + C_NCELL])
     y0 = p[c + C_GRID]
@@ -99,9 +100,14 @@ def _table(p, c, y, k):
         i = ncell - 1
     elif i < 0:
         i = 0
-    t = y - (y0 + i * dy)
-    base = toff + i * 4 * NCOL + k
-    return p[base] + t * (p[base + NCOL] + t * (p[base + 2 * NCOL] + t * p[base + 3 * NCOL]))
+    return toff + i * 4 * NCOL, y - (y0 + i * dy)
+
+
+@njit(**_OPTS)
+def _col(p, base, t, k):
+    """Column k of the table's cubic in the cell at ``base``, at offset t."""
+    b = base + k
+    return p[b] + t * (p[b + NCOL] + t * (p[b + 2 * NCOL] + t * p[b + 3 * NCOL]))
 
 
 @njit(**_OPTS)
@@ -191,13 +197,14 @@ def _table_contact(x, V, p, c, FM):
         sg = 1.0 if side == 0 else -1.0       # +1 left wheel (table at y), -1 right wheel (at -y)
         ys = sg * y
         phis = sg * phi
-        N0 = _table(p, c, ys, T_N0)
+        base, tc = _cell(p, c, ys)
+        N0 = _col(p, base, tc, T_N0)
         if not N0.real > 1.0:                 # no contact point in the table here
             continue
-        delta = _table(p, c, ys, T_DELTA)
-        aw = _table(p, c, ys, T_AW)
-        r = _table(p, c, ys, T_R)
-        q0 = _table(p, c, ys, T_Q0)
+        delta = _col(p, base, tc, T_DELTA)
+        aw = _col(p, base, tc, T_AW)
+        r = _col(p, base, tc, T_R)
+        q0 = _col(p, base, tc, T_Q0)
         # lateral position of the contact point on the rail, from the rolled wheelset
         at = (r - np.tan(phis) * aw) * np.sin(phis) + aw / np.cos(phis) + ys
         if side == 0:
@@ -211,11 +218,11 @@ def _table_contact(x, V, p, c, FM):
         if not N.real > N_MIN:                # DYTSI's cut-off: no force from a wheel below 1 N
             continue
         scale = (N / N0) ** (1.0 / 3.0)
-        ea = _table(p, c, ys, T_A) * scale
-        eb = _table(p, c, ys, T_B) * scale
-        c11 = _table(p, c, ys, T_C11)
-        c22 = _table(p, c, ys, T_C22)
-        c23 = _table(p, c, ys, T_C23)
+        ea = _col(p, base, tc, T_A) * scale
+        eb = _col(p, base, tc, T_B) * scale
+        c11 = _col(p, base, tc, T_C11)
+        c22 = _col(p, base, tc, T_C22)
+        c23 = _col(p, base, tc, T_C23)
         cd = np.cos(delta)
         sd = np.sin(delta)
         xi_x = (V + psi_c * yd + r * (psi_c * phid - omega) - sg * aw * psid + sg * half * V * cos_cant * kappa) / V
@@ -267,18 +274,10 @@ def _conical_contact(x, V, p, c, FM):
 
 
 @njit(**_OPTS)
-def _point(x, p, bo, r0x, r0y, r0z):
+def _point(KIN, bi, r0x, r0y, r0z):
     """Displacement and velocity of body point r (track frame), relative to its nominal position."""
-    y = _get(x, p, bo, B_POS)
-    z = _get(x, p, bo, B_POS + 1)
-    ph = _get(x, p, bo, B_POS + 2)
-    ch = _get(x, p, bo, B_POS + 3)
-    ps = _get(x, p, bo, B_POS + 4)
-    yd = _get(x, p, bo, B_VEL)
-    zd = _get(x, p, bo, B_VEL + 1)
-    phd = _get(x, p, bo, B_VEL + 2)
-    chd = _get(x, p, bo, B_VEL + 3)
-    psd = _get(x, p, bo, B_VEL + 4)
+    y, z, ph, ch, ps = KIN[bi, 0], KIN[bi, 1], KIN[bi, 2], KIN[bi, 3], KIN[bi, 4]
+    yd, zd, phd, chd, psd = KIN[bi, 5], KIN[bi, 6], KIN[bi, 7], KIN[bi, 8], KIN[bi, 9]
     dx = ch * r0z - ps * r0y
     dy = y + ps * r0x - ph * r0z
     dz = z + ph * r0y - ch * r0x
@@ -289,12 +288,9 @@ def _point(x, p, bo, r0x, r0y, r0z):
 
 
 @njit(**_OPTS)
-def _apply(x, p, FM, bi, rx, ry, rz, fx, fy, fz):
+def _apply(KIN, FM, bi, rx, ry, rz, fx, fy, fz):
     """Add force F (track frame) at body point r: F, and the moment r x (T^T F)."""
-    bo = int(p[H_OB]) + BW * bi
-    ph = _get(x, p, bo, B_POS + 2)
-    ch = _get(x, p, bo, B_POS + 3)
-    ps = _get(x, p, bo, B_POS + 4)
+    ph, ch, ps = KIN[bi, 2], KIN[bi, 3], KIN[bi, 4]
     # T^T F = F - theta x F
     gx = fx - (ch * fz - ps * fy)
     gy = fy - (ps * fx - ph * fz)
@@ -308,8 +304,7 @@ def _apply(x, p, FM, bi, rx, ry, rz, fx, fy, fz):
 
 
 @njit(**_OPTS)
-def _links(x, p, FM):
-    ob = int(p[H_OB])
+def _links(x, p, FM, KIN):
     ol = int(p[H_OL])
     for k in range(int(p[H_NL])):
         e = ol + LW * k
@@ -322,9 +317,9 @@ def _links(x, p, FM):
         dax = day = daz = vax = vay = vaz = z0
         dbx = dby = dbz = vbx = vby = vbz = z0
         if ia >= 0:
-            dax, day, daz, vax, vay, vaz = _point(x, p, ob + BW * ia, rax, ray, raz)
+            dax, day, daz, vax, vay, vaz = _point(KIN, ia, rax, ray, raz)
         if ib >= 0:
-            dbx, dby, dbz, vbx, vby, vbz = _point(x, p, ob + BW * ib, rbx, rby, rbz)
+            dbx, dby, dbz, vbx, vby, vbz = _point(KIN, ib, rbx, rby, rbz)
         # relative displacement and velocity of point b with respect to point a
         sx, sy, sz = dbx - dax, dby - day, dbz - daz
         wx, wy, wz = vbx - vax, vby - vay, vbz - vaz
@@ -377,21 +372,27 @@ def _links(x, p, FM):
             else:
                 fbz = f
         if ib >= 0:
-            _apply(x, p, FM, ib, rbx, rby, rbz, fbx, fby, fbz)
+            _apply(KIN, FM, ib, rbx, rby, rbz, fbx, fby, fbz)
         if ia >= 0:
-            _apply(x, p, FM, ia, rax, ray, raz, -fbx, -fby, -fbz)
+            _apply(KIN, FM, ia, rax, ray, raz, -fbx, -fby, -fbz)
 
 
 @njit(**_OPTS)
 def vehicle_field(x, V, p, out, FM):
-    """dx/dt of the packed vehicle into out; FM is (n_bodies, 7) scratch of x's number type."""
+    """dx/dt of the packed vehicle into out; FM is (n_bodies, 17) scratch of x's number type:
+    columns 0-6 the forces, moments and spin torque on each body, 7-16 its coordinates and rates."""
     nb = int(p[H_NB])
     ob = int(p[H_OB])
     oc = int(p[H_OC])
+    KIN = FM[:, 7:]
     for i in range(nb):
+        bo = ob + BW * i
         for j in range(7):
             FM[i, j] = 0.0 * x[0]
-    _links(x, p, FM)
+        for j in range(5):
+            KIN[i, j] = _get(x, p, bo, B_POS + j)
+            KIN[i, 5 + j] = _get(x, p, bo, B_VEL + j)
+    _links(x, p, FM, KIN)
     for k in range(int(p[H_NC])):
         c = oc + CW * k
         if int(p[c + C_KIND]) == CONTACT_TABLE:
@@ -443,7 +444,7 @@ def vehicle_field(x, V, p, out, FM):
 
 @njit(RHS_SIG, **_OPTS)
 def vehicle_rhs(x, V, p, out):
-    FM = np.empty((int(p[H_NB]), 7))
+    FM = np.empty((int(p[H_NB]), NFM))
     vehicle_field(x, V, p, out, FM)
 
 
@@ -458,7 +459,7 @@ def vehicle_jac(x, V, p, out):
     for i in range(d):
         xc[i] = x[i]
     fc = np.empty(d, dtype=np.complex128)
-    FM = np.empty((int(p[H_NB]), 7), dtype=np.complex128)
+    FM = np.empty((int(p[H_NB]), NFM), dtype=np.complex128)
     vc = V + 0.0j
     for j in range(d):
         xc[j] = x[j] + CSTEP * 1j
@@ -475,7 +476,7 @@ def vehicle_dfdV(x, V, p, out):
     for i in range(d):
         xc[i] = x[i]
     fc = np.empty(d, dtype=np.complex128)
-    FM = np.empty((int(p[H_NB]), 7), dtype=np.complex128)
+    FM = np.empty((int(p[H_NB]), NFM), dtype=np.complex128)
     vehicle_field(xc, V + CSTEP * 1j, p, fc, FM)
     for i in range(d):
         out[i] = fc[i].imag / CSTEP
