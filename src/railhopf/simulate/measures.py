@@ -59,6 +59,22 @@ def max_abs_y(traj, tail_fraction: float = 0.25) -> float:
     return _max_abs(traj, traj.extrema_y_t_s, traj.extrema_y_m, traj.model.lateral_index, tail_fraction)
 
 
+def channel_maxima(traj, tail_fraction: float = 0.25) -> dict:
+    """max |x_i| of every state over the tail window, from the stored samples (and the tracked
+    channels' located extrema): ``{state name: {"max_abs": value, "unit": unit}}``."""
+    a, b = tail_window(traj, tail_fraction)
+    ts = traj.t_s
+    sel = (ts >= a) & (ts <= b)
+    out = {}
+    for i, st in enumerate(traj.model.states):
+        v = abs(float(traj.final_state[i]))
+        if np.any(sel):
+            v = max(v, float(np.abs(traj.states[sel, i]).max()))
+        out[st.name] = {"max_abs": v, "unit": st.unit}
+    out[traj.model.lateral]["max_abs"] = max(out[traj.model.lateral]["max_abs"], max_abs_y(traj, tail_fraction))
+    return out
+
+
 def max_abs_psi(traj, tail_fraction: float = 0.25) -> float:
     """max |psi| [rad] over the tail window (located extrema, window ends included)."""
     if traj.model.yaw_index < 0:

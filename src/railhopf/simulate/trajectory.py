@@ -208,6 +208,7 @@ class Trajectory:
             "switches_by_surface": counts,
             "n_poincare_points": int(self.poincare_t_s.size),
             "n_samples": int(self.t_s.size),
+            "channels": M.channel_maxima(self, 0.25) if self.t_s.size else {},
             "provenance": self.provenance.to_dict() if self.provenance is not None else None,
         }
         return to_jsonable(d)

@@ -60,6 +60,8 @@ LINK_KINDS = ("spring", "damper", "spring_line", "damper_line", "deadband_spring
 AXES = ("x", "y", "z")
 CONTACT_KINDS = ("table", "conical")
 CREEP_LAWS = ("linear", "she", "vermeulen-johnson", "polach")
+#: the long names of railhopf.models.vehicle.creep.CreepLaw, accepted too
+CREEP_ALIASES = {"linear-kalker": "linear", "shen-hedrick-elkins": "she"}
 GROUND = "ground"
 #: parameters every vehicle has: the track and gravity (curve_radius 0 means straight track)
 TRACK_PARAMETERS = (
@@ -404,10 +406,12 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
             vals[f_name] = Expr(c.get(f_name, default), f"{w}.{f_name}", known)
         table = None
         creep = c.get("creep", "she" if kind == "table" else "linear")
+        creep = CREEP_ALIASES.get(creep, creep)
         if kind == "table":
             table = str(c.get("table", "RSGEO_1o40"))
             if creep not in CREEP_LAWS:
-                raise ConfigError(f"{w}.creep = {creep!r}{closest(str(creep), CREEP_LAWS)}; allowed: {', '.join(CREEP_LAWS)}")
+                raise ConfigError(f"{w}.creep = {creep!r}{closest(str(creep), CREEP_LAWS)}; allowed: {', '.join(CREEP_LAWS)} "
+                                  f"(or {', '.join(CREEP_ALIASES)})")
             need = {"y", "z", "phi", "psi", "beta"}
             if not need <= set(bodies[wi].dofs):
                 raise ConfigError(f"{w}: a table contact needs the wheelset DOFs y, z, phi, psi, beta; "

@@ -144,7 +144,10 @@ def _creep(p, c, law, xi_x, xi_y, xi_s, a, b, c11, c22, c23, N, V):
     sy_c = sy_spin if _rabs(sy_spin).real > _rabs(xi_y).real else xi_y
     s_c = np.sqrt(xi_x * xi_x + sy_c * sy_c)
     if s_c.real == 0.0:
-        return 0.0 * xi_x, 0.0 * xi_y
+        # zero creepage: the forces vanish, and their derivative (a complex step from here) is the
+        # small-creepage limit (kA + kS)/2 x Kalker, with the spin term's limit -G (ab)^{3/2} c23
+        k = 0.5 * (kA + kS)
+        return -k * gab * c11 * xi_x, -k * gab * c22 * xi_y - gab * np.sqrt(a * b) * c23 * xi_s
     s = np.sqrt(xi_x * xi_x + xi_y * xi_y)
     if s.real > 0.0:
         cjj = np.sqrt((c11 * xi_x / s) ** 2 + (c22 * xi_y / s) ** 2)
