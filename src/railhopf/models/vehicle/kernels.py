@@ -455,8 +455,269 @@ def vehicle_rhs(x, V, p, out):
 CSTEP = 1e-30
 
 
+@njit(**_OPTS)
+def _point_map(r, G):
+    """G (3 x 5): d(point displacement)/d(y, z, phi, chi, psi) of body point r (theta x r)."""
+    for i in range(3):
+        for j in range(5):
+            G[i, j] = 0.0
+    G[1, 0] = 1.0
+    G[2, 1] = 1.0
+    G[1, 2] = -r[2]
+    G[2, 2] = r[1]
+    G[0, 3] = r[2]
+    G[2, 3] = -r[0]
+    G[0, 4] = -r[1]
+    G[1, 4] = r[0]
+
+
+@njit(**_OPTS)
+def _moment_column(r, th, g, out3, sign):
+    """out3 += sign * r x (g - theta x g): the moment of a force derivative g (body frame)."""
+    hx = g[0] - (th[1] * g[2] - th[2] * g[1])
+    hy = g[1] - (th[2] * g[0] - th[0] * g[2])
+    hz = g[2] - (th[0] * g[1] - th[1] * g[0])
+    out3[0] += sign * (r[1] * hz - r[2] * hy)
+    out3[1] += sign * (r[2] * hx - r[0] * hz)
+    out3[2] += sign * (r[0] * hy - r[1] * hx)
+
+
+@njit(**_OPTS)
+def _link_jacobian(x, p, KIN, D):
+    """d(forces, moments)/dx of every link into D (n_bodies, 7, d), analytically: each link's force
+    on body b is F(s, w) of the relative displacement s and velocity w of its points, both linear
+    in the two bodies' coordinates (matrices G); a body's moment r x (F - theta x F) adds the
+    derivative of theta."""
+    ob = int(p[H_OB])
+    ol = int(p[H_OL])
+    G = np.empty((2, 3, 5))
+    As = np.empty((3, 3))
+    Aw = np.empty((3, 3))
+    r = np.empty((2, 3))
+    th = np.empty((2, 3))
+    g = np.empty(3)
+    col = np.empty(3)
+    for k in range(int(p[H_NL])):
+        e = ol + LW * k
+        kind = int(p[e + L_KIND])
+        bodies = (int(p[e + L_A]), int(p[e + L_B]))
+        for q in range(2):
+            for i in range(3):
+                r[q, i] = p[e + (L_RA if q == 0 else L_RB) + i]
+            _point_map(r[q], G[q])
+            bi = bodies[q]
+            for i in range(3):
+                th[q, i] = KIN[bi, 2 + i] if bi >= 0 else 0.0
+        # relative displacement s and velocity w of point b with respect to point a
+        sv = np.zeros(3)
+        wv = np.zeros(3)
+        for q in range(2):
+            bi = bodies[q]
+            if bi < 0:
+                continue
+            sg = -1.0 if q == 0 else 1.0
+            for i in range(3):
+                acc_s = 0.0
+                acc_w = 0.0
+                for j in range(5):
+                    acc_s += G[q, i, j] * KIN[bi, j]
+                    acc_w += G[q, i, j] * KIN[bi, 5 + j]
+                sv[i] += sg * acc_s
+                wv[i] += sg * acc_w
+        val = p[e + L_VAL]
+        for i in range(3):
+            for j in range(3):
+                As[i, j] = 0.0
+                Aw[i, j] = 0.0
+        F = np.zeros(3)
+        if kind == LINK_SPRING_LINE or kind == LINK_DAMPER_LINE:
+            L = np.empty(3)
+            for i in range(3):
+                L[i] = p[e + L_L0 + i] + sv[i]
+            n = np.sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2])
+            if not n > 0.0:
+                continue
+            u = L / n
+            if kind == LINK_SPRING_LINE:
+                f = -val * (n - p[e + L_LEN0]) + p[e + L_PRE]
+                for i in range(3):
+                    for j in range(3):
+                        As[i, j] = -val * u[i] * u[j] + f / n * ((1.0 if i == j else 0.0) - u[i] * u[j])
+            else:
+                wu = wv[0] * u[0] + wv[1] * u[1] + wv[2] * u[2]
+                f = -val * wu
+                pw = wv - wu * u        # (I - u u^T) w
+                for i in range(3):
+                    for j in range(3):
+                        Aw[i, j] = -val * u[i] * u[j]
+                        As[i, j] = -val * (u[i] * pw[j] / n + wu * ((1.0 if i == j else 0.0) - u[i] * u[j]) / n)
+            for i in range(3):
+                F[i] = f * u[i]
+        else:
+            axis = int(p[e + L_AXIS])
+            s_ = sv[axis]
+            v_ = wv[axis]
+            if kind == LINK_SPRING:
+                F[axis] = -val * s_ + p[e + L_PRE]
+                As[axis, axis] = -val
+            elif kind == LINK_DAMPER:
+                F[axis] = -val * v_
+                Aw[axis, axis] = -val
+            elif kind == LINK_DEADBAND:
+                gap = p[e + L_X1]
+                dd = abs(s_) - gap
+                if abs(dd) <= EDGE_WINDOW * gap + 1e-15:
+                    contact = s_ * v_ > 0.0
+                else:
+                    contact = dd > 0.0
+                if contact:
+                    F[axis] = -val * (s_ - gap) if s_ > 0.0 else -val * (s_ + gap)
+                    As[axis, axis] = -val
+            else:
+                av = abs(v_)
+                F[axis] = -v_ * (val + p[e + L_X1] * av + p[e + L_X2] * v_ * v_ + p[e + L_X3] * v_ * v_ * av)
+                Aw[axis, axis] = -(val + 2.0 * p[e + L_X1] * av + 3.0 * p[e + L_X2] * v_ * v_
+                                   + 4.0 * p[e + L_X3] * v_ * v_ * av)
+        # the force on b is F, on a -F; the derivative columns of every coordinate of a and b
+        for q in range(2):
+            bq = bodies[q]
+            if bq < 0:
+                continue
+            sgq = -1.0 if q == 0 else 1.0     # s, w depend on b's coordinates with +, a's with -
+            bo = ob + BW * bq
+            for j in range(5):
+                for vel in range(2):
+                    c = int(p[bo + (B_VEL if vel else B_POS) + j])
+                    if c < 0:
+                        continue
+                    A = Aw if vel else As
+                    for i in range(3):
+                        g[i] = sgq * (A[i, 0] * G[q, 0, j] + A[i, 1] * G[q, 1, j] + A[i, 2] * G[q, 2, j])
+                    for t in range(2):
+                        bt = bodies[t]
+                        if bt < 0:
+                            continue
+                        sgt = -1.0 if t == 0 else 1.0   # the force on a is -F
+                        for i in range(3):
+                            D[bt, i, c] += sgt * g[i]
+                        for i in range(3):
+                            col[i] = 0.0
+                        _moment_column(r[t], th[t], g, col, sgt)
+                        for i in range(3):
+                            D[bt, 3 + i, c] += col[i]
+            # the rotation of the body's own frame: d/dtheta_j of r x (-theta x F)
+            for j in range(3):
+                c = int(p[bo + B_POS + 2 + j])
+                if c < 0:
+                    continue
+                # e_j x F
+                ex = np.zeros(3)
+                ex[j] = 1.0
+                cx = ex[1] * F[2] - ex[2] * F[1]
+                cy = ex[2] * F[0] - ex[0] * F[2]
+                cz = ex[0] * F[1] - ex[1] * F[0]
+                # body q carries sgq F: moment term -r x (e_j x sgq F)
+                D[bq, 3, c] += -sgq * (r[q, 1] * cz - r[q, 2] * cy)
+                D[bq, 4, c] += -sgq * (r[q, 2] * cx - r[q, 0] * cz)
+                D[bq, 5, c] += -sgq * (r[q, 0] * cy - r[q, 1] * cx)
+
+
+#: the wheelset coordinates a contact reads (record slots), perturbed together for all wheelsets
+_CONTACT_SLOTS = (B_POS, B_POS + 1, B_POS + 2, B_POS + 4, B_VEL, B_VEL + 1, B_VEL + 2, B_VEL + 4, B_BETA)
+
+
 @njit(JAC_SIG, **_OPTS)
 def vehicle_jac(x, V, p, out):
+    """df/dx: the links analytically, the contacts by complex steps (a contact reads only its own
+    wheelset's coordinates, so one step perturbs the same coordinate of every wheelset at once:
+    nine complex evaluations of the contacts, whatever the number of wheelsets)."""
+    d = int(p[H_DIM])
+    nb = int(p[H_NB])
+    ob = int(p[H_OB])
+    oc = int(p[H_OC])
+    nc = int(p[H_NC])
+    FM = np.empty((nb, NFM))
+    KIN = FM[:, 7:]
+    for i in range(nb):
+        bo = ob + BW * i
+        for j in range(5):
+            KIN[i, j] = _get(x, p, bo, B_POS + j)
+            KIN[i, 5 + j] = _get(x, p, bo, B_VEL + j)
+    D = np.zeros((nb, 7, d))
+    _link_jacobian(x, p, KIN, D)
+    if nc > 0:
+        xc = np.empty(d, dtype=np.complex128)
+        FMc = np.empty((nb, NFM), dtype=np.complex128)
+        vc = V + 0.0j
+        for slot in _CONTACT_SLOTS:
+            for i in range(d):
+                xc[i] = x[i]
+            any_ = False
+            for k in range(nc):
+                w = ob + BW * int(p[oc + CW * k + C_BODY])
+                c = int(p[w + slot])
+                if c >= 0:
+                    xc[c] = x[c] + CSTEP * 1j
+                    any_ = True
+            if not any_:
+                continue
+            for i in range(nb):
+                for j in range(7):
+                    FMc[i, j] = 0.0
+            for k in range(nc):
+                cr = oc + CW * k
+                if int(p[cr + C_KIND]) == CONTACT_TABLE:
+                    _table_contact(xc, vc, p, cr, FMc)
+                else:
+                    _conical_contact(xc, vc, p, cr, FMc)
+            for k in range(nc):
+                bi = int(p[oc + CW * k + C_BODY])
+                c = int(p[ob + BW * bi + slot])
+                if c >= 0:
+                    for j in range(7):
+                        D[bi, j, c] += FMc[bi, j].imag / CSTEP
+    for i in range(d):
+        for j in range(d):
+            out[i, j] = 0.0
+    for i in range(nb):
+        bo = ob + BW * i
+        inert = (p[bo + B_M], p[bo + B_M], p[bo + B_IX], p[bo + B_IP], p[bo + B_IZ])
+        for j in range(5):
+            ip = int(p[bo + B_POS + j])
+            if ip < 0:
+                continue
+            iv = int(p[bo + B_VEL + j])
+            out[ip, iv] = 1.0
+            comp = j + 1
+            for c in range(d):
+                out[iv, c] = D[i, comp, c] / inert[j]
+        if int(p[bo + B_KIND]) == BODY_WHEELSET and p[bo + B_R0] > 0.0:
+            ib = int(p[bo + B_BETA])
+            beta = x[ib] if ib >= 0 else 0.0
+            omega = V / p[bo + B_R0] + beta
+            yaw_rate = V * p[H_KAPPA] * np.cos(p[H_CANT])
+            ivr = int(p[bo + B_VEL + 2])
+            ivy = int(p[bo + B_VEL + 4])
+            psid = x[ivy] if ivy >= 0 else 0.0
+            phid = x[ivr] if ivr >= 0 else 0.0
+            if ivr >= 0:
+                if ivy >= 0:
+                    out[ivr, ivy] += p[bo + B_GR] * omega / p[bo + B_IX]
+                if ib >= 0:
+                    out[ivr, ib] += (p[bo + B_GR] * (psid - yaw_rate) + p[bo + B_GC] * yaw_rate) / p[bo + B_IX]
+            if ivy >= 0:
+                if ivr >= 0:
+                    out[ivy, ivr] += p[bo + B_GY] * omega / p[bo + B_IZ]
+                if ib >= 0:
+                    out[ivy, ib] += p[bo + B_GY] * phid / p[bo + B_IZ]
+            if ib >= 0:
+                for c in range(d):
+                    out[ib, c] = D[i, 6, c] / p[bo + B_IY]
+
+
+@njit(JAC_SIG, **_OPTS)
+def vehicle_jac_complex_step(x, V, p, out):
+    """df/dx by complex steps on every state (the reference the analytic Jacobian is tested against)."""
     d = int(p[H_DIM])
     xc = np.empty(d, dtype=np.complex128)
     for i in range(d):
@@ -492,4 +753,4 @@ def vehicle_switch_values(x, p, out):
         out[k] = x[int(p[os_ + SW * k])] - p[os_ + SW * k + 1]
 
 
-__all__ = ["vehicle_rhs", "vehicle_jac", "vehicle_dfdV", "vehicle_switch_values", "vehicle_field", "CSTEP"]
+__all__ = ["vehicle_rhs", "vehicle_jac", "vehicle_jac_complex_step", "vehicle_dfdV", "vehicle_switch_values", "vehicle_field", "CSTEP"]
