@@ -113,6 +113,8 @@ def get_model(name):
         model = _import_ref(_BUILTINS[name])
         _MODELS.setdefault(model.name, model)
         return model
+    if name.endswith(".toml"):
+        return _vehicle_file(name)
     if ":" in name:
         model = _import_ref(name)
         _MODELS.setdefault(model.name, model)
@@ -123,6 +125,26 @@ def get_model(name):
     names = available_models()
     raise ConfigError(f"unknown model {name!r}{closest(name, names)}; available models: {', '.join(names)} "
                       "(or give a user model as package.module:ATTRIBUTE)")
+
+
+def _vehicle_file(path: str):
+    """A vehicle description file (docs/vehicles.md), built once per process and path."""
+    from .vehicle.builder import vehicle_from_toml
+
+    key = os.path.abspath(path)
+    if key in _FILES:
+        return _FILES[key]
+    if not os.path.isfile(key):
+        raise ConfigError(f"model {path!r}: no such vehicle description file")
+    model = vehicle_from_toml(key, origin=key)
+    existing = _MODELS.get(model.name)
+    if existing is not None and existing.origin != key:
+        raise ConfigError(f"vehicle {path!r} is named {model.name!r}, the name of another model; rename it in the file")
+    _MODELS[model.name] = _FILES[key] = model
+    return model
+
+
+_FILES: dict = {}
 
 
 def available_models() -> list[str]:

@@ -24,6 +24,26 @@ def state_keys(model) -> list[str]:
     return keys
 
 
+def divergence_message(model, x, provenance=None) -> str:
+    """Which state left its allowed region: the one farthest beyond (or closest to) its model limit
+    (a run with its own ``divergence_limits`` may name none)."""
+    x = np.asarray(x, dtype=float)
+    if not np.all(np.isfinite(x)):
+        bad = [model.states[i].name for i in np.nonzero(~np.isfinite(x))[0]]
+        return f"{Status.DIVERGED.value} ({', '.join(bad[:3])} not finite)"
+    limits = np.array([s.limit for s in model.states], dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(np.isfinite(limits), np.abs(x) / limits, 0.0)
+    i = int(np.argmax(ratio))
+    if ratio[i] < 0.5:
+        return Status.DIVERGED.value
+    st = model.states[i]
+    msg = f"{Status.DIVERGED.value}: {st.name} = {x[i]:.6g} {st.unit} at its limit +-{limits[i]:g} {st.unit}"
+    if "derailment" in st.description:
+        msg += " (derailment: |y| beyond the wheel-rail contact table)"
+    return msg
+
+
 @dataclass(frozen=True)
 class Crossing:
     """A crossing of a switching surface: time [s], surface name, direction (+1 if the switching
@@ -93,6 +113,8 @@ class Trajectory:
     # --- convenience views ---
     @property
     def message(self) -> str:
+        if self.status is Status.DIVERGED:
+            return divergence_message(self.model, self.final_state, self.provenance)
         return self.status.value
 
     @property

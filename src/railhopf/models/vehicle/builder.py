@@ -95,7 +95,10 @@ class VehicleModelBuilder:
                     lim = float(min(-table.y_min, table.y_max))
                 j = DOFS.index(d)
                 pos[j] = len(states)
-                states.append(State(f"{b.name}.{d}", unit, POSITION, f"{b.name}: {meaning}", lim, sc))
+                desc = f"{b.name}: {meaning}"
+                if d == "y" and table is not None:
+                    desc += f" (beyond +-{lim * 1e3:.2f} mm, the end of the contact table: derailment)"
+                states.append(State(f"{b.name}.{d}", unit, POSITION, desc, lim, sc))
                 vel[j] = len(states)
                 vunit = "m/s" if unit == "m" else "rad/s"
                 states.append(State(f"{b.name}.{d}d", vunit, VELOCITY, f"{b.name}: rate of {meaning}", vlim, vsc))

@@ -1,0 +1,100 @@
+"""The Cooperrider bogie and car through the engines: linear critical speed against the onset of
+growth in simulation, the curve's quasi-static equilibrium, the CLI's vehicle options."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from railhopf.cli import app
+from railhopf.linear import critical_speed
+from railhopf.models import get_model
+from railhopf.models.params import load_preset
+from railhopf.simulate import IntegratorOptions, simulate
+
+
+@pytest.fixture(scope="module")
+def bogie():
+    m = get_model("cooperrider-bogie")
+    return m, load_preset("dytsi", model=m)
+
+
+def _growth_rate(traj, t_from: float) -> float:
+    """Slope of log |extrema of y| against time after t_from [1/s] (the hunting mode's real part)."""
+    t, v = traj.extrema_y_t_s, np.abs(traj.extrema_y_m)
+    sel = t > t_from
+    return float(np.polyfit(t[sel], np.log(v[sel]), 1)[0])
+
+
+def test_linear_critical_speed_brackets_the_onset_of_growth(bogie):
+    """Below Vc by 0.5 m/s a small disturbance decays, above it grows, at the rate Re(lambda) of
+    the critical eigenvalue there (to 25 %: the second hunting mode, of the other axle, is close
+    in frequency and still beats in the envelope of y)."""
+    from railhopf.linear import linear_matrix
+
+    m, p = bogie
+    r = critical_speed(p, vmin=80, vmax=140)
+    assert r.status.ok and r.critical_speed_ms == pytest.approx(108.96, abs=0.05)
+    opts = IntegratorOptions(rtol=1e-8, atol=1e-12)
+    for dv in (-0.5, 0.5):
+        V = r.critical_speed_ms + dv
+        tr = simulate(p, V, m.equilibrium_state(p, V) + m.lateral_state(1e-5), 16.0, options=opts)
+        rate = _growth_rate(tr, 4.0)
+        lam = np.linalg.eigvals(linear_matrix(p, V))
+        hunting = lam[np.argmin(np.abs(lam - r.eigenvalue))]
+        assert np.sign(rate) == np.sign(dv)
+        assert rate == pytest.approx(hunting.real, rel=0.25)
+
+
+def test_curve_equilibrium_is_quasi_static_curving(bogie):
+    """In a 1600 m curve at the balance speed (no cant deficiency) the wheelsets run towards the
+    outer rail (+y) and yaw radially (leading and trailing axle opposite); f = 0 there."""
+    m, p0 = bogie
+    p = p0.replace(curve_radius=1600.0, cant=0.0734)
+    V = np.sqrt(9.81 * 1600.0 * np.tan(0.0734))
+    x = m.equilibrium_state(p, V)
+    assert np.abs(m.rhs(p, V, x)).max() < 1e-8
+    y1, y2 = x[m.state_index("ws1.y")], x[m.state_index("ws2.y")]
+    assert 1e-3 < y1 < 8.8e-3 and 1e-3 < y2 < 8.8e-3      # outwards, before flange contact
+    assert np.sign(x[m.state_index("ws1.psi")]) != np.sign(x[m.state_index("ws2.psi")])
+    assert not np.allclose(x, m.equilibrium_state(p0, V), atol=1e-6)
+
+
+def test_cli_critical_speed_and_track_options():
+    runner = CliRunner()
+    res = runner.invoke(app, ["critical-speed", "--model", "cooperrider-bogie", "--preset", "dytsi", "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    assert d["critical_speed_ms"] == pytest.approx(108.96, abs=0.05) and d["frequency_hz"] > 4
+    res = runner.invoke(app, ["critical-speed", "--model", "cooperrider-bogie", "--radius", "1600", "--cant",
+                              "0.0734", "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    assert d["provenance"]["params"]["curve_radius"] == 1600.0
+    res = runner.invoke(app, ["critical-speed", "--radius", "1600"])
+    assert res.exit_code == 2 and "has no track" in res.output
+    res = runner.invoke(app, ["critical-speed", "--model", "cooperrider-bogie", "--radius", "-5"])
+    assert res.exit_code == 2 and "--radius" in res.output
+
+
+def test_cli_simulate_vehicle_channels_and_y0():
+    runner = CliRunner()
+    res = runner.invoke(app, ["simulate", "--model", "cooperrider-bogie", "--speed", "100", "--unit", "ms",
+                              "--duration", "0.5", "--y0", "2e-4", "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    assert d["x0"][get_model("cooperrider-bogie").state_index("ws1.y")] == 2e-4
+    assert set(d["channels"]) == set(get_model("cooperrider-bogie").state_names)
+    assert d["channels"]["ws1.y"]["max_abs"] == pytest.approx(d["max_abs_y_m"])
+    assert d["channels"]["ws1.y"]["unit"] == "m"
+
+
+def test_derailment_ends_the_run_as_diverged(bogie):
+    m, p = bogie
+    x0 = m.lateral_state(0.0169)
+    x0[m.state_index("ws1.yd")] = 1.0      # thrown against the flange
+    tr = simulate(p, 60.0, x0, 1.0)
+    assert tr.status.code == "diverged" and "ws1.y" in tr.message
