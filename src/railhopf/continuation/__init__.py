@@ -18,20 +18,21 @@ find_hopf(problem, lmin, lmax) -> HopfPoint
 equilibrium_branch(problem, values) -> EquilibriumBranch
 stability_map(params, name, values, *, vmin, vmax, options) -> StabilityMap
 floquet_multipliers(monodromy) -> FloquetResult
-nonlinear_critical_speed(params, *, vmin, vmax, options=FOLD_OPTIONS) -> FoldResult
+nonlinear_critical_speed(params, *, vmin, vmax, options=FOLD_OPTIONS, warm_start=None) -> FoldResult
+fold_warm_start(params, *, vmin, vmax, options=FOLD_OPTIONS) -> FoldWarmStart
 """
 
 from .branch import CycleBranch, HopfPoint, SpecialPoint
 from .cycles import continue_cycles, continue_hunting, cycle_at, cycle_at_hopf, cycle_from_simulation
 from .equilibria import EquilibriumBranch, equilibrium_branch, find_hopf
 from .floquet import FloquetResult, floquet_multipliers
-from .fold import FOLD_OPTIONS, FoldResult, nonlinear_critical_speed
+from .fold import FOLD_OPTIONS, FoldResult, FoldWarmStart, fold_warm_start, nonlinear_critical_speed
 from .options import ContinuationOptions
 from .problem import CycleProblem, cycle_problem
 from .twoparam import StabilityMap, stability_map
 
 __all__ = [
-    "FOLD_OPTIONS", "FoldResult", "nonlinear_critical_speed",
+    "FOLD_OPTIONS", "FoldResult", "FoldWarmStart", "fold_warm_start", "nonlinear_critical_speed",
     "ContinuationOptions", "CycleBranch", "CycleProblem", "EquilibriumBranch", "FloquetResult", "HopfPoint",
     "SpecialPoint", "StabilityMap", "continue_cycles", "continue_hunting", "cycle_at", "cycle_at_hopf",
     "cycle_from_simulation", "cycle_problem", "equilibrium_branch", "find_hopf", "floquet_multipliers",

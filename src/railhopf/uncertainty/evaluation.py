@@ -14,6 +14,9 @@ Contract for ``evaluate``
 * returns ``(value, status)``; ``status`` is a string (``"success"`` or a failure code) or a
   :class:`railhopf.results.Status`. A sample counts as failed when the status is not
   ``"success"`` or the value is not finite (then its status becomes ``"non_finite"``);
+* or ``(value, status, info)`` with ``info`` a small JSON-able dict about how the value was
+  computed (e.g. the V_nl samples' ``{"start": "warm"}``): stored with the sample and returned
+  in ``SampleEvaluations.infos``;
 * an *exception* raised by ``evaluate`` is not a failure status: it stops the run (it is a bug or
   an interruption) after the finished samples have been stored;
 * with ``runner="processes"`` or Dask it must be picklable (a module-level function).
@@ -45,10 +48,15 @@ def _run_sample(task):
     """Module-level (picklable) task: (evaluate, key, index, values) -> record."""
     evaluate, key, index, values = task
     out = evaluate(values)
+    info = None
     try:
-        value, status = out
+        if isinstance(out, tuple) and len(out) == 3:
+            value, status, info = out
+        else:
+            value, status = out
     except (TypeError, ValueError):
-        raise TypeError(f"evaluate must return (value, status); returned {out!r} for sample {index}") from None
+        raise TypeError(f"evaluate must return (value, status) or (value, status, info); returned {out!r} for "
+                        f"sample {index}") from None
     if isinstance(status, enum.Enum):
         status = status.value.split(":", 1)[0]
     status = str(status)
@@ -58,7 +66,10 @@ def _run_sample(task):
         value, status = math.nan, (status if status != SUCCESS else NON_FINITE)
     if status == SUCCESS and not math.isfinite(value):
         status = NON_FINITE
-    return {"key": key, "index": int(index), "values": values, "value": value, "status": status}
+    rec = {"key": key, "index": int(index), "values": values, "value": value, "status": status}
+    if info is not None:
+        rec["info"] = info
+    return rec
 
 
 def _window_loop(runner, tasks, store, records, progress, total, done0):
@@ -167,6 +178,7 @@ def evaluate_samples(
             st.close()
     values = np.empty(total)
     statuses = []
+    infos = []
     for i, key in enumerate(keys):
         rec = records[key]
         if rec.get("values", rows[i]) != rows[i]:
@@ -177,24 +189,37 @@ def evaluate_samples(
         v = rec.get("value")
         values[i] = math.nan if v is None else float(v)
         statuses.append(str(rec.get("status")))
-    return SampleEvaluations(values, tuple(statuses), n_resumed, described)
+        infos.append(rec.get("info"))
+    return SampleEvaluations(values, tuple(statuses), n_resumed, described, tuple(infos))
 
 
 @dataclass(frozen=True)
 class SampleEvaluations:
     """What :func:`evaluate_samples` returns: per-sample values and statuses (row order), how
-    many came from the store of an earlier run, and the runner that computed the rest."""
+    many came from the store of an earlier run, the runner that computed the rest, and each
+    sample's info (None when ``evaluate`` returned none)."""
 
     values: np.ndarray
     statuses: tuple[str, ...]
     n_resumed: int
     runner: dict
+    infos: tuple = ()
 
 
 def ok_mask(values: np.ndarray, statuses) -> np.ndarray:
     """True where a sample succeeded with a finite value."""
     values = np.asarray(values, dtype=float)
     return np.array([s == SUCCESS for s in statuses], dtype=bool) & np.isfinite(values)
+
+
+def info_counts(infos, key: str) -> dict[str, int]:
+    """How many samples have each value of ``info[key]`` (samples without it are not counted)."""
+    out: dict[str, int] = {}
+    for info in infos:
+        if isinstance(info, dict) and key in info:
+            v = str(info[key])
+            out[v] = out.get(v, 0) + 1
+    return dict(sorted(out.items()))
 
 
 def status_counts(statuses) -> dict[str, int]:
@@ -206,5 +231,5 @@ def status_counts(statuses) -> dict[str, int]:
 
 __all__ = [
     "SUCCESS", "NON_FINITE", "WINDOW_PER_WORKER", "sample_key", "evaluate_samples", "SampleEvaluations",
-    "ok_mask", "status_counts",
+    "ok_mask", "status_counts", "info_counts",
 ]

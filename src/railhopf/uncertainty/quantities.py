@@ -61,24 +61,38 @@ def linear_critical_speed_quantity(params, *, vmin: float = 1.0, vmax: float = 2
     return float(r.critical_speed_ms), Status.SUCCESS.code
 
 
-def nonlinear_critical_speed_quantity(params, *, vmin: float, vmax: float, options=None) -> tuple[float, str]:
+def nonlinear_critical_speed_quantity(params, *, vmin: float, vmax: float, options=None,
+                                      warm_start=None) -> tuple[float, str]:
     """(V_nl [m/s], status): the lowest speed with a cycle on the branch from the Hopf point.
 
-    ``options``: ContinuationOptions (default :func:`fast_options`). The branch is followed in
+    ``options``: None (default) for the direct fold locator of the continuation package
+    (``nonlinear_critical_speed``; from ``warm_start``, a :class:`~railhopf.continuation.FoldWarmStart`
+    of a nearby parameter set, when given), with the branch of :func:`fast_options` and then of
+    the default options as fallbacks; or ContinuationOptions of the branch, followed in
     [vmin, min(vmax, FAST_VMAX_FACTOR Vc)].
     """
+    value, status, _ = _vnl_sample(params, vmin, vmax, options, warm_start)
+    return value, status
+
+
+def _vnl_sample(params, vmin, vmax, options, warm_start) -> tuple[float, str, dict]:
+    """(V_nl, status, {"start": how it was found}) -- 'warm', 'fallback' (warm start failed, then
+    from the Hopf point), 'hopf' (from the Hopf point), 'branch' (the fold locator failed, then
+    the branch)."""
     from ..continuation import continue_hunting, nonlinear_critical_speed
     from ..linear import critical_speed
 
     if options is None:
-        # the direct fold locator of the continuation package (large steps from the Hopf point,
-        # the fold solved on its bracket); the branch below is the fallback when it fails
-        fr = nonlinear_critical_speed(params, vmin=vmin, vmax=vmax)
+        # the direct fold locator of the continuation package (from the warm start, or with large
+        # steps from the Hopf point; the fold solved on its bracket); the branch below is the
+        # fallback when it fails
+        fr = nonlinear_critical_speed(params, vmin=vmin, vmax=vmax, warm_start=warm_start)
         if fr.status.ok and math.isfinite(fr.speed_ms):
-            return float(fr.speed_ms), Status.SUCCESS.code
+            return float(fr.speed_ms), Status.SUCCESS.code, {"start": fr.stats.get("start", "hopf")}
+    info = {"start": "branch"}
     cs = critical_speed(params, vmin=vmin, vmax=vmax, xtol=1e-9)
     if not cs.status.ok or cs.kind != "hopf":
-        return math.nan, Status.NOT_FOUND.code
+        return math.nan, Status.NOT_FOUND.code, info
     from ..continuation import ContinuationOptions
 
     top = min(float(vmax), FAST_VMAX_FACTOR * cs.critical_speed_ms)
@@ -88,13 +102,18 @@ def nonlinear_critical_speed_quantity(params, *, vmin: float, vmax: float, optio
         # corrections fail there): once more with the default steps and tolerances
         br = continue_hunting(params, vmin=vmin, vmax=top, options=ContinuationOptions(detect=("fold",)))
     if br.values.size == 0:
-        return math.nan, (br.status.code if not br.status.ok else Status.NOT_FOUND.code)
+        return math.nan, (br.status.code if not br.status.ok else Status.NOT_FOUND.code), info
     if any(not f.status.ok for f in br.folds):
-        return math.nan, Status.BRACKETED.code
+        return math.nan, Status.BRACKETED.code, info
     v = br.nonlinear_critical_speed_ms
     if not math.isfinite(v):
-        return math.nan, Status.NOT_FOUND.code
-    return float(v), Status.SUCCESS.code
+        return math.nan, Status.NOT_FOUND.code, info
+    return float(v), Status.SUCCESS.code, info
+
+
+#: a study of V_nl with at least this many model runs starts each sample's fold search from the
+#: nominal fold (``FoldWarmStart``, built once, ~0.15 s on survey2012) instead of the Hopf point
+WARM_START_MIN_RUNS = 8
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,7 +121,16 @@ class CriticalSpeedQuantity:
     """``evaluate({name: value}) -> (speed [m/s], status)`` for ``run_uq``: the nominal
     ``params`` with the sampled values set (picklable: usable with the process runners).
 
-    ``quantity``: 'vc' or 'vnl'; ``vmin``/``vmax``: speed range [m/s].
+    ``quantity``: 'vc' or 'vnl'; ``vmin``/``vmax``: speed range [m/s]; ``options``: the
+    ContinuationOptions of a branch per V_nl sample (None: the fold locator, see
+    :func:`nonlinear_critical_speed_quantity`).
+
+    ``warm_start`` (V_nl with ``options`` None): 'auto' (default) searches each sample's fold
+    from the fold of the nominal ``params``, located once (at the first sample, or by
+    :meth:`prepare` before the object is sent to workers, which then receive it with the
+    object); a :class:`~railhopf.continuation.FoldWarmStart`; or None (every sample from its
+    Hopf point). A sample whose warm start fails is searched from its Hopf point; how each was
+    found is the ``start`` of :meth:`sample`'s info.
     """
 
     params: object
@@ -110,20 +138,47 @@ class CriticalSpeedQuantity:
     vmin: float = 1.0
     vmax: float = 200.0
     options: object = field(default=None)
+    warm_start: object = "auto"
 
     def __post_init__(self):
         if self.quantity not in QUANTITIES:
             raise ParameterError(f"quantity={self.quantity!r} is unknown{closest(str(self.quantity), QUANTITIES)}; "
                                  f"allowed: {', '.join(QUANTITIES)}")
+        from ..continuation import FoldWarmStart
+
+        if not (self.warm_start is None or self.warm_start == "auto" or isinstance(self.warm_start, FoldWarmStart)):
+            raise ParameterError(f"warm_start={self.warm_start!r}: allowed 'auto', None or a FoldWarmStart")
+
+    def prepare(self):
+        """Locate the nominal fold now (for 'vnl' with warm_start 'auto'); returns the
+        FoldWarmStart in use, or None."""
+        if self.quantity != "vnl" or self.options is not None or self.warm_start is None:
+            return None
+        if self.warm_start != "auto":
+            return self.warm_start
+        ws = self.__dict__.get("_nominal_fold")
+        if ws is None:
+            from ..continuation import fold_warm_start
+
+            ws = fold_warm_start(self.params, vmin=self.vmin, vmax=self.vmax)
+            object.__setattr__(self, "_nominal_fold", ws)  # kept in the pickled state
+        return ws
 
     def __call__(self, values) -> tuple[float, str]:
+        value, status, _ = self.sample(values)
+        return value, status
+
+    def sample(self, values) -> tuple[float, str, dict]:
+        """(speed [m/s], status, info): info['start'] for V_nl says how the fold was found
+        ('warm', 'fallback', 'hopf' or 'branch', see :func:`nonlinear_critical_speed_quantity`)."""
         try:
             p = self.params.replace(**values)
         except ParameterError:
-            return math.nan, "invalid_parameters"
+            return math.nan, "invalid_parameters", {}
         if self.quantity == "vc":
-            return linear_critical_speed_quantity(p, vmin=self.vmin, vmax=self.vmax)
-        return nonlinear_critical_speed_quantity(p, vmin=self.vmin, vmax=self.vmax, options=self.options)
+            return (*linear_critical_speed_quantity(p, vmin=self.vmin, vmax=self.vmax), {})
+        ws = self.prepare()
+        return _vnl_sample(p, self.vmin, self.vmax, self.options, ws)
 
 
 def nominal_values(params) -> dict:
@@ -270,7 +325,8 @@ def _spec_names(spec) -> tuple:
 def critical_speed_uq(params, spec, *, quantity: str = "vc", method: str = "mc", n_samples: int | None = 256,
                       seed: int = 0, operating_speed: float | None = None, vmin: float = 1.0, vmax: float = 200.0,
                       uq_options=None, continuation_options=None, runner=None, workers: int | None = None,
-                      store=None, resume: bool = False, overwrite: bool = False, progress=None) -> CriticalSpeedUQ:
+                      store=None, resume: bool = False, overwrite: bool = False, progress=None,
+                      warm_start="auto") -> CriticalSpeedUQ:
     """Propagate the parameter uncertainty of ``spec`` to a critical speed of ``params``.
 
     Parameters
@@ -285,6 +341,13 @@ def critical_speed_uq(params, spec, *, quantity: str = "vc", method: str = "mc",
     operating_speed : [m/s]; then ``p_hunting`` = P(V < operating_speed)
     vmin, vmax : speed range [m/s] of each sample's critical speed
     runner, workers, store, resume, overwrite, progress : as in :func:`railhopf.uncertainty.run_uq`
+    warm_start : for 'vnl' (without ``continuation_options``): 'auto' (default) locates the fold of
+        the nominal ``params`` once, before the samples run, when the study makes at least
+        ``WARM_START_MIN_RUNS`` model runs, and searches every sample's fold from it (it travels
+        to the workers with the evaluation); None searches every sample from its Hopf point; or a
+        :class:`~railhopf.continuation.FoldWarmStart`. A sample whose warm start fails is searched
+        from its Hopf point. ``stats["vnl_start"]`` counts how the samples were found ('warm',
+        'fallback', 'hopf', 'branch'), ``stats["warm_start"]`` describes the nominal fold used.
 
     Warnings raised while the samples are built (e.g. the wheelset's DamperWarning for a sampled
     yaw damper with a negative slope) are collected, not printed per sample: their counts and
@@ -306,7 +369,11 @@ def critical_speed_uq(params, spec, *, quantity: str = "vc", method: str = "mc",
             raise ParameterError(f"uncertain parameter {n!r} is not a parameter of model {params.model.name!r}"
                                  f"{closest(n, allowed)}; allowed: {', '.join(allowed)}")
     inputs = as_inputs(spec, nominal_values(params))
-    evaluate = CriticalSpeedQuantity(params, quantity, float(vmin), float(vmax), continuation_options)
+    if warm_start == "auto" and quantity == "vnl" and continuation_options is None:
+        runs = (int(n_samples) * (inputs.dim + 2) if method == "saltelli" else int(n_samples)) if n_samples else None
+        if runs is not None and runs < WARM_START_MIN_RUNS:
+            warm_start = None
+    evaluate = CriticalSpeedQuantity(params, quantity, float(vmin), float(vmax), continuation_options, warm_start)
     opt = uq_options or UQOptions()
     from .. import __version__
 
@@ -332,22 +399,34 @@ def critical_speed_uq(params, spec, *, quantity: str = "vc", method: str = "mc",
 
 def _critical_speed_uq(evaluate, inputs, quantity, method, n_samples, seed, thr, opt, prov, t0, runner, workers, store,
                        resume, overwrite, progress):
+    from .evaluation import info_counts
     from .study import run_uq
 
     # the store's manifest must name the nominal vehicle and the speed range too: a resumed run with
     # other --set values (same sampled rows) must be refused, not given the stored speeds
     label = f"{quantity}_ms [{_digest(prov)}]"
+    extra = {}
+    if quantity == "vnl":
+        # the nominal fold is located here, once: the evaluation carries it to every worker
+        t_ws = time.perf_counter()
+        ws = evaluate.prepare()
+        if ws is not None:
+            extra["warm_start"] = {"status": ws.status.code, "reason": ws.reason, "speed_kmh": ws.speed_kmh,
+                                   "time_s": time.perf_counter() - t_ws}
     if method != "saltelli":
-        r = run_uq(evaluate, inputs, method, n_samples, seed, quantity=label, threshold=thr, options=opt,
+        r = run_uq(evaluate.sample, inputs, method, n_samples, seed, quantity=label, threshold=thr, options=opt,
                    runner=runner, workers=workers, store=store, resume=resume, overwrite=overwrite, progress=progress)
+        if quantity == "vnl":
+            extra["vnl_start"] = info_counts(r.sample_info, "start")
         return CriticalSpeedUQ(quantity, method, r.status.code, r.status.value, r.n_samples, r.n_failed, r.mean, r.std,
                                r.mean_ci, r.std_ci, dict(r.quantiles), dict(r.quantiles_ci), thr, r.p_exceed,
                                r.p_exceed_ci, r.names, r.samples, r.values, r.sample_status, r.sensitivity, r,
                                prov, {"elapsed_s": time.perf_counter() - t0, "n_resumed": r.n_resumed,
-                                      "runner": r.runner, "time_per_sample_s": r.elapsed_s / max(r.n_samples, 1)})
-    return _saltelli(evaluate, inputs, n_samples, seed, thr, opt, prov, t0, quantity, label,
+                                      "runner": r.runner, "time_per_sample_s": r.elapsed_s / max(r.n_samples, 1),
+                                      **extra})
+    return _saltelli(evaluate.sample, inputs, n_samples, seed, thr, opt, prov, t0, quantity, label,
                      dict(runner=runner, workers=workers, store=store, resume=resume, overwrite=overwrite,
-                          progress=progress))
+                          progress=progress), extra)
 
 
 def _digest(prov: dict) -> str:
@@ -359,8 +438,8 @@ def _digest(prov: dict) -> str:
     return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _saltelli(evaluate, inputs, n_base, seed, thr, opt, prov, t0, quantity, label, run_kw) -> CriticalSpeedUQ:
-    from .evaluation import evaluate_samples, ok_mask
+def _saltelli(evaluate, inputs, n_base, seed, thr, opt, prov, t0, quantity, label, run_kw, extra) -> CriticalSpeedUQ:
+    from .evaluation import evaluate_samples, info_counts, ok_mask
     from .sampling import saltelli_design
     from .sobol import sobol_from_outputs
     from .statistics import exceedance, mean_ci, quantiles_ci, std_ci
@@ -371,6 +450,8 @@ def _saltelli(evaluate, inputs, n_base, seed, thr, opt, prov, t0, quantity, labe
     manifest = {"kind": "uq-saltelli", "quantity": label, "n_base": int(n_base), "seed": seed,
                 "inputs": inputs.to_dict()}
     ev = evaluate_samples(evaluate, inputs.names, x, manifest=manifest, prefix="saltelli", **run_kw)
+    if quantity == "vnl":
+        extra = {**extra, "vnl_start": info_counts(ev.infos, "start")}
     ok = ok_mask(ev.values, ev.statuses)
     sob = sobol_from_outputs(inputs, ev.values, ok, level=opt.level, seed=seed)
     d = inputs.dim
@@ -396,8 +477,8 @@ def _saltelli(evaluate, inputs, n_base, seed, thr, opt, prov, t0, quantity, labe
                            thr, p, pci, tuple(inputs.names), x, ev.values, ev.statuses, sob, None, prov,
                            {"elapsed_s": time.perf_counter() - t0, "n_resumed": ev.n_resumed, "runner": ev.runner,
                             "n_base": int(n_base), "n_statistics_samples": int(y.size),
-                            "time_per_sample_s": (time.perf_counter() - t0) / max(ev.values.size, 1)})
+                            "time_per_sample_s": (time.perf_counter() - t0) / max(ev.values.size, 1), **extra})
 
 
 __all__ = ["CS_UQ_METHODS", "CriticalSpeedUQ", "uq_plot", "critical_speed_uq", "FAST_VMAX_FACTOR", "fast_options", "linear_critical_speed_quantity", "nonlinear_critical_speed_quantity",
-           "CriticalSpeedQuantity", "nominal_values"]
+           "CriticalSpeedQuantity", "nominal_values", "WARM_START_MIN_RUNS"]

@@ -116,7 +116,8 @@ class UQResult:
     ``samples`` (n, d) in ``names`` order, ``values`` (n,) and ``sample_status`` (n,) hold every
     evaluated sample, failed ones included. The statistics use the ``n_ok`` successful ones (for
     method='pce': the surrogate, see ``pce``). ``p_exceed`` is P(Q < threshold) for
-    exceed_side='below' (None when no threshold was given).
+    exceed_side='below' (None when no threshold was given). ``sample_info`` (n,) holds the info
+    dict of each sample when ``evaluate`` returned (value, status, info), else None.
     """
 
     quantity: str
@@ -147,6 +148,7 @@ class UQResult:
     elapsed_s: float = 0.0
     n_resumed: int = 0
     runner: dict = field(default_factory=dict)
+    sample_info: tuple = field(default=(), repr=False)
 
     @property
     def n_ok(self) -> int:
@@ -314,7 +316,7 @@ def _run(study: UQStudy, *, runner, workers, store, resume, overwrite, progress)
     base = dict(quantity=study.quantity, method=method, n_samples=int(y.size), n_failed=n_failed,
                 threshold=None if study.threshold is None else float(study.threshold), exceed_side=opt.exceed_side,
                 names=tuple(inputs.names), samples=x, values=y, sample_status=tuple(statuses), inputs=inputs,
-                seed=study.seed, options=opt, n_resumed=ev.n_resumed, runner=ev.runner)
+                seed=study.seed, options=opt, n_resumed=ev.n_resumed, runner=ev.runner, sample_info=ev.infos)
     nan_ci = Interval(math.nan, math.nan, opt.level, "none")
 
     def failed(note):
