@@ -37,7 +37,7 @@ from ..units import ms_to_kmh
 from . import equilibria
 from .cycles import cycle_at_hopf
 from .detection import changes_sign, locate
-from .newton import _solve, newton_reuse, scaled_jacobian
+from .newton import _solve, newton, newton_reuse, scaled_jacobian
 from .options import ContinuationOptions
 from .palc import run, settings_of
 from .problem import cycle_problem
@@ -289,6 +289,9 @@ def _from_hopf(problem, vmin, vmax, options, clock, out: dict | None = None) -> 
 WARM_SPEED_RTOL = 1e-9
 #: cycles one warm-started search may solve (2-3 in practice on survey2012 under ±10 %)
 WARM_MAX_CYCLES = 8
+#: largest scaled shooting residual of a cycle accepted by a warm-started search (converged
+#: cycles have 1e-12..1e-9; the stops that matter are at 1e-7 and more)
+WARM_RESIDUAL_TOL = 1e-8
 #: the probes of fold_warm_start for the secant's first slope: this fraction of the fold's u
 PROBE_FRACTION = 0.1
 #: relative step of the central differences behind the predictor (dz/dp, dJ/dp at the fold): a
@@ -456,6 +459,18 @@ def _predictor(problem, z, J, settings):
     return dz
 
 
+def _not_converged(problem, res) -> str:
+    """Why a corrector's result is not a converged cycle ('' when it is). The corrector may stop
+    at what it takes for the integrator's noise floor (updates that stop shrinking below 1e3 tol);
+    just past grazing that can be an iteration that cycles instead: the residual decides."""
+    if not res.converged:
+        return res.reason or "the corrector did not converge"
+    r = float(np.max(np.abs(res.ev.residual / problem.residual_scale)))
+    if not r <= WARM_RESIDUAL_TOL:
+        return f"the corrector stopped at a scaled residual of {r:.2g} (> {WARM_RESIDUAL_TOL:g})"
+    return ""
+
+
 def _cycle_at_amplitude(problem, guess, a, J0, settings, options):
     """(cycle, '') at the amplitude x0[lateral] = a with the speed free, or (None, why)."""
     d, i = problem.dim, problem.lateral_index
@@ -465,8 +480,15 @@ def _cycle_at_amplitude(problem, guess, a, J0, settings, options):
     zg[i] = a
     res = newton_reuse(problem, zg, c, float(a), settings, J0, tol=options.newton_tol,
                        max_iter=2 * options.newton_max_iter)
-    if not res.converged:
-        return None, res.reason or "the corrector did not converge"
+    why = _not_converged(problem, res)
+    if why:
+        # once more by exact Newton from the guess (a variational flow per iteration): the
+        # quasi-Newton iterations from a Jacobian of another penetration can cycle just past
+        # grazing, where the second derivative of the flow is unbounded
+        res = newton(problem, zg, c, float(a), settings, tol=options.newton_tol, max_iter=2 * options.newton_max_iter)
+        why2 = _not_converged(problem, res)
+        if why2:
+            return None, f"{why}; exact Newton: {why2}"
     try:
         t = _amplitude_tangent(problem, res.ev.jacobian)
     except np.linalg.LinAlgError:
@@ -594,21 +616,34 @@ def _from_warm_start(problem, ws: FoldWarmStart, vmin, vmax, options, clock):
     guess = ws.z + ws.dz_dp @ dp + da * ws.tangent
     J = ws.jacobian
     hist = []
-    n_newton = n_before = 0
+    n_newton = n_before = n_halved = n_cycles = 0
     err = float("inf")
-    cyc = None
-    for k in range(WARM_MAX_CYCLES):
+    last = target = None  # the last converged cycle, the coordinate aimed at
+    while True:
+        if n_cycles >= WARM_MAX_CYCLES:
+            return None, f"no convergence in {WARM_MAX_CYCLES} cycles (speed error estimate {err:.3g} m/s)"
         cyc, why = _cycle_at_amplitude(problem, guess, a, J, settings, options)
+        n_cycles += 1
         if cyc is None:
-            return None, f"the cycle with amplitude {a:.9g} did not converge ({why})"
+            # a secant step that went too far towards grazing (the corrector's guess was off by
+            # more than the penetration): halve the step from the last cycle, at most 3 times
+            if last is None or n_halved >= 3:
+                return None, f"the cycle with amplitude {a:.9g} did not converge ({why})"
+            n_halved += 1
+            target = 0.5 * (target + _coordinate(ws.coordinate, last, i))
+            a = _amplitude_for(ws.coordinate, target, last, i, ws.kappa)
+            guess = last.z + (a - float(last.z[i])) * last.t
+            J = last.res.ev.jacobian
+            continue
         n_newton += cyc.res.iterations
+        last = cyc
         if pen and not cyc.g > 0:
             # before grazing (the grazing point moved more than predicted): aim at the nominal
             # fold's penetration past it
             n_before += 1
             if n_before > 2:
                 return None, "the cycles stay before the grazing point: the fold is not of the nominal kind"
-            x_new = ws.x
+            target = ws.x
         else:
             x = _coordinate(ws.coordinate, cyc, i)
             hist.append((x, cyc.h))
@@ -616,10 +651,10 @@ def _from_warm_start(problem, ws: FoldWarmStart, vmin, vmax, options, clock):
             if not (math.isfinite(slope) and slope * ws.slope > 0):
                 return None, (f"the fold test's slope {slope:.3g} has not the nominal's sign: not the nominal kind "
                               "of fold")
-            x_new = x - cyc.h / slope
-            if pen and not x_new > 0:
+            target = x - cyc.h / slope
+            if pen and not target > 0:
                 return None, "the fold would lie before the grazing point (not the nominal kind of fold)"
-        a_new = _amplitude_for(ws.coordinate, x_new, cyc, i, ws.kappa)
+        a_new = _amplitude_for(ws.coordinate, target, cyc, i, ws.kappa)
         if not pen or cyc.g > 0:
             err = 0.5 * abs(cyc.h * (a_new - float(cyc.z[i])))
             if err <= WARM_SPEED_RTOL * abs(float(cyc.z[-1])):
@@ -627,8 +662,6 @@ def _from_warm_start(problem, ws: FoldWarmStart, vmin, vmax, options, clock):
         guess = cyc.z + (a_new - float(cyc.z[i])) * cyc.t
         J = cyc.res.ev.jacobian
         a = a_new
-    else:
-        return None, f"no convergence in {WARM_MAX_CYCLES} cycles (speed error estimate {err:.3g} m/s)"
     speed = float(cyc.z[-1])
     if not vmin <= speed <= vmax:
         return None, f"the fold found at {_at(problem, speed)} is outside the range"
@@ -639,7 +672,7 @@ def _from_warm_start(problem, ws: FoldWarmStart, vmin, vmax, options, clock):
     return FoldResult(Status.SUCCESS, f"fold of cycles located at {_at(problem, speed)} (warm start from the fold at "
                       f"{_at(problem, float(ws.z[-1]))}; Hopf point at {_at(problem, vc)})", "fold", speed,
                       max(abs(ev.y_max), abs(ev.y_min)), float(cyc.z[-2]), vc, "unknown",
-                      stats=clock.stats(start="warm", n_cycles=k + 1, n_newton_iterations=n_newton,
+                      stats=clock.stats(start="warm", n_cycles=n_cycles, n_newton_iterations=n_newton,
                                         speed_error_estimate_ms=err)), ""
 
 __all__ = ["FOLD_OPTIONS", "FoldResult", "FoldWarmStart", "fold_warm_start", "nonlinear_critical_speed"]
