@@ -292,6 +292,11 @@ WARM_MAX_CYCLES = 8
 #: largest scaled shooting residual of a cycle accepted by a warm-started search (converged
 #: cycles have 1e-12..1e-9; the stops that matter are at 1e-7 and more)
 WARM_RESIDUAL_TOL = 1e-8
+#: the overlap of each grazing surface, relative to the largest, must stay within this of the
+#: nominal fold's (the same contacts, about as deep): next to the symmetric cycles of the survey
+#: wheelset there are asymmetric ones, with one flange 40 % less deep and a lower speed, which a
+#: corrector from a far predictor can land on; the branch from the Hopf point is the symmetric one
+WARM_CONTACT_TOL = 0.1
 #: the probes of fold_warm_start for the secant's first slope: this fraction of the fold's u
 PROBE_FRACTION = 0.1
 #: relative step of the central differences behind the predictor (dz/dp, dJ/dp at the fold): a
@@ -342,6 +347,9 @@ class FoldWarmStart:
         predictor of a perturbed set's cycle. (The shooting Jacobian is not predicted: near
         grazing it is only continuous in the parameters, and a linear prediction of it over a
         10 % change is worse than the nominal one; the Broyden updates correct it.)
+    contacts : ndarray (n_surfaces,) or None
+        The overlap of each grazing surface relative to the largest at the fold ('penetration'):
+        a perturbed set's cycles must keep this pattern within ``WARM_CONTACT_TOL``.
     stats : dict
         time_s and flows of its construction.
     """
@@ -361,6 +369,7 @@ class FoldWarmStart:
     packed: np.ndarray = field(default=None, repr=False)
     tangent: np.ndarray = field(default=None, repr=False)
     dz_dp: np.ndarray = field(default=None, repr=False)
+    contacts: np.ndarray = field(default=None, repr=False)
     stats: dict = field(default_factory=dict)
 
     @property
@@ -459,6 +468,23 @@ def _predictor(problem, z, J, settings):
     return dz
 
 
+def _overlaps(problem, tail) -> np.ndarray:
+    """The overlap of the cycle with each grazing surface (> 0: in contact; problem.grazing_test
+    is the largest)."""
+    return np.array([tail[j, 0] - c if side < 0 else c - tail[j, 1] for _, j, c, side in problem._grazing])
+
+
+def _contact_mismatch(problem, tail, g, contacts) -> str:
+    """Why the contacts of a cycle past grazing differ from the nominal pattern ('' if they do not)."""
+    ratio = _overlaps(problem, tail) / g
+    for k, (r, r0) in enumerate(zip(ratio, contacts)):
+        near = r0 > -1.0  # in contact at the nominal fold, or within its penetration of it
+        if (near and abs(r - r0) > WARM_CONTACT_TOL) or (not near and r > -0.5):
+            return (f"the contacts differ from the nominal fold's (overlap of surface {k} {r:.3g} of the largest, "
+                    f"nominal {r0:.3g}): another branch of cycles")
+    return ""
+
+
 def _not_converged(problem, res) -> str:
     """Why a corrector's result is not a converged cycle ('' when it is). The corrector may stop
     at what it takes for the integrator's noise floor (updates that stop shrinking below 1e3 tol);
@@ -471,8 +497,9 @@ def _not_converged(problem, res) -> str:
     return ""
 
 
-def _cycle_at_amplitude(problem, guess, a, J0, settings, options):
-    """(cycle, '') at the amplitude x0[lateral] = a with the speed free, or (None, why)."""
+def _cycle_at_amplitude(problem, guess, a, J0, settings, options, contacts=None):
+    """(cycle, '') at the amplitude x0[lateral] = a with the speed free, or (None, why); with
+    ``contacts``, a cycle past grazing must have the nominal fold's pattern of contacts."""
     d, i = problem.dim, problem.lateral_index
     c = np.zeros(d + 2)
     c[i] = 1.0
@@ -494,6 +521,10 @@ def _cycle_at_amplitude(problem, guess, a, J0, settings, options):
     except np.linalg.LinAlgError:
         return None, "the branch is not a graph over the amplitude there (singular bordered Jacobian)"
     g = problem.grazing_test(res.ev.tail) if problem._grazing else float("nan")
+    if contacts is not None and g > 0:
+        why = _contact_mismatch(problem, res.ev.tail, g, contacts)
+        if why:
+            return None, why
     return _AmplitudeCycle(res, t, float(g)), ""
 
 
@@ -591,7 +622,8 @@ def fold_warm_start(params, *, vmin: float, vmax: float, options: ContinuationOp
     return FoldWarmStart(Status.SUCCESS, f"fold of cycles at {_at(problem, float(base.z[-1]))} ({coordinate} "
                          "coordinate)", name, base.z.copy(), base.res.ev.jacobian.copy(), coordinate, float(x0),
                          float(slope), float(kappa), float(problem.grazing_level), float(base.z[-1]),
-                         r.hopf_speed_ms, problem.p.copy(), base.t.copy(), pred, clock.stats(nominal=r.to_dict()))
+                         r.hopf_speed_ms, problem.p.copy(), base.t.copy(), pred,
+                         _overlaps(problem, base.res.ev.tail) / base.g if pen else None, clock.stats(nominal=r.to_dict()))
 
 
 def _from_warm_start(problem, ws: FoldWarmStart, vmin, vmax, options, clock):
@@ -622,7 +654,7 @@ def _from_warm_start(problem, ws: FoldWarmStart, vmin, vmax, options, clock):
     while True:
         if n_cycles >= WARM_MAX_CYCLES:
             return None, f"no convergence in {WARM_MAX_CYCLES} cycles (speed error estimate {err:.3g} m/s)"
-        cyc, why = _cycle_at_amplitude(problem, guess, a, J, settings, options)
+        cyc, why = _cycle_at_amplitude(problem, guess, a, J, settings, options, ws.contacts)
         n_cycles += 1
         if cyc is None:
             # a secant step that went too far towards grazing (the corrector's guess was off by
