@@ -81,6 +81,34 @@ def test_quantity_is_picklable(survey):
     f = pickle.loads(pickle.dumps(CriticalSpeedQuantity(survey, "vnl", 100 / 3.6, 200 / 3.6)))
     v, st = f({"Kx": survey.Kx})
     assert st == "success" and v * 3.6 == pytest.approx(156.531, abs=1e-3)
+    # the nominal fold, located once by prepare(), travels with the pickled quantity (what the
+    # process and Dask workers receive): the worker's samples start from it
+    q = CriticalSpeedQuantity(survey, "vnl", 100 / 3.6, 200 / 3.6)
+    ws = q.prepare()
+    assert ws.ok and q.prepare() is ws
+    w = pickle.loads(pickle.dumps(q))
+    assert w.__dict__["_nominal_fold"].speed_ms == ws.speed_ms
+    v2, st2, info = w.sample({"Kx": 1.05 * survey.Kx})
+    assert st2 == "success" and info == {"start": "warm"}
+    cold = CriticalSpeedQuantity(survey, "vnl", 100 / 3.6, 200 / 3.6, warm_start=None)
+    v3, st3, info3 = cold.sample({"Kx": 1.05 * survey.Kx})
+    assert info3 == {"start": "hopf"} and v2 == pytest.approx(v3, rel=1e-6)  # measured ~1e-10
+
+
+def test_vnl_study_starts_its_samples_from_the_nominal_fold(survey):
+    """A Saltelli design of V_nl (N = 2, 3 inputs: 10 runs >= WARM_START_MIN_RUNS): every sample
+    from the nominal fold, counted; the same values (1e-6 relative, the brief's bound) as the
+    search of every sample from its Hopf point."""
+    kw = dict(quantity="vnl", method="saltelli", n_samples=2, seed=4, vmin=100 / 3.6, vmax=200 / 3.6)
+    warm = critical_speed_uq(survey, SPEC, **kw)
+    cold = critical_speed_uq(survey, SPEC, warm_start=None, **kw)
+    assert warm.n_failed == cold.n_failed == 0
+    assert warm.stats["vnl_start"] == {"warm": 10} and cold.stats["vnl_start"] == {"hopf": 10}
+    assert warm.stats["warm_start"]["status"] == "success" and "warm_start" not in cold.stats
+    np.testing.assert_allclose(warm.values_ms, cold.values_ms, rtol=1e-6)
+    # a study too small to pay for the nominal fold does without it
+    small = critical_speed_uq(survey, SPEC, quantity="vnl", method="mc", n_samples=2, vmin=100 / 3.6, vmax=200 / 3.6)
+    assert small.stats["vnl_start"] == {"hopf": 2}
 
 
 def test_unknown_parameter_in_spec(survey):

@@ -249,3 +249,23 @@ def test_status_enum_and_toml_file_are_accepted(tmp_path):
     res = run_uq(lambda v: (v["Kx"], "success"), path, "sobol", 1024, seed=1)
     # uniform on [1.8, 2.2]: mean 2, std 0.4 / sqrt(12); 1e-5 is far above a 1024-point net's error
     assert res.mean == pytest.approx(2.0, abs=1e-5) and res.std == pytest.approx(0.4 / math.sqrt(12), rel=1e-3)
+
+
+def test_sample_info_is_kept_with_the_sample_and_resumed(tmp_path):
+    """evaluate may return (value, status, info): the info is stored with the sample, given back
+    per sample in row order, and a resumed run reads it from the store."""
+    from railhopf.uncertainty.evaluation import evaluate_samples, info_counts
+
+    def tagged(values):
+        v, st = linear(values)
+        return v, st, {"start": "warm" if values["Kx"] > 1.0 else "hopf"}
+
+    x = np.array([[0.9, 2.0], [1.1, 2.0], [1.2, 2.0]])
+    ev = evaluate_samples(tagged, ["Kx", "Ky"], x, store=tmp_path)
+    assert [i["start"] for i in ev.infos] == ["hopf", "warm", "warm"]
+    assert info_counts(ev.infos, "start") == {"hopf": 1, "warm": 2}
+    again = evaluate_samples(linear, ["Kx", "Ky"], x, store=tmp_path, resume=True)
+    assert again.n_resumed == 3 and again.infos == ev.infos
+    res = run_uq(tagged, SPEC, "lhs", 8, seed=1)
+    assert len(res.sample_info) == 8 and all(i["start"] in ("warm", "hopf") for i in res.sample_info)
+    assert run_uq(linear, SPEC, "lhs", 4, seed=1).sample_info == (None,) * 4
