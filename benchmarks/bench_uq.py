@@ -92,17 +92,26 @@ def numpy_vc(params, vmin=1.0, vmax=200.0, n=400):
     return float("nan")
 
 
+def cpu_s() -> float:
+    """CPU seconds of this process and of its finished children (the worker processes)."""
+    import resource
+
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+
 def saltelli(p, n_base, scheduler, workers, warm):
-    t = time.perf_counter()
+    t, c = time.perf_counter(), cpu_s()
     r = critical_speed_uq(p, SPEC6, quantity="vnl", method="saltelli", n_samples=n_base, seed=0, vmin=VMIN, vmax=VMAX,
                           runner=scheduler, workers=workers, warm_start="auto" if warm else None)
-    return time.perf_counter() - t, r
+    return time.perf_counter() - t, cpu_s() - c, r
 
 
-def print_saltelli(label, dt, r):
+def print_saltelli(label, dt, cpu, r):
     bad = {k: v for k, v in r.to_dict()["status_counts"].items() if k != "success"}
-    print(f"   {label:5s} {dt:8.1f} s wall, {1e3 * dt / r.n_samples:6.2f} ms per run, {r.n_failed} failed runs {bad}, "
-          f"found: {r.stats.get('vnl_start')}")
+    print(f"   {label:5s} {dt:8.1f} s wall, {1e3 * dt / r.n_samples:6.2f} ms per run; CPU {cpu:.1f} s "
+          f"({1e3 * cpu / r.n_samples:.2f} ms per run, parent and workers, pool start-up included); "
+          f"{r.n_failed} failed runs {bad}, found: {r.stats.get('vnl_start')}, chunk {r.stats['runner'].get('chunk', 1)}")
 
 
 def main():
@@ -188,19 +197,19 @@ def main():
         return
     print(f"\n4. Saltelli analysis of V_nl over 6 parameters (+ Kr ±10 %), N = {a.n_base} ({a.n_base * 8} runs), "
           f"{a.scheduler} x {a.workers}, end to end ({load()})")
-    dt_w, r_w = saltelli(p, a.n_base, a.scheduler, a.workers, True)
-    print_saltelli("warm", dt_w, r_w)
-    dt_c, r_c = saltelli(p, a.n_base, a.scheduler, a.workers, False)
-    print_saltelli("cold", dt_c, r_c)
+    dt_w, cpu_w, r_w = saltelli(p, a.n_base, a.scheduler, a.workers, True)
+    print_saltelli("warm", dt_w, cpu_w, r_w)
+    dt_c, cpu_c, r_c = saltelli(p, a.n_base, a.scheduler, a.workers, False)
+    print_saltelli("cold", dt_c, cpu_c, r_c)
     ok = r_w.ok & r_c.ok
     print(f"   cold / warm {dt_c / dt_w:.1f}x; max |rel. diff.| of the runs {np.max(np.abs(r_w.values_ms[ok] / r_c.values_ms[ok] - 1)):.1e}")
     print("   total indices (warm): " + ", ".join(f"{n} {v:.3f}" for n, v in r_w.sobol.total.items()))
     print(f"   N = 4096 (32768 runs) extrapolated linearly from the warm run: {dt_w * 4096 / a.n_base:.0f} s "
-          f"(target {TARGET_S:.0f} s on 2 cores; --full-saltelli runs it)")
+          f"(pool start-up included, so an upper bound; target {TARGET_S:.0f} s on 2 cores; --full-saltelli runs it)")
     if a.full_saltelli:
         print(f"\n5. the issue's run: Saltelli, N = 4096 (32768 runs), 6 parameters, processes x 2 ({load()})")
-        dt, r = saltelli(p, 4096, "processes", 2, True)
-        print_saltelli("warm", dt, r)
+        dt, cpu, r = saltelli(p, 4096, "processes", 2, True)
+        print_saltelli("warm", dt, cpu, r)
         print("   total indices: " + ", ".join(f"{n} {v:.3f}" for n, v in r.sobol.total.items()))
         print(f"   {dt:.1f} s against the target of {TARGET_S:.0f} s: {'met' if dt < TARGET_S else 'NOT met'} ({load()})")
 

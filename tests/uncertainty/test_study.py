@@ -269,3 +269,69 @@ def test_sample_info_is_kept_with_the_sample_and_resumed(tmp_path):
     res = run_uq(tagged, SPEC, "lhs", 8, seed=1)
     assert len(res.sample_info) == 8 and all(i["start"] in ("warm", "hopf") for i in res.sample_info)
     assert run_uq(linear, SPEC, "lhs", 4, seed=1).sample_info == (None,) * 4
+
+
+class _PicklingRunner:
+    """A stand-in for the process runner, in this process: every task goes through pickle (as
+    to a worker) and runs at once; it reports itself as 'processes', so the samples are chunked."""
+
+    workers = 2
+
+    def submit(self, fn, arg):
+        import pickle
+
+        from railhopf.execution.runners import _Done
+
+        return _Done(fn, pickle.loads(pickle.dumps(arg)))
+
+    def wait_first(self, futures):
+        futures = list(futures)
+        return futures[:1], futures[1:]
+
+    def close(self, cancel=False):
+        pass
+
+    def describe(self):
+        return {"runner": "processes", "workers": 2}
+
+
+def _tagged_linear(values):  # module level: picklable
+    v, st = linear(values)
+    return v, st, {"kx_above_1": values["Kx"] > 1.0}
+
+
+def test_chunked_samples_on_process_runners_give_the_same_result(tmp_path):
+    """On the process and Dask runners samples travel in chunks (MAX_CHUNK at most, 1/8 of a
+    worker's share): the same values, statuses and infos in row order as one by one; a kill
+    inside a chunk still stores the samples of the chunk finished before it."""
+    from railhopf.uncertainty.evaluation import MAX_CHUNK, chunk_size, evaluate_samples
+
+    assert chunk_size("serial", 1, 10_000) == chunk_size("threads", 2, 10_000) == 1
+    assert chunk_size("processes", 2, 32768) == MAX_CHUNK and chunk_size("dask", 2, 256) == 16
+    assert chunk_size("processes", 2, 10) == 1
+    x = np.column_stack([np.linspace(0.5, 1.5, 200), np.full(200, 2.0)])
+    ref = evaluate_samples(_tagged_linear, ["Kx", "Ky"], x)
+    ev = evaluate_samples(_tagged_linear, ["Kx", "Ky"], x, runner=_PicklingRunner())
+    assert ev.runner["chunk"] == 12  # 200 // (8 x 2)
+    np.testing.assert_array_equal(ev.values, ref.values)
+    assert ev.statuses == ref.statuses and ev.infos == ref.infos
+    calls = {"n": 0}
+
+    def dies_after_k(values, k=30):  # 30: inside the third chunk of 12
+        if calls["n"] >= k:
+            raise Killed("simulated kill")
+        calls["n"] += 1
+        return linear(values)
+
+    class Local(_PicklingRunner):  # the closure cannot be pickled: run the chunks unpickled
+        def submit(self, fn, arg):
+            from railhopf.execution.runners import _Done
+
+            return _Done(fn, arg)
+
+    with pytest.raises(Killed):
+        evaluate_samples(dies_after_k, ["Kx", "Ky"], x, runner=Local(), store=tmp_path)
+    assert len((tmp_path / "points.jsonl").read_text().splitlines()) == 30
+    again = evaluate_samples(linear, ["Kx", "Ky"], x, runner=Local(), store=tmp_path, resume=True)
+    assert again.n_resumed == 30
+    np.testing.assert_array_equal(again.values, ref.values)

@@ -21,6 +21,26 @@ Why not a Newton solve of the fold defining system (shooting equations + tangent
 the wheelset the fold sits ~3e-7 m past grazing, where the shooting map is only C^1 (its second
 derivative is unbounded at grazing), so Newton on the extended system has no quadratic
 convergence to exploit; the secant on sqrt(penetration) used here needs 3-5 corrector solves.
+
+Many samples of one model (an uncertainty study): the warm start
+---------------------------------------------------------------------
+``fold_warm_start(params, vmin=, vmax=)`` locates the fold of a nominal set once and keeps what
+a search from it needs (:class:`FoldWarmStart`: the fold cycle, its shooting Jacobian, the
+derivative of the cycle in every packed parameter, the secant's first slope).
+``nonlinear_critical_speed(q, ..., warm_start=ws)`` then finds the fold of a nearby set q
+without the branch from the Hopf point: the cycle with the amplitude fixed (the branch is a
+graph over it there) is solved from the first-order predictor, and a secant on the fold test
+h = dV/da (in u = sqrt(penetration) for a fold past grazing, where h is nearly linear in u)
+moves the amplitude to the fold; since V is stationary there, a cycle is accepted when
+|h (a - a*)| / 2 < 1e-9 V. One or two cycles (5-8 plain and 2-3 variational flows, ~2-4 ms on
+survey2012 under ±10 % tolerances against ~20 ms from the Hopf point); the speed equals the full
+branch's fold to 1e-13..4e-10 relative in the tests. The Hopf point is the linear critical speed
+of q (the fold must lie below it). Whatever fails (a corrector, a cycle whose flange contacts
+differ from the nominal fold's -- asymmetric cycles with a lower speed lie next to the symmetric
+branch --, a fold test whose slope changes sign, no convergence in 8 cycles) makes the search
+from the Hopf point run instead, and ``stats['start']`` says 'fallback' with the reason.
+Limitation: the warm start follows the nominal fold; a perturbed set whose branch from the Hopf
+point has another, lower fold before it would need the search from the Hopf point to see it.
 """
 
 from __future__ import annotations

@@ -4,7 +4,9 @@ The samples run on the study runners (``railhopf.execution.runners``: serial, th
 Dask) and go to the same resumable store (``railhopf.execution.store.ResultStore``: one JSON line
 per finished sample, written at once) as the parameter studies. Samples are independent, so
 instead of ``run_chains`` (whose unit is a chain of dependent points) a sliding window keeps
-``2 x workers`` samples in flight and submits the next one as each finishes. A run stopped by an exception inside
+``2 x workers`` tasks in flight and submits the next one as each finishes; a task is one sample,
+or on the process and Dask runners a chunk of up to ``MAX_CHUNK`` samples (one round trip and
+one pickled ``evaluate`` per chunk). A run stopped by an exception inside
 ``evaluate`` (or a kill) keeps every sample already finished; running again with ``resume=True``
 on the same folder evaluates only the missing ones and gives the same numbers.
 
@@ -38,6 +40,13 @@ NON_FINITE = "non_finite"
 #: samples in flight per worker: enough to keep every worker busy, few enough that an
 #: interruption loses little and memory stays bounded for large designs
 WINDOW_PER_WORKER = 2
+#: on the process and Dask runners, samples are sent in chunks of up to this many (one task
+#: each): every task pays a round trip and the pickling of ``evaluate`` (~0.5 ms of the parent's
+#: CPU per task measured with the V_nl quantity, a fifth of a warm-started V_nl); a chunk is
+#: at most 1/8 of a worker's share of the samples, so the work stays balanced
+MAX_CHUNK = 64
+#: the runners whose tasks cross a process boundary (chunked)
+CHUNKED_RUNNERS = ("processes", "dask")
 
 
 def sample_key(prefix: str, index: int) -> str:
@@ -72,14 +81,37 @@ def _run_sample(task):
     return rec
 
 
-def _window_loop(runner, tasks, store, records, progress, total, done0):
+def _run_chunk(task):
+    """Module-level (picklable) task: (evaluate, [(key, index, values), ...]) -> (records, error).
+    An exception raised by ``evaluate`` ends the chunk; the records finished before it are
+    returned with it (the parent stores them, then raises it)."""
+    evaluate, items = task
+    out = []
+    for key, index, values in items:
+        try:
+            out.append(_run_sample((evaluate, key, index, values)))
+        except Exception as exc:
+            return out, exc
+    return out, None
+
+
+def chunk_size(runner_name: str, workers: int, n_tasks: int) -> int:
+    """Samples per task: 1 in this process (serial, threads), else up to ``MAX_CHUNK``."""
+    if runner_name not in CHUNKED_RUNNERS:
+        return 1
+    return int(max(1, min(MAX_CHUNK, n_tasks // (8 * max(1, workers)))))
+
+
+def _window_loop(runner, tasks, store, records, progress, total, done0, fn=None):
     """Run ``tasks`` [(key, task)] with at most ``WINDOW_PER_WORKER * workers`` in flight.
 
     Each finished record goes to ``store`` and ``records`` at once. On an exception (from
     ``evaluate``, or Ctrl-C), queued tasks are cancelled and every task that had already finished
     successfully is still stored before the exception propagates, so a resumed run loses only
-    what was really running.
+    what was really running. ``fn``: ``_run_sample`` (default, one sample a task) or
+    ``_run_chunk`` (a chunk of samples a task).
     """
+    fn = fn or _run_sample
     window = max(2, WINDOW_PER_WORKER * int(getattr(runner, "workers", 1) or 1))
     it = iter(tasks)
     in_flight = {}
@@ -99,7 +131,17 @@ def _window_loop(runner, tasks, store, records, progress, total, done0):
             nxt = next(it, None)
             if nxt is None:
                 return
-            in_flight[runner.submit(_run_sample, nxt[1])] = nxt[0]
+            in_flight[runner.submit(fn, nxt[1])] = nxt[0]
+
+    def keep_result(res):
+        if fn is not _run_chunk:
+            keep(res)
+            return
+        recs, exc = res
+        for rec in recs:
+            keep(rec)
+        if exc is not None:
+            raise exc
 
     try:
         refill()
@@ -107,7 +149,7 @@ def _window_loop(runner, tasks, store, records, progress, total, done0):
             finished, _ = runner.wait_first(list(in_flight))
             for fut in finished:
                 in_flight.pop(fut)
-                keep(fut.result())
+                keep_result(fut.result())
             refill()
     except BaseException:
         for fut in in_flight:
@@ -117,10 +159,14 @@ def _window_loop(runner, tasks, store, records, progress, total, done0):
             if is_done is None or not is_done() or (hasattr(fut, "cancelled") and fut.cancelled()):
                 continue
             try:
-                rec = fut.result()
+                res = fut.result()
             except BaseException:  # that task failed too; only finished successes are kept
                 continue
-            keep(rec)
+            if fn is _run_chunk:
+                for rec in res[0]:
+                    keep(rec)
+            else:
+                keep(res)
         raise
 
 
@@ -164,7 +210,7 @@ def evaluate_samples(
         st = ResultStore(store, manifest or {}, resume=resume, overwrite=overwrite)
     records: dict = {} if st is None else {k: st.records[k] for k in keys if k in st.records}
     n_resumed = len(records)
-    todo = [(k, (evaluate, k, i, rows[i])) for i, k in enumerate(keys) if k not in records]
+    todo = [(k, i) for i, k in enumerate(keys) if k not in records]
     scheduler = "serial" if runner is None else runner
     total = len(keys)
     if progress:
@@ -172,7 +218,16 @@ def evaluate_samples(
     try:
         with managed_runner(scheduler, workers, n_tasks=max(1, len(todo))) as r:
             described = r.describe() if hasattr(r, "describe") else {"runner": type(r).__name__}
-            _window_loop(r, todo, st, records, progress, total, n_resumed)
+            size = chunk_size(str(described.get("runner")), int(getattr(r, "workers", 1) or 1), len(todo))
+            if size == 1:
+                tasks = [(k, (evaluate, k, i, rows[i])) for k, i in todo]
+                _window_loop(r, tasks, st, records, progress, total, n_resumed)
+            else:
+                tasks = [(tuple(k for k, _ in todo[j:j + size]),
+                          (evaluate, [(k, i, rows[i]) for k, i in todo[j:j + size]]))
+                         for j in range(0, len(todo), size)]
+                _window_loop(r, tasks, st, records, progress, total, n_resumed, fn=_run_chunk)
+                described = {**described, "chunk": size}
     finally:
         if st is not None:
             st.close()
@@ -230,6 +285,6 @@ def status_counts(statuses) -> dict[str, int]:
 
 
 __all__ = [
-    "SUCCESS", "NON_FINITE", "WINDOW_PER_WORKER", "sample_key", "evaluate_samples", "SampleEvaluations",
+    "SUCCESS", "NON_FINITE", "WINDOW_PER_WORKER", "MAX_CHUNK", "CHUNKED_RUNNERS", "chunk_size", "sample_key", "evaluate_samples", "SampleEvaluations",
     "ok_mask", "status_counts", "info_counts",
 ]

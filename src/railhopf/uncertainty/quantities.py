@@ -7,13 +7,14 @@ parameter set into the ``evaluate({name: value}) -> (value, status)`` callable t
 * :func:`linear_critical_speed_quantity` -- Vc by ``railhopf.linear.critical_speed`` (~0.3 ms
   per sample on survey2012).
 * :func:`nonlinear_critical_speed_quantity` -- V_nl, the lowest speed on the branch of cycles
-  from the Hopf point, by the public continuation API with options tuned for one number:
-  only fold detection, large arclength steps, integrator rtol 1e-8, and the branch stopped
-  just above the Hopf point (``FAST_VMAX_FACTOR`` Vc), which is past the fold of a subcritical
-  branch. On survey2012 it agrees with the full default branch to ~3e-9 relative and takes
-  ~60 ms per sample after warm-up (docs/uncertainty.md). When the large steps leave the fold
-  only bracketed (it happens for folds just past flange contact: 10-40 % of the samples under
-  ±10 % tolerances in our runs), the branch is computed once more with the default options (~170 ms).
+  from the Hopf point, by the fold locator of the continuation package
+  (``railhopf.continuation.nonlinear_critical_speed``). In a study (:class:`CriticalSpeedQuantity`,
+  :func:`critical_speed_uq`) each sample's fold is searched from the fold of the nominal set
+  (``FoldWarmStart``, located once and sent to the workers with the evaluation): ~2-4 ms per
+  sample on survey2012 against ~20 ms from the Hopf point (docs/uncertainty.md), the same V_nl
+  to 1e-9 relative. A warm start that fails falls back to the search from the Hopf point, and
+  that one to the branch (``fast_options``, then the default options). How each sample was
+  found is its info ``start``, counted in ``stats["vnl_start"]``.
 
 A failed sample is a status, never an exception: ``"not_found"`` (no Hopf point in range),
 ``"bracketed"`` (the fold was only bracketed), or the continuation's status code.
