@@ -299,10 +299,9 @@ def _from_hopf(problem, vmin, vmax, options, clock, out: dict | None = None) -> 
 # secant runs on u there and on a itself for a smooth fold. Since V is stationary at the fold,
 # a cycle at amplitude a is off the fold's speed by only ~ |h (a - a*)| / 2, which is the
 # convergence test. The first cycle is solved at the nominal fold's amplitude (shifted with the
-# grazing level), from the nominal fold's cycle and shooting Jacobian: the first quasi-Newton
-# step from there is the first-order predictor of the perturbed cycle (the same linear system
-# as the fold sensitivity of railhopf.sensitivity, with dF/dp . dp from the one flow at the
-# perturbed parameters), and the Broyden updates correct the Jacobian on the way.
+# grazing level) from the first-order predictor z* + dz/dp dp + dz/da da (dz/dp at fixed amplitude
+# from the linear system of the fold sensitivity of railhopf.sensitivity, [J; e_a] dz/dp =
+# [-dF/dp; 0]) and the nominal shooting Jacobian, which the Broyden updates correct on the way.
 
 #: a warm-started fold is accepted when the estimated distance of its speed from the fold's,
 #: |dV/da (a - a*)| / 2, is below this times |V| (the brief asks 1e-6 of the full branch's fold)
@@ -319,7 +318,7 @@ WARM_RESIDUAL_TOL = 1e-8
 WARM_CONTACT_TOL = 0.1
 #: the probes of fold_warm_start for the secant's first slope: this fraction of the fold's u
 PROBE_FRACTION = 0.1
-#: relative step of the central differences behind the predictor (dz/dp, dJ/dp at the fold): a
+#: relative step of the central differences behind the predictor (dz/dp at the fold): a
 #: predictor needs no more than a few digits; 1e-6 of delta is 3 % of the survey fold's
 #: penetration, inside the range where the flow is nearly linear in it
 PREDICTOR_REL_STEP = 1e-6
