@@ -18,6 +18,7 @@ from railhopf.continuation import (
     fold_warm_start,
     nonlinear_critical_speed,
 )
+from railhopf.continuation.fold import WARM_SPEED_RTOL
 from railhopf.results import Status
 
 from helpers import survey
@@ -150,15 +151,15 @@ def test_warm_start_fold_equals_the_full_branch_fold_on_perturbed_sets(nominal_f
     assert r.status.ok and br.status.ok, (r.reason, br.message)
     assert r.stats["start"] == "warm", r.stats.get("warm_start_failure")
     assert r.kind == "fold" and 1 <= r.stats["n_cycles"] <= 8
-    # the brief's 1e-6 of the full branch's fold; measured 1e-13..4e-10 (the cycle is accepted
-    # when its estimated distance from the fold's speed is below 1e-9 V, the branch's fold is
-    # located to its 1e-10 bracket)
+    # the brief's 1e-6 of the full branch's fold; measured 1e-11..8e-9 (the cycle is accepted
+    # when its estimated distance from the fold's speed is below WARM_SPEED_RTOL = 1e-8 V; the
+    # branch's fold is located to its 1e-10 bracket)
     assert r.speed_ms == pytest.approx(br.nonlinear_critical_speed_ms, rel=1e-6)
-    assert r.stats["speed_error_estimate_ms"] <= 1e-9 * r.speed_ms
+    assert r.stats["speed_error_estimate_ms"] <= WARM_SPEED_RTOL * r.speed_ms
     # V is stationary at the fold, the amplitude is not: the accepted cycle is within a fraction
-    # of the penetration (~3e-7 m) of the fold's, i.e. ~1e-6 relative (measured <= 1.5e-6)
+    # of the penetration (~3e-7 m, 3.3e-5 of the amplitude) of the fold's (measured <= 6.7e-6)
     fold = min(br.folds, key=lambda f: f.value)
-    assert r.max_abs_y_m == pytest.approx(fold.max_abs_y_m, rel=1e-5)
+    assert r.max_abs_y_m == pytest.approx(fold.max_abs_y_m, rel=3.3e-5)
     assert r.hopf_speed_ms == pytest.approx(br.hopf.value, abs=1e-8)  # linear.critical_speed vs find_hopf
 
 

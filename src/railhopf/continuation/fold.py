@@ -32,9 +32,9 @@ without the branch from the Hopf point: the cycle with the amplitude fixed (the 
 graph over it there) is solved from the first-order predictor, and a secant on the fold test
 h = dV/da (in u = sqrt(penetration) for a fold past grazing, where h is nearly linear in u)
 moves the amplitude to the fold; since V is stationary there, a cycle is accepted when
-|h (a - a*)| / 2 < 1e-9 V. One or two cycles (5-8 plain and 2-3 variational flows, ~2-4 ms on
+|h (a - a*)| / 2 < 1e-8 V (``WARM_SPEED_RTOL``). One or two cycles (5-8 plain and 2-3 variational flows, ~2-4 ms on
 survey2012 under ±10 % tolerances against ~20 ms from the Hopf point); the speed equals the full
-branch's fold to 1e-13..4e-10 relative in the tests. The Hopf point is the linear critical speed
+branch's fold to <= 8e-9 relative in the tests. The Hopf point is the linear critical speed
 of q (the fold must lie below it). Whatever fails (a corrector, a cycle whose flange contacts
 differ from the nominal fold's -- asymmetric cycles with a lower speed lie next to the symmetric
 branch --, a fold test whose slope changes sign, no convergence in 8 cycles) makes the search
@@ -304,8 +304,11 @@ def _from_hopf(problem, vmin, vmax, options, clock, out: dict | None = None) -> 
 # [-dF/dp; 0]) and the nominal shooting Jacobian, which the Broyden updates correct on the way.
 
 #: a warm-started fold is accepted when the estimated distance of its speed from the fold's,
-#: |dV/da (a - a*)| / 2, is below this times |V| (the brief asks 1e-6 of the full branch's fold)
-WARM_SPEED_RTOL = 1e-9
+#: |dV/da (a - a*)| / 2, is below this times |V|: 100x below the 1e-6 asked of the V_nl of a UQ
+#: sample, and a third less CPU than 1e-9 (fewer second cycles; measured on survey2012 under
+#: ±10 %: the largest difference from the search from the Hopf point 1.0e-8 with 1e-8, 1.1e-9
+#: with 1e-9)
+WARM_SPEED_RTOL = 1e-8
 #: cycles one warm-started search may solve (2-3 in practice on survey2012 under ±10 %)
 WARM_MAX_CYCLES = 8
 #: largest scaled shooting residual of a cycle accepted by a warm-started search (converged

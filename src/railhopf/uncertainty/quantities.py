@@ -12,7 +12,7 @@ parameter set into the ``evaluate({name: value}) -> (value, status)`` callable t
   :func:`critical_speed_uq`) each sample's fold is searched from the fold of the nominal set
   (``FoldWarmStart``, located once and sent to the workers with the evaluation): ~2-4 ms per
   sample on survey2012 against ~20 ms from the Hopf point (docs/uncertainty.md), the same V_nl
-  to 1e-9 relative. A warm start that fails falls back to the search from the Hopf point, and
+  to 1e-8 relative. A warm start that fails falls back to the search from the Hopf point, and
   that one to the branch (``fast_options``, then the default options). How each sample was
   found is its info ``start``, counted in ``stats["vnl_start"]``.
 
