@@ -32,8 +32,9 @@ without the branch from the Hopf point: the cycle with the amplitude fixed (the 
 graph over it there) is solved from the first-order predictor, and a secant on the fold test
 h = dV/da (in u = sqrt(penetration) for a fold past grazing, where h is nearly linear in u)
 moves the amplitude to the fold; since V is stationary there, a cycle is accepted when
-|h (a - a*)| / 2 < 1e-8 V (``WARM_SPEED_RTOL``). One or two cycles (5-8 plain and 2-3 variational flows, ~2-4 ms on
-survey2012 under ±10 % tolerances against ~20 ms from the Hopf point); the speed equals the full
+|h (a - a*)| / 2 < 1e-8 V (``WARM_SPEED_RTOL``). One or two cycles (5-7 plain and 1-3
+variational flows, ~1-3 ms on survey2012 under ±10 % tolerances against ~20-40 ms from the Hopf
+point); the speed equals the full
 branch's fold to <= 8e-9 relative in the tests. The Hopf point is the linear critical speed
 of q (the fold must lie below it). Whatever fails (a corrector, a cycle whose flange contacts
 differ from the nominal fold's -- asymmetric cycles with a lower speed lie next to the symmetric

@@ -10,8 +10,8 @@ parameter set into the ``evaluate({name: value}) -> (value, status)`` callable t
   from the Hopf point, by the fold locator of the continuation package
   (``railhopf.continuation.nonlinear_critical_speed``). In a study (:class:`CriticalSpeedQuantity`,
   :func:`critical_speed_uq`) each sample's fold is searched from the fold of the nominal set
-  (``FoldWarmStart``, located once and sent to the workers with the evaluation): ~2-4 ms per
-  sample on survey2012 against ~20 ms from the Hopf point (docs/uncertainty.md), the same V_nl
+  (``FoldWarmStart``, located once and sent to the workers with the evaluation): ~1-3 ms per
+  sample on survey2012 against ~20-40 ms from the Hopf point (docs/uncertainty.md), the same V_nl
   to 1e-8 relative. A warm start that fails falls back to the search from the Hopf point, and
   that one to the branch (``fast_options``, then the default options). How each sample was
   found is its info ``start``, counted in ``stats["vnl_start"]``.
