@@ -39,6 +39,22 @@ MAX_OVERLAY_POINTS = 400
 MAX_MAP_VALUES = 200
 
 
+def _default_speed_range(params, unit, vmin, vmax):
+    """The survey's 100-260 km/h, or around the linear critical speed of another model (in --unit)."""
+    from ..linear import critical_speed
+    from ..models.registry import DEFAULT_MODEL
+
+    if params.model.name == DEFAULT_MODEL:
+        lo, hi = 100.0 / 3.6, 260.0 / 3.6
+    else:
+        r = critical_speed(params)
+        if not r.status.ok:
+            raise ParameterError(f"no linear critical speed of {params.model.name!r} in 1-200 m/s ({r.message}): give "
+                                 "the speed range with --vmin and --vmax")
+        lo, hi = 0.6 * r.critical_speed_ms, 1.4 * r.critical_speed_ms
+    return (from_ms(lo, unit) if vmin is None else vmin), (from_ms(hi, unit) if vmax is None else vmax)
+
+
 def register(app: typer.Typer) -> None:
     app.command("continue")(continue_cmd)
     app.command("stability-map")(stability_map_cmd)
@@ -70,8 +86,11 @@ def continue_cmd(
     from_: str = typer.Option("hopf", "--from", help="Start: 'hopf' (the small cycle at the Hopf point)."),
     from_simulation: Optional[float] = typer.Option(None, "--from-simulation",
                                                     help="Start from the cycle simulated at this speed (in --unit)."),
-    vmin: float = typer.Option(100.0, "--vmin", help="Lower end of the range (speed in --unit, or the parameter)."),
-    vmax: float = typer.Option(260.0, "--vmax", help="Upper end of the range."),
+    vmin: Optional[float] = typer.Option(None, "--vmin", help="Lower end of the range (speed in --unit, or the "
+                                         "parameter). Default: 100 km/h for the survey wheelset, 0.6 x the linear "
+                                         "critical speed for another model."),
+    vmax: Optional[float] = typer.Option(None, "--vmax", help="Upper end of the range (default 260 km/h for the "
+                                         "survey wheelset, 1.4 x the linear critical speed for another model)."),
     unit: str = UnitOpt,
     param: str = typer.Option("V", "--param", help="Continuation parameter: V (speed) or e.g. Kx."),
     speed: Optional[float] = typer.Option(None, "--speed", help="Fixed speed (in --unit) when --param is not V."),
@@ -100,12 +119,16 @@ def continue_cmd(
         if not plot:
             raise ParameterError("--brute-force is drawn on the figure: give --plot too")
         overlay_speeds = parse_speeds(brute_force, unit, "--brute-force", limit=MAX_OVERLAY_POINTS)
+    params = params_from_options(preset, config, set_, variant)
+    if vmin is None or vmax is None:
+        if param != "V":
+            raise ParameterError(f"--param {param}: give the range of {param} with --vmin and --vmax")
+        vmin, vmax = _default_speed_range(params, unit, vmin, vmax)
     for nm, val in (("--vmin", vmin), ("--vmax", vmax)):
         if not math.isfinite(val):
             raise ParameterError(f"{nm}={val} must be a finite number")
     if not vmax > vmin:
         raise ParameterError(f"--vmax={vmax:g} must be above --vmin={vmin:g}")
-    params = params_from_options(preset, config, set_, variant)
     if from_ not in ("hopf", "simulation"):
         raise ParameterError(f"--from={from_!r}; allowed: hopf (or use --from-simulation SPEED)")
     if from_ == "simulation" and from_simulation is None:

@@ -10,9 +10,9 @@
   (imported on demand by the registry).
 """
 
+from .builder import build_vehicle, cant_deficiency, vehicle_from_text, vehicle_from_toml
 from .contact_table import ContactTable, builtin_contact_table, load_contact_table
 from .creep import CreepLaw
-from .builder import build_vehicle, cant_deficiency, vehicle_from_text, vehicle_from_toml
 from .description import load_vehicle, parse_vehicle
 from .normal_contact import evaluate_ellipse_scale, evaluate_normal_force
 
