@@ -311,6 +311,9 @@ def _links(x, p, FM, KIN):
     ol = int(p[H_OL])
     for k in range(int(p[H_NL])):
         e = ol + LW * k
+        if p[e + L_VAL] == 0.0 and p[e + L_PRE] == 0.0 and p[e + L_X1] == 0.0 and p[e + L_X2] == 0.0 \
+                and p[e + L_X3] == 0.0:
+            continue  # an element of zero stiffness or damping exerts exactly no force (DYTSI's D3-D5)
         kind = int(p[e + L_KIND])
         ia = int(p[e + L_A])
         ib = int(p[e + L_B])
@@ -499,6 +502,9 @@ def _link_jacobian(x, p, KIN, D):
     col = np.empty(3)
     for k in range(int(p[H_NL])):
         e = ol + LW * k
+        if p[e + L_VAL] == 0.0 and p[e + L_PRE] == 0.0 and p[e + L_X1] == 0.0 and p[e + L_X2] == 0.0 \
+                and p[e + L_X3] == 0.0:
+            continue
         kind = int(p[e + L_KIND])
         bodies = (int(p[e + L_A]), int(p[e + L_B]))
         for q in range(2):
