@@ -66,6 +66,9 @@ def test_branch_starts_at_hopf_subcritical_with_fold_below(branch):
     # the small cycles are unstable, the large ones beyond the fold stable
     k = int(np.argmin(branch.values))
     assert not branch.stable[:k].any() and branch.stable[k + 1:].all()
+    # the fold's multiplier crossing +1 is not mistaken for a branch point (the wheelset is
+    # symmetric, so branch points are looked for), nor is anything else found
+    assert {s.kind for s in branch.special_points} == {"fold", "grazing"}
 
 
 def test_grazing_located_where_max_y_crosses_delta(branch):

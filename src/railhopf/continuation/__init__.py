@@ -2,8 +2,9 @@
 
 Single shooting with the event-aware integrator of ``railhopf.simulate`` (variational equations
 alongside), pseudo-arclength continuation with adaptive steps, Floquet multipliers, detection
-and location of folds of cycles, period doubling, Neimark-Sacker and grazing (first flange
-contact), the Hopf point of the equilibrium and its type, the nonlinear critical speed alone
+and location of folds of cycles, period doubling, Neimark-Sacker, branch points (symmetry-breaking
+pitchforks) and grazing (first flange contact), branch switching at branch points and period
+doublings, the Hopf point of the equilibrium and its type, the nonlinear critical speed alone
 (the fold of cycles, ``nonlinear_critical_speed``), and two-parameter stability maps, for any
 model (``railhopf.models``).
 See docs/continuation.md.
@@ -12,7 +13,8 @@ Public API
 ----------
 continue_hunting(params, *, vmin, vmax, param='V', speed=None, start='hopf', start_value=None,
                  x0=None, options=ContinuationOptions()) -> CycleBranch
-continue_cycles(problem, *, vmin, vmax, start='hopf', start_value=None, x0=None, options) -> CycleBranch
+continue_cycles(problem, *, vmin, vmax, start='hopf', start_value=None, x0=None, period=None, options) -> CycleBranch
+switch_branch(branch, point, *, vmin=None, vmax=None, ds=None, options=None) -> CycleBranch
 cycle_problem(params, param='V', *, speed=None) -> CycleProblem
 find_hopf(problem, lmin, lmax) -> HopfPoint
 equilibrium_branch(problem, values) -> EquilibriumBranch
@@ -28,6 +30,7 @@ from .floquet import FloquetResult, floquet_multipliers
 from .fold import FOLD_OPTIONS, FoldResult, nonlinear_critical_speed
 from .options import ContinuationOptions
 from .problem import CycleProblem, cycle_problem
+from .switching import switch_branch
 from .twoparam import StabilityMap, stability_map
 
 __all__ = [
@@ -35,5 +38,5 @@ __all__ = [
     "ContinuationOptions", "CycleBranch", "CycleProblem", "EquilibriumBranch", "FloquetResult", "HopfPoint",
     "SpecialPoint", "StabilityMap", "continue_cycles", "continue_hunting", "cycle_at", "cycle_at_hopf",
     "cycle_from_simulation", "cycle_problem", "equilibrium_branch", "find_hopf", "floquet_multipliers",
-    "stability_map",
+    "stability_map", "switch_branch",
 ]

@@ -14,7 +14,7 @@ from ..results import Provenance, Status, to_jsonable
 from ..units import ms_to_kmh
 
 #: kinds of special points on a branch of cycles
-KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing", "hopf", "endpoint")
+KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing", "branch_point", "hopf", "endpoint")
 
 
 def _speed_fields(value, is_speed: bool, param: str) -> dict:
@@ -31,6 +31,12 @@ class SpecialPoint:
     the bracketing interval of the parameter between the two branch points around it and
     ``status`` SUCCESS (located by the secant/Illinois iteration in arclength to ``tolerance``)
     or BRACKETED.
+
+    ``multiplier`` is the critical Floquet multiplier (nearest +1 for a branch point or fold,
+    nearest -1 for a period doubling, the complex one nearest the unit circle for a
+    Neimark-Sacker point), ``torus_frequency_hz`` its argument / (2 pi T) at a Neimark-Sacker
+    point, ``symmetry`` the symmetry of the cycle at a branch point: 'spatio-temporal'
+    (x(t + T/2) = S x(t)), 'pointwise' (x(t) = S x(t)) or 'none'.
     """
 
     kind: str
@@ -45,10 +51,17 @@ class SpecialPoint:
     test_value: float = float("nan")
     iterations: int = 0
     param: str = "V"
+    multiplier: complex = complex("nan")
+    torus_frequency_hz: float = float("nan")
+    symmetry: str = ""
 
     @property
     def speed_ms(self) -> float:
         return self.value if self.param == "V" else float("nan")
+
+    def z(self) -> np.ndarray:
+        """The unknowns (x0, T, parameter) of the cycle at the point."""
+        return np.concatenate([self.x0, [self.period_s, self.value]])
 
     @property
     def speed_kmh(self) -> float:
@@ -60,7 +73,21 @@ class SpecialPoint:
              "interval": list(self.interval), "x0": self.x0, "test_value": self.test_value,
              "iterations": self.iterations,
              "floquet_multipliers_abs": np.abs(self.floquet_multipliers)}
+        d.update(_extra_fields(self))
         return to_jsonable(d)
+
+
+def _extra_fields(s: SpecialPoint) -> dict:
+    """The multiplier (and torus frequency, symmetry) of the kinds defined by one."""
+    d = {}
+    if s.kind in ("branch_point", "period_doubling", "neimark_sacker") and np.isfinite(s.multiplier):
+        d["multiplier_re"], d["multiplier_im"] = s.multiplier.real, s.multiplier.imag
+        d["multiplier_abs"] = abs(s.multiplier)
+    if s.kind == "neimark_sacker":
+        d["torus_frequency_hz"] = s.torus_frequency_hz
+    if s.kind == "branch_point":
+        d["symmetry"] = s.symmetry
+    return d
 
 
 @dataclass(frozen=True)
@@ -116,6 +143,8 @@ class CycleBranch:
     fixed_speed_ms: float = float("nan")
     delta_m: float = float("nan")
     value_range: tuple = (float("nan"), float("nan"))  # the requested [vmin, vmax]
+    # what switch_branch needs to continue from a point of this branch: (problem, options)
+    context: tuple | None = field(default=None, repr=False, compare=False)
 
     # --- derived quantities -----------------------------------------------------------------
     @property
@@ -150,6 +179,19 @@ class CycleBranch:
     @property
     def grazing(self) -> list:
         return self.points("grazing")
+
+    @property
+    def branch_points(self) -> list:
+        """Symmetry-breaking branch points (a multiplier crossing +1 that is not a fold)."""
+        return self.points("branch_point")
+
+    @property
+    def period_doubling(self) -> list:
+        return self.points("period_doubling")
+
+    @property
+    def neimark_sacker(self) -> list:
+        return self.points("neimark_sacker")
 
     @property
     def hopf_type(self) -> str:
@@ -209,6 +251,7 @@ class CycleBranch:
             d.update({"max_abs_y_m": s.max_abs_y_m, "period_s": s.period_s, "status": s.status,
                       "interval_kmh" if self.is_speed else "interval": [ms_to_kmh(x) if self.is_speed else x
                                                                      for x in s.interval]})
+            d.update(_extra_fields(s))
             return d
 
         out = {
@@ -224,6 +267,7 @@ class CycleBranch:
             "grazing": [pt(s) for s in self.grazing],
             "period_doubling": [pt(s) for s in self.points("period_doubling")],
             "neimark_sacker": [pt(s) for s in self.points("neimark_sacker")],
+            "branch_points": [pt(s) for s in self.points("branch_point")],
             "nonlinear_critical_speed_kmh": self.nonlinear_critical_speed_kmh if self.is_speed else None,
             "nonlinear_critical_value": self.nonlinear_critical_value,
             "delta_m": self.delta_m,

@@ -242,6 +242,7 @@ def _provenance(problem, options, **extra):
 
 
 def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="hopf", start_value=None, x0=None,
+                    period: float | None = None,
                     options: ContinuationOptions = ContinuationOptions()) -> CycleBranch:
     """Branch of periodic orbits of ``problem`` for the parameter in [vmin, vmax].
 
@@ -249,21 +250,24 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
     ----------
     problem : CycleProblem   (``cycle_problem(params, param)``)
     vmin, vmax : float       parameter range (m/s for the speed)
-    start : 'hopf' | 'simulation'
+    start : 'hopf' | 'simulation' | 'cycle'
         'hopf': find the Hopf point of the equilibrium in [vmin, vmax] and start from the small
         cycle along its critical eigenvector. 'simulation': simulate at ``start_value`` from
         ``x0`` (default a flange-touching disturbance) and continue both ways from that cycle.
+        'cycle': ``x0`` is a state on (or near) a cycle at ``start_value`` of period about
+        ``period`` (default the model's period scale); Newton with the parameter fixed, then
+        both ways (no equilibrium or Hopf point is computed).
     options : ContinuationOptions
 
     Returns
     -------
     CycleBranch with the cycles, their Floquet multipliers and stability, the located special
-    points (fold, period_doubling, neimark_sacker, grazing), the Hopf point and its type. A
-    numerical failure is a status on the result (never an exception).
+    points (fold, period_doubling, neimark_sacker, grazing, branch_point), the Hopf point and its
+    type. A numerical failure is a status on the result (never an exception).
 
     Raises
     ------
-    ParameterError for an invalid range, start or start_value.
+    ParameterError for an invalid range, start, start_value, x0 or period.
 
     References: Keller (1977); Seydel, *Practical Bifurcation and Stability Analysis* (2010);
     Kuznetsov, *Elements of Applied Bifurcation Theory* (2004); Doedel et al., AUTO-07p manual.
@@ -273,20 +277,23 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         raise ParameterError(f"need finite vmin < vmax, got vmin={vmin!r}, vmax={vmax!r}")
     if problem.is_speed and problem.model.speed_positive and vmin <= 0:
         raise ParameterError(f"vmin={vmin!r} m/s: speeds must be > 0")
-    if start not in ("hopf", "simulation"):
-        raise ParameterError(f"start={start!r}; allowed: 'hopf' or 'simulation'")
+    if start not in ("hopf", "simulation", "cycle"):
+        raise ParameterError(f"start={start!r}; allowed: 'hopf', 'simulation' or 'cycle'")
+    if start != "hopf" and (start_value is None or not (vmin <= float(start_value) <= vmax)):
+        raise ParameterError(f"start_value={start_value!r} must lie in [vmin, vmax] = [{vmin:g}, {vmax:g}]")
+    if start == "cycle":
+        if x0 is None or np.shape(x0) != (problem.dim,) or not np.all(np.isfinite(np.asarray(x0, float))):
+            raise ParameterError(f"start='cycle' needs x0, {problem.dim} finite numbers (a state on the cycle); "
+                                 f"got x0={x0!r}")
+        if period is not None and not (np.isfinite(period) and period > 0):
+            raise ParameterError(f"period={period!r} must be a number > 0 (s)")
     t_start = time.perf_counter()
     counts0 = flow_counts()
-    hopf = equilibria.find_hopf(problem, vmin, vmax)
+    hopf = equilibria.find_hopf(problem, vmin, vmax) if start != "cycle" else None
     prov = _provenance(problem, options, vmin=vmin, vmax=vmax, start=start, start_value=start_value)
 
     def failed(status, msg, hopf_=hopf):
-        e = np.zeros(0)
-        d = problem.dim
-        return CycleBranch(problem.param, e, np.zeros((0, d)), e, e, e, np.zeros((0, d), complex), e,
-                           np.zeros(0, bool), np.zeros(0, int), (), hopf_, start, status, msg, prov,
-                           {"time_s": time.perf_counter() - t_start}, problem.speed, problem.grazing_level,
-                           (vmin, vmax))
+        return _empty_branch(problem, options, hopf_, start, status, msg, prov, t_start, (vmin, vmax))
 
     runs = []
     if start == "hopf":
@@ -300,11 +307,12 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         pts = runs[0].points
         why_end = runs[0].reason
     else:
-        if start_value is None or not (vmin <= float(start_value) <= vmax):
-            raise ParameterError(f"start_value={start_value!r} must lie in [vmin, vmax] = [{vmin:g}, {vmax:g}]")
-        first, why = cycle_from_simulation(problem, float(start_value), options, x0)
+        if start == "simulation":
+            first, why = cycle_from_simulation(problem, float(start_value), options, x0)
+        else:
+            first, why = cycle_at(problem, float(start_value), x0, float(period or problem.T_scale), options)
         if first is None:
-            return failed(Status.NOT_FOUND, why)
+            return failed(Status.NOT_FOUND if start == "simulation" else Status.NEWTON_FAILED, why)
         back = dataclasses.replace(first, t=-first.t)
         stop = _bounds_stop(problem, options, vmin, vmax, first)
         r1 = _trim(run(problem, back, options, stop))
@@ -314,15 +322,39 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         rev = [dataclasses.replace(p, t=-p.t) for p in reversed(r1_pts[1:])]
         pts = rev + r2.points
         why_end = f"{r1.reason} / {r2.reason}"
-        if r1.reason == "amplitude_floor" and hopf.status.ok:
+        if r1.reason == "amplitude_floor" and hopf is not None and hopf.status.ok:
             hopf = _classify_hopf(problem, hopf, r1.points[-1])
-    # exact end at the range bound
-    last_reason = runs[-1].reason
-    pts = _clip_end(problem, pts, last_reason, options, vmin, vmax)
+    msg_head = (f"started at the Hopf point ({hopf.hopf_type}); "
+                if hopf is not None and hopf.status.ok and start == "hopf" else "")
+    return assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, counts0, (vmin, vmax), why_end,
+                           msg_head)
 
-    # --- special points ---
+
+def _empty_branch(problem, options, hopf, start, status, msg, prov, t_start, value_range):
+    e = np.zeros(0)
+    d = problem.dim
+    return CycleBranch(problem.param, e, np.zeros((0, d)), e, e, e, np.zeros((0, d), complex), e,
+                       np.zeros(0, bool), np.zeros(0, int), (), hopf, start, status, msg, prov,
+                       {"time_s": time.perf_counter() - t_start}, problem.speed, problem.grazing_level,
+                       value_range, (problem, options))
+
+
+def _fold_changes(problem, pts, k) -> bool:
+    """Whether the fold test changes sign between cycles k-1 .. k+2 (a multiplier crossing +1
+    there is the fold's, not a branch point's)."""
+    for j in range(max(0, k - 1), min(len(pts) - 1, k + 2)):
+        if changes_sign("fold", pts[j], pts[j + 1], problem):
+            return True
+    return False
+
+
+def special_points(problem, pts, options) -> list:
+    """Detect and locate the special points of ``options.detect`` between consecutive cycles."""
+    from . import floquet as FQ
+
     specials = []
     has_grazing = bool(problem._grazing)
+    symmetric = problem.model.symmetry is not None
     # grazing first: a fold in the same interval is then located past it (detection.locate)
     kinds = sorted(options.detect, key=lambda kd: kd != "grazing")
     for k in range(len(pts) - 1):
@@ -330,6 +362,8 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         grazed = None
         for kind in kinds:
             if kind == "grazing" and not has_grazing:
+                continue
+            if kind == "branch_point" and (not symmetric or _fold_changes(problem, pts, k)):
                 continue
             if changes_sign(kind, a, b, problem):
                 pt, status, iters, gabs = locate(kind, problem, a, b, options,
@@ -340,12 +374,34 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
                 # the bracket is the parameter range spanned by the two cycles and the located
                 # point (a fold lies outside the range of its two neighbours: it is the extremum)
                 lams = (a.lam(), b.lam(), ref.lam())
+                extra = {}
+                if kind in ("branch_point", "period_doubling", "neimark_sacker"):
+                    mu = FQ.critical_multiplier(kind, ref.floquet)
+                    extra["multiplier"] = mu
+                    if kind == "neimark_sacker":
+                        extra["torus_frequency_hz"] = FQ.torus_frequency(mu, ref.period())
+                    if kind == "branch_point":
+                        from .switching import cycle_symmetry
+
+                        extra["symmetry"] = cycle_symmetry(problem, ref.z, settings_of(options))[0]
                 specials.append(SpecialPoint(kind, ref.lam(), (min(lams), max(lams)), status,
                                              ref.max_abs_y(), ref.period(), ref.z[:problem.dim].copy(),
-                                             ref.floquet.multipliers.copy(), k, gabs, iters, problem.param))
+                                             ref.floquet.multipliers.copy(), k, gabs, iters, problem.param, **extra))
     # arclength order (two points may share a bracketing interval, e.g. grazing and the fold)
     specials.sort(key=lambda sp: (sp.index, float(pts[sp.index].t @ ((np.concatenate(
         [sp.x0, [sp.period_s, sp.value]]) - pts[sp.index].z) / problem.z_scale))))
+    return specials
+
+
+def assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, counts0, value_range, why_end,
+                    msg_head="") -> CycleBranch:
+    """The CycleBranch of the continuation runs ``runs`` whose cycles, in arclength order, are
+    ``pts``: the end clipped to the range bound, the special points located, the statistics."""
+    vmin, vmax = value_range
+    # exact end at the range bound
+    last_reason = runs[-1].reason
+    pts = _clip_end(problem, pts, last_reason, options, vmin, vmax)
+    specials = special_points(problem, pts, options)
 
     status = Status.SUCCESS
     codes = [r.status for r in runs]
@@ -353,9 +409,7 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         status = Status.STEP_TOO_SMALL
     elif Status.MAX_STEPS in codes:
         status = Status.MAX_STEPS
-    msg = "; ".join(_REASONS.get(r.reason, r.reason) for r in runs)
-    if hopf is not None and hopf.status.ok and start == "hopf":
-        msg = f"started at the Hopf point ({hopf.hopf_type}); " + msg
+    msg = msg_head + "; ".join(_REASONS.get(r.reason, r.reason) for r in runs)
 
     fl = [p.floquet for p in pts]
     stats = {
@@ -385,7 +439,8 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         np.array([f.trivial_error for f in fl]),
         np.array([f.stable for f in fl]),
         np.array([p.iterations for p in pts]),
-        tuple(specials), hopf, start, status, msg, prov, stats, problem.speed, problem.grazing_level, (vmin, vmax),
+        tuple(specials), hopf, start, status, msg, prov, stats, problem.speed, problem.grazing_level,
+        (vmin, vmax), (problem, options),
     )
 
 

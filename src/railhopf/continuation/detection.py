@@ -7,6 +7,9 @@ Each kind has a test function g(point) that changes sign at the special point:
     neimark_sacker   prod (|mu|^2 - 1) over the nontrivial complex pairs (only compared between
                      points with the same number of complex pairs, so that two real multipliers
                      meeting and turning complex is not mistaken for a torus)
+    branch_point     prod (mu_i - 1) over the nontrivial Floquet multipliers (a multiplier
+                     crossing +1; only where the fold test keeps its sign: the symmetry-breaking
+                     pitchfork of cycles of a model with a symmetry)
     grazing          the largest overlap of the cycle with a grazing surface of the model (for
                      the survey wheelset max|y| - delta: the cycle first touches the flange). The
                      Jacobian of the vector field jumps there (Kr switches on), so the branch has
@@ -40,6 +43,8 @@ def test_function(kind: str, pt: BranchPoint, problem, bound: float = float("nan
         return FQ.period_doubling_test(pt.floquet)
     if kind == "neimark_sacker":
         return FQ.neimark_sacker_test(pt.floquet)
+    if kind == "branch_point":
+        return FQ.branch_point_test(pt.floquet)
     if kind == "grazing":
         return problem.grazing_test(pt.ev.tail)
     if kind == "bound":

@@ -9,6 +9,9 @@ Test functions for the special points (Kuznetsov 2004, Sect. 10.3; Seydel 2010, 
     period doubling  : prod over nontrivial multipliers of (mu + 1)   (changes sign when a real
                        multiplier crosses -1; complex pairs contribute |mu + 1|^2 > 0)
     Neimark-Sacker   : prod over nontrivial complex pairs of (|mu|^2 - 1)
+    branch point     : prod over nontrivial multipliers of (mu - 1)   (a real multiplier
+                       crossing +1; at a fold it changes sign too, so a crossing is a branch
+                       point only where the fold test dlam/ds does not change sign)
 Folds are detected from the tangent (detection.py), not from a multiplier crossing +1, because
 the trivial multiplier is also +1 there.
 """
@@ -75,10 +78,39 @@ def neimark_sacker_test(fl: FloquetResult) -> float:
     return float(np.prod(np.abs(pairs) ** 2 - 1.0)) if pairs.size else float("nan")
 
 
+def branch_point_test(fl: FloquetResult) -> float:
+    return float(np.prod((fl.nontrivial - 1.0)).real)
+
+
 def n_complex_pairs(fl: FloquetResult) -> int:
     return int(_complex_pairs(fl.nontrivial).size)
 
 
+def critical_multiplier(kind: str, fl: FloquetResult) -> complex:
+    """The nontrivial multiplier that defines a special point of ``kind``: the one nearest +1
+    (branch point, fold), nearest -1 (period doubling), or the complex one with Im > 0 nearest
+    the unit circle (Neimark-Sacker); nan for other kinds or when there is none."""
+    mu = fl.nontrivial
+    if mu.size == 0:
+        return complex("nan")
+    if kind in ("branch_point", "fold"):
+        return complex(mu[int(np.argmin(np.abs(mu - 1.0)))])
+    if kind == "period_doubling":
+        return complex(mu[int(np.argmin(np.abs(mu + 1.0)))])
+    if kind == "neimark_sacker":
+        pairs = _complex_pairs(mu)
+        return complex(pairs[int(np.argmin(np.abs(np.abs(pairs) - 1.0)))]) if pairs.size else complex("nan")
+    return complex("nan")
+
+
+def torus_frequency(multiplier: complex, period_s: float) -> float:
+    """Frequency [Hz] of the second motion on the torus born at a Neimark-Sacker point: the
+    argument of the critical multiplier over 2 pi T (in (0, 1 / (2 T)]: the rotation per period is
+    only known modulo one revolution, and e^(+-i theta) give the same pair)."""
+    return float(abs(np.angle(multiplier)) / (2 * np.pi * period_s))
+
+
 __all__ = [
-    "FloquetResult", "floquet_multipliers", "period_doubling_test", "neimark_sacker_test", "n_complex_pairs",
+    "FloquetResult", "floquet_multipliers", "period_doubling_test", "neimark_sacker_test", "branch_point_test",
+    "n_complex_pairs", "critical_multiplier", "torus_frequency",
 ]

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 from ..errors import ParameterError
 
-#: special points detected by default
-DETECT_ALL = ("fold", "period_doubling", "neimark_sacker", "grazing")
+#: special points detected by default (branch points only on a model that declares a symmetry)
+DETECT_ALL = ("fold", "period_doubling", "neimark_sacker", "grazing", "branch_point")
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,9 @@ _BUILTINS = {
     "hopf-normal-form": "railhopf.models.reference:HOPF_NORMAL_FORM",
     "van-der-pol": "railhopf.models.reference:VAN_DER_POL",
     "linear": "railhopf.models.reference:LINEAR",
+    "cycle-pitchfork": "railhopf.models.reference:CYCLE_PITCHFORK",
+    "cycle-period-doubling": "railhopf.models.reference:CYCLE_PERIOD_DOUBLING",
+    "cycle-torus": "railhopf.models.reference:CYCLE_TORUS",
 }
 _entry_points_loaded = False
 
