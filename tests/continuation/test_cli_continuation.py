@@ -68,3 +68,23 @@ def test_continue_plot_with_brute_force_overlay(tmp_path):
     assert "simulation (brute force)" in svg  # the overlay's legend entry is drawn
     bad = run("continue", "--plot", str(tmp_path / "c.png"), "--brute-force", "abc")
     assert bad.exit_code == 2 and "--brute-force" in bad.output
+
+
+def test_continue_switch_prints_the_switched_branch_and_its_origin():
+    """--switch pitchfork: the JSON is the new branch's to_dict(), equal to switch_branch on the API's
+    branch, with the point it came from in stats; no point to switch at is exit code 3."""
+    args = ("continue", "--model", "cycle-pitchfork", "--from-simulation", "-0.3", "--vmin", "-0.4", "--vmax", "0.2")
+    r = run(*args, "--switch", "pitchfork", "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["start"] == "branch_point" and d["stats"]["symmetry"] == "spatio-temporal"
+    assert d["stats"]["switched_from"]["kind"] == "branch_point"
+    assert abs(d["stats"]["switched_from"]["speed_ms"]) < 1e-8  # the pitchfork at mu = 0
+    br = continue_hunting(rh.load_preset(model="cycle-pitchfork"), vmin=-0.4, vmax=0.2, start="simulation",
+                          start_value=-0.3)
+    nb = rh.continuation.switch_branch(br, br.branch_points[0])
+    assert [row["max_abs_y_m"] for row in d["branch"]] == pytest.approx(list(nb.max_abs_y_m), rel=1e-12)
+    r = run(*args, "--switch", "period-doubling")
+    assert r.exit_code == 3 and "no located period doubling" in r.output
+    bad = run(*args, "--switch", "torus")
+    assert bad.exit_code == 2 and "pitchfork, period-doubling" in bad.output

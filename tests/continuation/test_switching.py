@@ -39,7 +39,7 @@ def _pitchfork_py(t, x, mu, b=0.5, d=0.5, k=0.5):
     x1, x2, u = x
     g = 1.0 - x1 * x1 - x2 * x2 - b * u * u
     w = 1.0 + d * u * u
-    return [g * x1 - w * x2 + k * u, w * x1 + g * x2, u * (mu - u * u)]
+    return [g * x1 + w * x2 + k * u, -w * x1 + g * x2, u * (mu - u * u)]
 
 
 @pytest.fixture(scope="module")
@@ -197,6 +197,17 @@ def test_neimark_sacker_located_with_its_torus_frequency(beta):
     expected = min(rot, 2 * math.pi - rot) / (2 * math.pi * T0)
     assert ns.torus_frequency_hz == pytest.approx(expected, rel=1e-8)
     assert br.to_dict()["neimark_sacker"][0]["torus_frequency_hz"] == pytest.approx(expected, rel=1e-8)
+
+
+def test_a_pickled_branch_can_still_be_switched(pitchfork):
+    """Results cross process boundaries (runners): the branch keeps its problem, whose compiled
+    engine is rebuilt after unpickling."""
+    import pickle
+
+    br, nb = pitchfork
+    again = pickle.loads(pickle.dumps(br))
+    nb2 = switch_branch(again, again.branch_points[0])
+    np.testing.assert_array_equal(nb2.values, nb.values)
 
 
 def test_bad_input_is_a_clear_value_error(pitchfork):

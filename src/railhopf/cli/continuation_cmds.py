@@ -44,6 +44,26 @@ def register(app: typer.Typer) -> None:
     app.command("stability-map")(stability_map_cmd)
 
 
+#: --switch values and the special point each switches at
+SWITCH_KINDS = {"pitchfork": "branch_point", "period-doubling": "period_doubling"}
+
+
+def _multiplier_note(s) -> str:
+    """The critical multiplier of a branch point / period doubling / torus point (and the torus
+    frequency), for the special-points table."""
+    import cmath
+
+    if s.kind not in ("branch_point", "period_doubling", "neimark_sacker") or not cmath.isfinite(s.multiplier):
+        return ""
+    m = s.multiplier
+    txt = f"{m.real:.6f}{m.imag:+.6f}i" if m.imag else f"{m.real:.6f}"
+    if s.kind == "neimark_sacker":
+        txt += f" (torus {s.torus_frequency_hz:.6g} Hz)"
+    if s.kind == "branch_point" and s.symmetry:
+        txt += f" ({s.symmetry})"
+    return txt
+
+
 def _parse_range(text: str, name: str):
     """'lo:hi' or 'lo:hi/n' -> (lo, hi, n or None)."""
     import math
@@ -81,12 +101,16 @@ def continue_cmd(
     brute_force: Optional[str] = typer.Option(
         None, "--brute-force", help=f"Speeds (in --unit; {RANGE_HELP}) to simulate from a "
         "flange-touching disturbance (y = 2 delta, 10 s; the last quarter is measured) and overlay on --plot."),
+    switch: Optional[str] = typer.Option(
+        None, "--switch", help="Switch at the first located 'pitchfork' (branch point of cycles) or "
+        "'period-doubling' of the branch and report the new branch (asymmetric / doubled cycles) instead."),
     force: bool = ForceOpt,
     json_: bool = JsonOpt,
 ):
     """Branch of hunting limit cycles (pseudo-arclength continuation): folds, grazing, Hopf type.
 
-    Exit code 3 when the continuation stopped early (step too small, point cap)."""
+    Exit code 3 when the continuation stopped early (step too small, point cap) or --switch found
+    no point to switch at."""
     import math
 
     _guard.check_distinct(csv=csv, plot=plot, floquet_plot=floquet_plot)
@@ -105,12 +129,17 @@ def continue_cmd(
             raise ParameterError(f"{nm}={val} must be a finite number")
     if not vmax > vmin:
         raise ParameterError(f"--vmax={vmax:g} must be above --vmin={vmin:g}")
+    if switch is not None and switch not in SWITCH_KINDS:
+        raise ParameterError(f"--switch={switch!r}; allowed: {', '.join(SWITCH_KINDS)}")
     params = params_from_options(preset, config, set_, variant)
     if from_ not in ("hopf", "simulation"):
         raise ParameterError(f"--from={from_!r}; allowed: hopf (or use --from-simulation SPEED)")
     if from_ == "simulation" and from_simulation is None:
         raise ParameterError("--from simulation needs the speed: use --from-simulation SPEED")
-    if param == "V":
+    if param == "V" and not params.model.speed_positive:
+        # a reference system whose "speed" is a parameter mu of any sign: taken as given, no unit
+        lo, hi, sp, sv = vmin, vmax, None, from_simulation
+    elif param == "V":
         lo, hi = speed_arg(vmin, unit, "--vmin"), speed_arg(vmax, unit, "--vmax")
         sp = None
         sv = speed_arg(from_simulation, unit, "--from-simulation") if from_simulation is not None else None
@@ -121,6 +150,19 @@ def continue_cmd(
         sv = from_simulation
     start = "simulation" if from_simulation is not None else "hopf"
     br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv)
+    switched_from = None
+    if switch is not None:
+        kind = SWITCH_KINDS[switch]
+        located = [s for s in br.points(kind) if s.status.ok]
+        if not located:
+            warn(f"--switch {switch}: no located {kind.replace('_', ' ')} on the branch ({br.message}); "
+                 "nothing to switch at (exit code 3)")
+            if json_:
+                print_json(br)
+            raise typer.Exit(code=_guard.EXIT_FAILED)
+        switched_from = located[0]
+        br = C.switch_branch(br, switched_from)
+        br.stats["switched_from"] = switched_from.to_dict()
     if csv:
         br.to_csv(csv)
     if plot:
@@ -142,7 +184,7 @@ def continue_cmd(
     failed = not br.status.ok
     if failed:
         warn(f"the continuation stopped early: {br.message} (exit code 3)")
-    elif param == "V" and not br.folds:
+    elif param == "V" and params.model.speed_positive and not br.folds:
         warn("no fold of cycles in the range: the nonlinear critical speed shown is the lowest speed on the branch "
              "inside [--vmin, --vmax]; widen the range")
     if json_:
@@ -156,12 +198,15 @@ def continue_cmd(
     def sv_(v):
         from ..plotting import engineering
 
+        if param == "V" and not params.model.speed_positive:
+            return f"{v:.9g}"
         if param == "V":
             return f"{from_ms(v, u):.4f} {us}"
         scale, eu = engineering(param)
         return f"{v * scale:.6g} {eu}".rstrip()
 
     rows = [("status", f"{br.status.code}: {br.message}"),
+            *([("switched at", f"{switched_from.kind} at {sv_(switched_from.value)}")] if switched_from else []),
             ("Hopf point", (sv_(br.hopf.value) + f"  ({br.hopf_type}, {br.hopf.frequency_hz:.4f} Hz)")
              if br.hopf is not None and br.hopf.status.ok else "—"),
             ("nonlinear critical speed" if param == "V" else f"lowest {param} on the branch",
@@ -174,11 +219,13 @@ def continue_cmd(
         t = Table(title="Special points")
         from ..plotting import eng_label
 
-        for c in ("kind", eng_label(param) if param != "V" else f"speed [{us}]", "max|y| [mm]", "period [s]",
-                  "status"):
+        label = eng_label(param) if param != "V" else (f"speed [{us}]" if params.model.speed_positive else "V")
+        for c in ("kind", label, "max|y| [mm]", "period [s]",
+                  "status", "multiplier"):
             t.add_column(c, overflow="fold")
         for s in br.special_points:
-            t.add_row(s.kind, sv_(s.value), f"{s.max_abs_y_m * 1e3:.4f}", f"{s.period_s:.6f}", s.status.code)
+            t.add_row(s.kind, sv_(s.value), f"{s.max_abs_y_m * 1e3:.4f}", f"{s.period_s:.6f}", s.status.code,
+                      _multiplier_note(s))
         console.print(t)
     for what, path in (("CSV", csv), ("figure", plot), ("figure", floquet_plot)):
         if path:

@@ -119,8 +119,10 @@ def cycle_from_simulation(problem: CycleProblem, lam: float, options: Continuati
         x0 = np.zeros(d)
         x0[i] = 2.0 * problem.x_scale[i]
     x0 = np.asarray(x0, float)
-    J = equilibria.equilibrium_jacobian(problem, lam)
-    w = np.linalg.eigvals(J)
+    try:
+        w = np.linalg.eigvals(equilibria.equilibrium_jacobian(problem, lam))
+    except (ParameterError, np.linalg.LinAlgError):  # no equilibrium, or none where the model is defined
+        w = np.zeros(0)
     w = w[np.abs(w.imag) > 1e-9]
     T_lin = 2 * math.pi / np.abs(w.imag[np.argmax(w.real)]) if w.size else problem.T_scale
     # the transient only has to land near the attractor: moderate tolerances, many steps allowed
@@ -289,7 +291,16 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
             raise ParameterError(f"period={period!r} must be a number > 0 (s)")
     t_start = time.perf_counter()
     counts0 = flow_counts()
-    hopf = equilibria.find_hopf(problem, vmin, vmax) if start != "cycle" else None
+    hopf = None
+    if start == "hopf":
+        hopf = equilibria.find_hopf(problem, vmin, vmax)
+    elif start == "simulation":
+        # only to classify the Hopf point if the branch ends there; a model without an equilibrium
+        # where it is defined (the cycle-period-doubling model at x = 0) has none
+        try:
+            hopf = equilibria.find_hopf(problem, vmin, vmax)
+        except (ParameterError, np.linalg.LinAlgError):
+            hopf = None
     prov = _provenance(problem, options, vmin=vmin, vmax=vmax, start=start, start_value=start_value)
 
     def failed(status, msg, hopf_=hopf):

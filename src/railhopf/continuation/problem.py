@@ -180,6 +180,12 @@ class CycleProblem:
             object.__setattr__(self, "_grazing_cache", g)
         return g
 
+    def __getstate__(self):
+        # the compiled engine cached by the shooting flows is rebuilt on first use after unpickling
+        state = dict(self.__dict__)
+        state.pop("_engine", None)
+        return state
+
     def with_params(self, params) -> "CycleProblem":
         return dataclasses.replace(self, params=params)
 

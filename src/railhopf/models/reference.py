@@ -167,13 +167,15 @@ LINEAR = Model(
 )
 
 # --- symmetric cycle with a pitchfork of cycles ------------------------------------------------
-# x = (x1, x2, u):  x1' = g x1 - w x2 + k u,  x2' = w x1 + g x2,  u' = u (mu - u^2),
+# x = (x1, x2, u):  x1' = g x1 + w x2 + k u,  x2' = -w x1 + g x2,  u' = u (mu - u^2),
 # g = 1 - x1^2 - x2^2 - b u^2,  w = omega + d u^2.  Every term is odd in x: f(-x) = -f(x).
 # u = 0: the symmetric cycle r = 1, period 2 pi / omega, x(t + T/2) = -x(t); multipliers
 # exp(-2 T) (radial) and exp(mu T) (u, exact: u decouples at first order), so a pitchfork of
 # cycles at mu = 0. For mu > 0 the asymmetric cycles have u = +-sqrt(mu) exactly and the
 # multiplier exp(-2 mu T) of the u direction; with k = 0 also r^2 = 1 - b mu and
 # T = 2 pi / (omega + d mu) (with k = 0 the reflection u -> -u alone is a symmetry too).
+# All three cycle models turn clockwise, so that on the cycle x2 = x1' / omega and the Poincare
+# section x2 = 0 crossed downwards is at the maximum of x1 (the wheelset's y and yd).
 PF_OMEGA, PF_B, PF_D, PF_K = 0, 1, 2, 3
 
 
@@ -182,8 +184,8 @@ def pitchfork_rhs(x, mu, p, out):
     x1, x2, u = x[0], x[1], x[2]
     g = 1.0 - x1 * x1 - x2 * x2 - p[PF_B] * u * u
     w = p[PF_OMEGA] + p[PF_D] * u * u
-    out[0] = g * x1 - w * x2 + p[PF_K] * u
-    out[1] = w * x1 + g * x2
+    out[0] = g * x1 + w * x2 + p[PF_K] * u
+    out[1] = -w * x1 + g * x2
     out[2] = u * (mu - u * u)
 
 
@@ -194,11 +196,11 @@ def pitchfork_jac(x, mu, p, out):
     g = 1.0 - x1 * x1 - x2 * x2 - b * u * u
     w = p[PF_OMEGA] + d * u * u
     out[0, 0] = g - 2.0 * x1 * x1
-    out[0, 1] = -2.0 * x1 * x2 - w
-    out[0, 2] = -2.0 * b * u * x1 - 2.0 * d * u * x2 + p[PF_K]
-    out[1, 0] = w - 2.0 * x1 * x2
+    out[0, 1] = -2.0 * x1 * x2 + w
+    out[0, 2] = -2.0 * b * u * x1 + 2.0 * d * u * x2 + p[PF_K]
+    out[1, 0] = -w - 2.0 * x1 * x2
     out[1, 1] = g - 2.0 * x2 * x2
-    out[1, 2] = 2.0 * d * u * x1 - 2.0 * b * u * x2
+    out[1, 2] = -2.0 * d * u * x1 - 2.0 * b * u * x2
     out[2, 0] = 0.0
     out[2, 1] = 0.0
     out[2, 2] = mu - 3.0 * u * u
@@ -237,7 +239,7 @@ CYCLE_PITCHFORK = Model(
 
 
 # --- period doubling: a Moebius band around the cycle -------------------------------------------
-# x = (x1, x2, z) = ((1 + a) cos th, (1 + a) sin th, b), th' = omega, and the transverse vector
+# x = (x1, x2, z) = ((1 + a) cos th, (1 + a) sin th, b), th' = -omega, and the transverse vector
 # (a, b) = R(th / 2) (p, q) with p' = mu p - p^3, q' = -q. Since the (p, q) field is odd, f is
 # single-valued (th -> th + 2 pi flips (p, q)). The cycle a = b = 0 (period T = 2 pi / omega) has
 # the multipliers -exp(mu T) and -exp(-T) (R(pi) = -I): a period doubling at mu = 0. For mu > 0
@@ -258,9 +260,10 @@ def _mobius_field(x1, x2, z, mu, om):
     m1 = 0.5 * ((1.0 + c1) * a + s1 * b)        # p (cos, sin)(th/2), p = cos(th/2) a + sin(th/2) b
     m2 = 0.5 * (s1 * a + (1.0 - c1) * b)
     pp = 0.5 * ((1.0 + c1) * a * a + 2.0 * s1 * a * b + (1.0 - c1) * b * b)  # p^2
-    da = p11 * a + p12 * b - 0.5 * om * b - pp * m1
-    db = p12 * a + p22 * b + 0.5 * om * a - pp * m2
-    return da * c1 - om * x2, da * s1 + om * x1, db
+    # (a, b)' = (th' / 2) J (a, b) + R(th / 2) (p', q'), J the rotation by +90 degrees
+    da = p11 * a + p12 * b + 0.5 * om * b - pp * m1
+    db = p12 * a + p22 * b - 0.5 * om * a - pp * m2
+    return da * c1 + om * x2, da * s1 - om * x1, db
 
 
 @njit(RHS_SIG, **KERNEL_OPTIONS)
@@ -277,6 +280,9 @@ _CSTEP = 1e-30
 
 @njit(JAC_SIG, **KERNEL_OPTIONS)
 def mobius_jac(x, mu, p, out):
+    if x[0] == 0.0 and x[1] == 0.0:  # the axis, where the field is not defined (no complex 0 / 0)
+        out[:, :] = np.nan
+        return
     for j in range(3):
         y0 = complex(x[0], _CSTEP if j == 0 else 0.0)
         y1 = complex(x[1], _CSTEP if j == 1 else 0.0)
@@ -289,6 +295,9 @@ def mobius_jac(x, mu, p, out):
 
 @njit(DFDV_SIG, **KERNEL_OPTIONS)
 def mobius_dfdmu(x, mu, p, out):
+    if x[0] == 0.0 and x[1] == 0.0:
+        out[:] = np.nan
+        return
     f0, f1, f2 = _mobius_field(complex(x[0], 0.0), complex(x[1], 0.0), complex(x[2], 0.0), complex(mu, _CSTEP),
                                p[0])
     out[0] = f0.imag / _CSTEP
@@ -315,9 +324,9 @@ CYCLE_PERIOD_DOUBLING = Model(
 
 
 # --- Neimark-Sacker: a transverse Hopf normal form ------------------------------------------
-# x = (x1, x2, z), rho = (x1^2 + x2^2 - 1) / 2:  (x1, x2)' = F (x1, x2) + omega J (x1, x2),
+# x = (x1, x2, z), rho = (x1^2 + x2^2 - 1) / 2:  (x1, x2)' = F (x1, x2) - omega J (x1, x2),
 # F = mu rho - beta z - rho (rho^2 + z^2),  z' = beta rho + mu z - z (rho^2 + z^2).
-# th' = omega exactly and rho' = (1 + 2 rho) F, so on the cycle rho = z = 0 (r = 1, T = 2 pi / omega)
+# th' = -omega exactly and rho' = (1 + 2 rho) F, so on the cycle rho = z = 0 (r = 1, T = 2 pi / omega)
 # the transverse linearisation is [[mu, -beta], [beta, mu]]: multipliers exp((mu +- i beta) T),
 # on the unit circle at mu = 0 with argument beta T (torus frequency beta / (2 pi) for beta T < pi).
 NS_OMEGA, NS_BETA = 0, 1
@@ -330,8 +339,8 @@ def torus_rhs(x, mu, p, out):
     rho = 0.5 * (x1 * x1 + x2 * x2 - 1.0)
     q = rho * rho + z * z
     F = mu * rho - be * z - rho * q
-    out[0] = F * x1 - om * x2
-    out[1] = F * x2 + om * x1
+    out[0] = F * x1 + om * x2
+    out[1] = F * x2 - om * x1
     out[2] = be * rho + mu * z - z * q
 
 
@@ -348,9 +357,9 @@ def torus_jac(x, mu, p, out):
     G_z = mu - q - 2.0 * z * z
     # d rho / d x1 = x1, d rho / d x2 = x2
     out[0, 0] = F + x1 * F_rho * x1
-    out[0, 1] = x1 * F_rho * x2 - om
+    out[0, 1] = x1 * F_rho * x2 + om
     out[0, 2] = x1 * F_z
-    out[1, 0] = x2 * F_rho * x1 + om
+    out[1, 0] = x2 * F_rho * x1 - om
     out[1, 1] = F + x2 * F_rho * x2
     out[1, 2] = x2 * F_z
     out[2, 0] = G_rho * x1
