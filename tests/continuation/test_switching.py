@@ -225,3 +225,44 @@ def test_bad_input_is_a_clear_value_error(pitchfork):
         switch_branch(br, dataclasses.replace(bp, status=rh.Status.BRACKETED))
     with pytest.raises(ParameterError, match="vmax"):
         switch_branch(br, bp, vmax=-0.1)
+
+
+def test_rossler_period_doubling_agrees_with_brute_force_simulation():
+    """The first period doubling of the Roessler system (a = b = 0.2), which nothing builds in: the
+    located point is bracketed by long simulations (period 1 at c_pd - 0.05, period 2 at
+    c_pd + 0.05), and the cycles there equal the simulated attractors."""
+    from railhopf.continuation import cycle_at
+    from railhopf.simulate import simulate
+
+    p = rh.load_preset(model="rossler")
+    br = continue_cycles(cycle_problem(p), vmin=2.0, vmax=3.2, start="simulation", start_value=2.5)
+    assert br.status.ok, br.message
+    assert [s.kind for s in br.special_points] == ["period_doubling"]
+    pd = br.period_doubling[0]
+    assert pd.status.ok and abs(pd.multiplier + 1.0) < 1e-8
+    assert pd.value == pytest.approx(2.83, abs=0.01)  # the value usually quoted for a = b = 0.2
+    assert br.stable[br.values < pd.value].all() and not br.stable[br.values > pd.value].any()
+
+    def maxima(c):
+        # 4000 s = ~700 periods: the slowest transient (multiplier ~ -0.96 at 0.05 from the point)
+        # has decayed by ~1e-11 (0.965^700)
+        tr = simulate(p, c, (1.0, 1.0, 0.0), 4000.0)
+        assert tr.status.ok
+        e, t = tr.extrema_y_m, tr.extrema_y_t_s
+        return e[e > 0][-8:], t[e > 0][-8:]
+
+    below, _ = maxima(pd.value - 0.05)
+    assert np.ptp(below) < 1e-6  # period 1: every maximum of y the same
+    k = int(np.argmin(np.abs(br.values - (pd.value - 0.05))))
+    cyc, why = cycle_at(cycle_problem(p), pd.value - 0.05, br.x0[k], br.period_s[k], br.context[1])
+    assert cyc is not None, why
+    assert cyc.ev.y_max == pytest.approx(below.mean(), abs=1e-6)
+
+    above, t_above = maxima(pd.value + 0.05)
+    assert abs(above[0] - above[1]) > 0.1 and np.ptp(above[::2]) < 1e-6  # period 2: two maxima alternate
+    nb = switch_branch(br, pd, vmax=pd.value + 0.05)
+    assert nb.status.ok, nb.message
+    assert nb.period_s[0] / pd.period_s == pytest.approx(2.0, abs=1e-3)  # one step (ds = 0.05) from the point
+    assert nb.values[-1] == pytest.approx(pd.value + 0.05, abs=1e-12) and nb.stable[-1]
+    assert nb.y_max_m[-1] == pytest.approx(above.max(), abs=1e-6)
+    assert nb.period_s[-1] == pytest.approx(t_above[-1] - t_above[-3], rel=1e-6)

@@ -15,8 +15,10 @@
   known in closed form.
 * ``cycle-torus``: a cycle with a transverse Hopf normal form: the complex pair
   exp((mu +- i beta) T) crosses the unit circle at mu = 0 (Neimark-Sacker).
+* ``rossler``: the Roessler system, c played by V: a period doubling that is not built in
+  (c ~ 2.83 for a = b = 0.2), checked against brute-force simulation.
 
-In all of them V plays mu. None of them needs V > 0.
+V plays each system's parameter (mu, eps, c). None of them needs V > 0.
 """
 
 from __future__ import annotations
@@ -396,5 +398,54 @@ CYCLE_TORUS = Model(
 )
 
 
-__all__ = ["HOPF_NORMAL_FORM", "VAN_DER_POL", "LINEAR", "CYCLE_PITCHFORK", "CYCLE_PERIOD_DOUBLING", "CYCLE_TORUS", "hopf_rhs", "hopf_jac", "hopf_dfdmu", "vdp_rhs", "vdp_jac",
+# --- Roessler ----------------------------------------------------------------------------------
+# x' = -y - z, y' = x + a y, z' = b + z (x - c), with c played by V (a = b = 0.2: the period-1
+# cycle period-doubles at c ~ 2.83, the start of the cascade to chaos). Nothing is known in closed
+# form: the tests compare with brute-force simulation. The lateral channel is y and the phase
+# state x (x ~ y' near the section x = 0, y > 0).
+@njit(RHS_SIG, **KERNEL_OPTIONS)
+def rossler_rhs(x, c, p, out):
+    out[0] = -x[1] - x[2]
+    out[1] = x[0] + p[0] * x[1]
+    out[2] = p[1] + x[2] * (x[0] - c)
+
+
+@njit(JAC_SIG, **KERNEL_OPTIONS)
+def rossler_jac(x, c, p, out):
+    out[0, 0] = 0.0
+    out[0, 1] = -1.0
+    out[0, 2] = -1.0
+    out[1, 0] = 1.0
+    out[1, 1] = p[0]
+    out[1, 2] = 0.0
+    out[2, 0] = x[2]
+    out[2, 1] = 0.0
+    out[2, 2] = x[0] - c
+
+
+@njit(DFDV_SIG, **KERNEL_OPTIONS)
+def rossler_dfdc(x, c, p, out):
+    out[0] = 0.0
+    out[1] = 0.0
+    out[2] = -x[2]
+
+
+ROSSLER = Model(
+    name="rossler",
+    description="Roessler system x' = -y - z, y' = x + a y, z' = b + z (x - c); V plays c (period doubling at "
+                "c ~ 2.83 for a = b = 0.2)",
+    states=(State("x", "-", "velocity"), State("y", "-", "position"), State("z", "-", "other")),
+    parameters=(Parameter("a", "-", "real", "coefficient a", 0.2), Parameter("b", "-", "real", "coefficient b", 0.2)),
+    kernels=Kernels(rossler_rhs, rossler_jac, rossler_dfdc),
+    pack=lambda params: np.array([params.a, params.b], float),
+    param_index={"a": 0, "b": 1},
+    lateral="y",
+    phase="x",
+    speed_positive=False,
+    scales=lambda params: (np.full(3, 3.0), 6.0),
+    presets={"default": "[params]\n"},
+    default_preset="default",
+)
+
+__all__ = ["HOPF_NORMAL_FORM", "VAN_DER_POL", "LINEAR", "CYCLE_PITCHFORK", "CYCLE_PERIOD_DOUBLING", "CYCLE_TORUS", "ROSSLER", "hopf_rhs", "hopf_jac", "hopf_dfdmu", "vdp_rhs", "vdp_jac",
            "vdp_dfdeps", "linear_rhs", "linear_jac", "linear_dfdV"]

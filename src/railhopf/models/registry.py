@@ -26,6 +26,7 @@ _BUILTINS = {
     "cycle-pitchfork": "railhopf.models.reference:CYCLE_PITCHFORK",
     "cycle-period-doubling": "railhopf.models.reference:CYCLE_PERIOD_DOUBLING",
     "cycle-torus": "railhopf.models.reference:CYCLE_TORUS",
+    "rossler": "railhopf.models.reference:ROSSLER",
 }
 _entry_points_loaded = False
 
