@@ -304,3 +304,46 @@ def test_stiff_flange_kr_1e8_branch_completes_to_300_kmh(branch):
     assert branch.folds[0].value < br.folds[0].value < br.grazing[0].value
     assert br.trivial_error.max() < 1e-6  # the brief's bound for stiff contacts (measured 1.7e-9)
     assert br.stats["shooting"] == "single"
+
+
+def test_stiff_flange_kr_1e9_symmetry_breaking_pitchfork_and_the_asymmetric_cycles(branch):
+    """Kr = 1e9 N/m: the branch completes to 300 km/h (the integrator now resolves flange touches
+    of a few 1e-5 s), and its flange-contact cycles lose their symmetry y(t + T/2) = -y(t) in a
+    pitchfork of cycles just above the fold and regain it near 160 km/h: a real multiplier crosses
+    +1 twice while the speed increases (no fold). Independent check: a brute-force simulation at
+    159.5 km/h settles on an asymmetric cycle (max y != -min y), the one on the switched branch."""
+    from railhopf.continuation import switch_branch
+    from railhopf.simulate import steady_state
+
+    p = survey().replace(Kr=1e9)
+    br = continue_hunting(p, vmin=60 / 3.6, vmax=300 / 3.6)
+    assert br.status.ok, br.message
+    assert br.speed_kmh[-1] == pytest.approx(300.0, abs=1e-6)
+    assert len(br.grazing) == 1 and len(br.folds) == 1
+    assert br.grazing[0].value == pytest.approx(branch.grazing[0].value, rel=1e-9)  # Kr-independent
+    assert br.trivial_error.max() < 1e-6
+    bps = br.branch_points
+    assert len(bps) == 2 and all(s.status.ok and s.symmetry == "spatio-temporal" for s in bps)
+    assert 156.54 < bps[0].speed_kmh < 156.57 and 160.0 < bps[1].speed_kmh < 160.1
+    # both are pitchforks of the half-period map: a multiplier exactly at +1, no fold between
+    assert all(abs(s.multiplier - 1.0) < 1e-6 for s in bps)
+
+    nb = switch_branch(br, bps[1], vmin=150 / 3.6, vmax=165 / 3.6)
+    assert nb.status.ok and nb.stats["end"] == "symmetric", nb.message
+    # the asymmetric cycles connect the two branch points
+    assert nb.speed_kmh.min() == pytest.approx(bps[0].speed_kmh, abs=0.01)
+    asym = nb.y_max_m + nb.y_min_m
+    assert np.all(np.abs(asym[1:-1]) > 1e-7)
+
+    ss = steady_state(p, rh.kmh_to_ms(159.5), (2 * 0.0091, 0, 0, 0), 30.0)
+    assert ss.status.ok and ss.y_max_m + ss.y_min_m > 5e-5  # asymmetric
+    # the stable asymmetric cycles at 159.5 km/h on the branch (interpolated linearly between
+    # neighbours ~0.5 km/h apart: ~1e-6 m) equal the simulated one
+    mirror = nb.y_max_m + nb.y_min_m > 0  # the half that leans like the simulated cycle
+    v, ymax, ymin = nb.speed_kmh, np.where(mirror, nb.y_max_m, -nb.y_min_m), np.where(mirror, nb.y_min_m, -nb.y_max_m)
+    k = [j for j in range(v.size - 1) if (v[j] - 159.5) * (v[j + 1] - 159.5) <= 0 and nb.stable[j]]
+    assert k, "no stable asymmetric cycle at 159.5 km/h on the branch"
+    j = k[0]
+    s = (159.5 - v[j]) / (v[j + 1] - v[j])
+    assert ymax[j] + s * (ymax[j + 1] - ymax[j]) == pytest.approx(ss.y_max_m, abs=2e-6)
+    assert ymin[j] + s * (ymin[j + 1] - ymin[j]) == pytest.approx(ss.y_min_m, abs=2e-6)

@@ -196,6 +196,7 @@ _REASONS = {
     "amplitude_floor": "the cycles shrank back to the equilibrium (amplitude floor)",
     "amplitude_cap": "the amplitude exceeded max_amplitude",
     "period_cap": "the period exceeded max_period_factor times its scale (approach to a homoclinic orbit?)",
+    "symmetric": "the cycles became symmetric again (the branch rejoined the symmetric one at a branch point)",
     "multiplier_cap": ("a Floquet multiplier exceeded max_multiplier: the cycles are too unstable for single "
                        "shooting to continue accurately (the branch beyond is not computed); not tried: a larger "
                        "max_multiplier with tighter integrator tolerances (rtol 1e-12), or a start='simulation' "
@@ -377,8 +378,17 @@ def special_points(problem, pts, options) -> list:
             if kind == "branch_point" and (not symmetric or _fold_changes(problem, pts, k)):
                 continue
             if changes_sign(kind, a, b, problem):
+                corrector = None
+                if kind == "branch_point":
+                    from .switching import cycle_symmetry, symmetric_corrector
+
+                    # on a branch of symmetric cycles, locate on the half-period equations: the
+                    # pitchfork is regular there, while the full-period corrector near it can
+                    # land on the asymmetric cycles
+                    if cycle_symmetry(problem, a.z, settings_of(options))[0] == "spatio-temporal":
+                        corrector = symmetric_corrector
                 pt, status, iters, gabs = locate(kind, problem, a, b, options,
-                                                 after=grazed if kind == "fold" else None)
+                                                 after=grazed if kind == "fold" else None, corrector=corrector)
                 if kind == "grazing" and status.ok:
                     grazed = pt
                 ref = pt if pt is not None else (a if abs(a.lam() - b.lam()) else b)
@@ -392,8 +402,6 @@ def special_points(problem, pts, options) -> list:
                     if kind == "neimark_sacker":
                         extra["torus_frequency_hz"] = FQ.torus_frequency(mu, ref.period())
                     if kind == "branch_point":
-                        from .switching import cycle_symmetry
-
                         extra["symmetry"] = cycle_symmetry(problem, ref.z, settings_of(options))[0]
                 specials.append(SpecialPoint(kind, ref.lam(), (min(lams), max(lams)), status,
                                              ref.max_abs_y(), ref.period(), ref.z[:problem.dim].copy(),

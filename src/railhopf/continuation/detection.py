@@ -114,7 +114,7 @@ def _correct_at_coordinate(problem, a, b, j, value, options):
 
 
 def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=float("nan"),
-           after: BranchPoint | None = None):
+           after: BranchPoint | None = None, corrector=None):
     """Locate the zero of the ``kind`` test function between cycles a and b.
 
     The iteration variable is the arclength on the plane through a — except for a fold, where a
@@ -128,6 +128,10 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
     the flow map O(penetration^(3/2)), so its slope goes like penetration^(1/2)): the secant then
     runs on u = sqrt(|z_j - z_j(grazing)|), in which the fold test is nearly linear (2-4
     iterations instead of ~20 of regula falsi on a step-like function).
+
+    ``corrector(problem, a, s, guess, options) -> NewtonResult``: the corrector on the plane
+    through a (default ``palc.correct``; a branch point on symmetric cycles uses the
+    half-period equations, ``switching.symmetric_corrector``).
 
     Returns (point or None, status, iterations, final |g|).
     """
@@ -173,7 +177,10 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
             else:
                 # a linear guess between the two bracketing cycles is closer than the tangent predictor
                 frac = s / s_hi if s_hi != 0 else 0.5
-                res = correct(problem, a, s, options, guess=a.z + frac * (b.z - a.z))
+                if corrector is not None:
+                    res = corrector(problem, a, s, a.z + frac * (b.z - a.z), options)
+                else:
+                    res = correct(problem, a, s, options, guess=a.z + frac * (b.z - a.z))
             if res.converged:
                 break
             # the corrector failed far from the start of the bracket (a poor linear guess across

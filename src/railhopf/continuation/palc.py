@@ -54,7 +54,14 @@ def settings_of(options) -> IntegratorSettings:
 
 def make_point(problem, res: NewtonResult, t_prev: np.ndarray | None, t: np.ndarray | None = None) -> BranchPoint:
     if t is None:
-        t = tangent(problem, res.ev.jacobian, t_prev)
+        try:
+            t = tangent(problem, res.ev.jacobian, t_prev)
+        except np.linalg.LinAlgError:
+            if t_prev is None:
+                raise
+            # exactly at a branch point the bordered system is singular and the tangent not
+            # unique: the neighbour's stands in
+            t = np.asarray(t_prev, float).copy()
     d = res.ev.monodromy.shape[0]
     f_end = res.ev.jacobian[:d, d]  # f(phi(T)) = f(x0) on the cycle: the trivial eigenvector
     return BranchPoint(res.z.copy(), t, res.ev, floquet_multipliers(res.ev.monodromy, f_end), res.iterations)

@@ -38,7 +38,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import Provenance, Status
-from .newton import newton, tangent
+from .newton import NewtonResult, newton, tangent
 from .palc import make_point, run, settings_of
 from .shooting import _flow, evaluate, flow_counts
 
@@ -69,6 +69,82 @@ def cycle_symmetry(problem, z, settings, variational: bool = False):
     if _mismatch(problem, np.asarray(out[1]), S * x0) < SYMMETRY_TOL:
         return "spatio-temporal", (S[:, None] * np.asarray(out[2]) if variational else None)
     return "none", None
+
+
+def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: int = 12,
+                     max_update: float = 2.0) -> NewtonResult:
+    """Newton on the half-period equations of a spatio-temporally symmetric cycle,
+
+        S phi(T/2; x0, lam) - x0 = 0,   x0[k] = 0,   c . z = b,
+
+    whose solutions are the symmetric cycles only: a symmetry-breaking pitchfork is a regular
+    point of these equations (it is one of the full-period shooting equations, where the plane
+    through a neighbour also cuts the asymmetric branch). The result carries the full-period
+    evaluation (monodromy, multipliers) of the converged cycle."""
+    d, k = problem.dim, problem.phase_index
+    Sm = np.asarray(problem.model.symmetry, float)
+    Sz, Sr = problem.z_scale, problem.residual_scale
+    z = np.array(z0, float)
+    c = np.asarray(c, float)
+    n_rhs = 0
+    for it in range(max_iter):
+        x0, T, lam = z[:d], float(z[d]), float(z[d + 1])
+        if not T > 0:
+            return NewtonResult(z, False, it, None, n_rhs, "non-positive period")
+        out = _flow(problem, x0, 0.5 * T, lam, settings, True)
+        n_rhs += int(out[8])
+        if int(out[0]) != 0:
+            return NewtonResult(z, False, it, None, n_rhs, "integration failed on the half period")
+        xh = np.asarray(out[1])
+        J = np.zeros((d + 1, d + 2))
+        J[:d, :d] = Sm[:, None] * np.asarray(out[2]) - np.eye(d)
+        J[:d, d] = 0.5 * Sm * problem.vector_field(xh, lam)
+        if problem.is_speed:
+            J[:d, d + 1] = Sm * np.asarray(out[3])
+        else:
+            h = 1e-6 * max(abs(lam), 1e-12)
+            xp = np.asarray(_flow(problem, x0, 0.5 * T, lam + h, settings, False)[1])
+            xm = np.asarray(_flow(problem, x0, 0.5 * T, lam - h, settings, False)[1])
+            J[:d, d + 1] = Sm * (xp - xm) / (2 * h)
+        J[d, k] = 1.0
+        r = np.concatenate([Sm * xh - x0, [x0[k]]])
+        M = np.vstack([(J / Sr[:, None]) * Sz[None, :], (c * Sz)[None, :]])
+        try:
+            dw = np.linalg.solve(M, -np.concatenate([r / Sr, [c @ z - b]]))
+        except np.linalg.LinAlgError:
+            return NewtonResult(z, False, it, None, n_rhs, "singular half-period Jacobian")
+        step = float(np.max(np.abs(dw)))
+        if not np.isfinite(step) or step > max_update:
+            return NewtonResult(z, False, it, None, n_rhs, f"half-period Newton update {step:.3g} (scaled) too large")
+        z = z + dw * Sz
+        if step < tol:
+            ev = evaluate(problem, z, settings, jacobian=True)
+            n_rhs += ev.n_rhs
+            if not ev.ok:
+                return NewtonResult(z, False, it + 1, ev, n_rhs, "integration failed on the full period")
+            return NewtonResult(z, True, it + 1, ev, n_rhs)
+    return NewtonResult(z, False, max_iter, None, n_rhs, f"no convergence in {max_iter} half-period iterations")
+
+
+def symmetric_corrector(problem, a, s: float, guess, options) -> NewtonResult:
+    """The symmetric cycle on the plane t_a . (w - w_a) = s (for locating a branch point on a
+    branch of spatio-temporally symmetric cycles)."""
+    c = a.t / problem.z_scale
+    return symmetric_newton(problem, guess, c, float(c @ a.z + s), settings_of(options), tol=options.newton_tol,
+                            max_iter=max(12, options.newton_max_iter))
+
+
+def asymmetry(problem, z, kind: str, settings) -> np.ndarray:
+    """How far the cycle z is from the symmetry ``kind`` (scaled): phi(T/2) - S x0 for
+    'spatio-temporal', S x0 - x0 for 'pointwise'; it changes sign on a branch through a symmetric
+    cycle."""
+    S = np.asarray(problem.model.symmetry, float)
+    d = problem.dim
+    x0 = np.asarray(z[:d], float)
+    if kind == "pointwise":
+        return (S * x0 - x0) / problem.x_scale
+    out = _flow(problem, x0, 0.5 * float(z[d]), float(z[d + 1]), settings, False)
+    return (np.asarray(out[1]) - S * x0) / problem.x_scale
 
 
 def _null_vector(A: np.ndarray) -> tuple[np.ndarray, float]:
@@ -150,7 +226,8 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
     branch : CycleBranch   from ``continue_cycles`` / ``continue_hunting``
     point : SpecialPoint   a located (status SUCCESS) 'branch_point' or 'period_doubling' of it
     vmin, vmax : float     parameter range of the new branch (default: the branch's)
-    ds : float             the first step from the point (scaled arclength; default options.ds)
+    ds : float             the first step from the point (scaled arclength; default 0.1 options.ds;
+                           retried 4 and 16 times shorter if the corrector fails)
     options : ContinuationOptions (default: the branch's)
 
     Returns
@@ -187,7 +264,7 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
     vmax = hi if vmax is None else float(vmax)
     if not (np.isfinite(vmin) and np.isfinite(vmax) and vmin < point.value < vmax):
         raise ParameterError(f"need vmin < point.value = {point.value:.9g} < vmax; got vmin={vmin!r}, vmax={vmax!r}")
-    ds = float(options.ds if ds is None else ds)
+    ds = float(0.1 * options.ds if ds is None else ds)
     if not (math.isfinite(ds) and ds > 0):
         raise ParameterError(f"ds={ds!r} must be a number > 0 (scaled arclength)")
     t_start = time.perf_counter()
@@ -217,8 +294,13 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
     dw = direction / S
     dw = dw / np.linalg.norm(dw)
     c = dw / S
-    res = newton(problem, z + ds * dw * S, c, float(c @ z + ds), settings, tol=options.newton_tol,
-                 max_iter=max(options.newton_max_iter, 12), max_update=50.0)
+    # the first cycle; a failed corrector (the new branch bends sharply, e.g. at a flange) is
+    # retried with a step 4 and 16 times shorter
+    for ds_try in (ds, ds / 4, ds / 16):
+        res = newton(problem, z + ds_try * dw * S, c, float(c @ z + ds_try), settings, tol=options.newton_tol,
+                     max_iter=max(options.newton_max_iter, 12), max_update=50.0)
+        if res.converged:
+            break
 
     def failed(msg):
         out = _empty_branch(problem, options, None, start, Status.NEWTON_FAILED, msg, prov, t_start, (vmin, vmax))
@@ -226,19 +308,38 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
         return out
 
     if not res.converged:
-        return failed(f"no cycle of the new branch at ds={ds:g} from the {point.kind} point: {res.reason}; "
-                      "not tried: a smaller ds")
+        return failed(f"no cycle of the new branch at ds={ds:g}, {ds / 4:g} or {ds / 16:g} from the "
+                      f"{point.kind.replace('_', ' ')} at {point.value:.9g}: {res.reason}; not tried: a still "
+                      "smaller ds, tighter integrator tolerances, or the branch point at the other end of the new "
+                      "branch if there is one")
     try:
         t = tangent(problem, res.ev.jacobian, dw)
     except np.linalg.LinAlgError:
         return failed("the tangent at the first cycle of the new branch is singular; not tried: another ds")
     first = make_point(problem, res, dw, t)
-    stop = _bounds_stop(problem, options, vmin, vmax, first)
+    bounds = _bounds_stop(problem, options, vmin, vmax, first)
+    stop = bounds
+    if point.kind == "branch_point" and stats["symmetry"] in ("spatio-temporal", "pointwise"):
+        sym = stats["symmetry"]
+        m_first = asymmetry(problem, first.z, sym, settings)
+
+        def stop(pt):
+            # the asymmetric cycles end where they rejoin the symmetric branch: the asymmetry
+            # vector vanishes there, and beyond it the continuation would go on along the mirror
+            # image (the branches cross at a branch point)
+            why = bounds(pt)
+            if why:
+                return why
+            m = asymmetry(problem, pt.z, sym, settings)
+            return "symmetric" if not float(m @ m_first) > 0 else None
     r = _trim(run(problem, first, options, stop))
+    if r.reason == "symmetric" and len(r.points) > 1:
+        r.points = r.points[:-1]  # past the symmetric cycle, on the mirror image
     out = assemble_branch(problem, options, r.points, [r], None, start, prov, t_start, counts0, (vmin, vmax), r.reason,
                           f"switched at the {point.kind.replace('_', ' ')} at {point.value:.9g}; ")
     out.stats.update(stats)
     return out
 
 
-__all__ = ["SYMMETRY_TOL", "cycle_symmetry", "pitchfork_direction", "doubling_direction", "switch_branch"]
+__all__ = ["SYMMETRY_TOL", "cycle_symmetry", "asymmetry", "symmetric_newton", "symmetric_corrector", "pitchfork_direction",
+           "doubling_direction", "switch_branch"]

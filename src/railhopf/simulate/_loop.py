@@ -117,6 +117,8 @@ T_ZERO_LEN = 1e-12            # [s] a crossing this close to the step start is t
 T_LAND = 2e-12                # [s] an aimed step ending this close before the surface switches there
 RESTART_FRACTION = 0.6        # least first step after a switch, relative to the proposal before it
 MAX_AIMS = 8                  # trials per step spent aiming at a crossing before plain step control
+TOUCH_SAMPLES = 16            # interior points at which an unbracketed crossing is looked for
+T_TOUCH_MIN = 1e-9            # [s] a touch shorter than the sample spacing is resolved down to this
 # A stage closer than this (relative) to a surface, or beyond it, is evaluated in the current mode
 # at this distance on the mode's side; it exceeds the 1e-9 delta window in which the wheelset's
 # flange_stiffness picks the side from the direction of motion.
@@ -488,10 +490,11 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, 
     A surface k is crossed when its value at the step end is on the other side than ``side[k]``,
     or (two crossings within one step, e.g. a short flange touch) when it is on the other side
     at an interior extremum of the lateral component ``ilat``. Returns ``(k_star, theta_star,
-    touch_k, n_rhs)``: the surface and the fraction of the step at which it is crossed (-1, 2.0
-    if none), a surface whose crossing could not be bracketed (a touch and return; -1 if none)
-    and the RHS evaluations spent on the dense output (0 if it was not needed; F is valid when
-    > 0).
+    touch_k, touch_hi, touch_g, n_rhs)``: the surface and the fraction of the step at which it is
+    crossed (-1, 2.0 if none), a surface whose crossing could not be bracketed (a touch and
+    return; -1 if none) with the fraction of the step that was sampled for it and how far beyond
+    the surface the step went (|g| at the end or at the extremum), and the RHS evaluations spent
+    on the dense output (0 if it was not needed; F is valid when > 0).
     """
     nr = 0
     _swv(kf)(znew, p, gnew)
@@ -506,12 +509,17 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, 
     theta_star = 2.0
     k_star = -1
     touch_k = -1
+    touch_hi = 0.0
+    touch_g = 0.0
     for k in range(ns):
         hi = -1.0
+        far = 0.0
         if side[k] * gnew[k] < 0.0:
             hi = 1.0
+            far = abs(gnew[k])
         elif theta_e >= 0.0 and side[k] * gext[k] < 0.0:
             hi = theta_e
+            far = abs(gext[k])
         if hi < 0.0:
             continue
         if nr == 0:
@@ -524,20 +532,22 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, 
             # the step starts a rounding error on the old side (just after a switch): bracket
             # from an interior point on the current side, else it is an unresolvable touch
             found = False
-            for q in range(1, 16):
-                th = hi * q / 16.0
+            for q in range(1, TOUCH_SAMPLES):
+                th = hi * q / TOUCH_SAMPLES
                 if _event_value(0, k, side[k], th, kf, d, p, F, z, xs_buf, gv) > 0.0:
                     lo = th
                     found = True
                     break
             if not found:
                 touch_k = k
+                touch_hi = hi
+                touch_g = far
                 continue
         root = _brent(0, k, side[k], lo, hi, T_ROOT_TOL / h, kf, d, p, F, z, xs_buf, gv)
         if root < theta_star:
             theta_star = root
             k_star = k
-    return k_star, theta_star, touch_k, nr
+    return k_star, theta_star, touch_k, touch_hi, touch_g, nr
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -778,6 +788,7 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
             h_next = h_abs
             h_pre = h_abs  # step proposal of the smooth region, restored after a switch
             n_aim = 0
+            flipped = -1  # the surface last switched at t in this step's trials
             aim_limited = False  # the accepted step length was set by aiming at a crossing
             k_aim = -1
             k_star = -1
@@ -800,15 +811,37 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                 dense_ok = False
                 k_star = -1
                 if ns > 0 and switching and n_aim < MAX_AIMS:
-                    k_star, theta_star, touch_k, nr = _locate_switch(
+                    k_star, theta_star, touch_k, touch_hi, touch_g, nr = _locate_switch(
                         kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
                         side, gw, swc, gc, ns, ilat, gnew, gv, gext, xs_buf)
                     n_rhs += nr
                     dense_ok = nr > 0
                     k_now = touch_k
+                    frac = touch_hi
+                    far = touch_g
                     if k_now < 0 and k_star >= 0 and theta_star * h <= max(T_ZERO_LEN, min_step):
                         k_now = k_star
+                        frac = 1.0
+                        far = abs(gnew[k_star]) if side[k_star] * gnew[k_star] < 0.0 else 0.0
+                    if (k_now >= 0 and k_now == flipped and frac * h / TOUCH_SAMPLES > T_TOUCH_MIN
+                            and far > PROJ_OFFSET * (1.0 + abs(z[swc[k_now]]))):
+                        # the surface just switched at t is to be switched back at t (a touch
+                        # that was not bracketed, or a crossing at t itself): the excursion into
+                        # the new side is shorter than the trial resolves (a flange touch of a
+                        # few 1e-5 s with a stiff contact), while the trial ends (or turns) more
+                        # than the projection window beyond the surface. Switching back would
+                        # alternate sides at one instant until MAX_AIMS and then step across the
+                        # kink; retry on this side with a step 16 times shorter instead, which
+                        # brackets the exit. (Rounding-level excursions, e.g. at an equilibrium
+                        # on a surface, are switched back as before.)
+                        h_abs = frac * h / TOUCH_SAMPLES
+                        n_aim += 1
+                        n_rej += 1
+                        aim_limited = True
+                        k_star = -1
+                        continue
                     if k_now >= 0:
+                        flipped = k_now
                         n_cr = _record_crossing(ct, ck, cdir, n_cr, t, k_now, side)
                         # fresh first stage on the new side (its variational part changes)
                         _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw, swc, gc)
