@@ -25,7 +25,11 @@ two can be stepped in lockstep, see tests/simulate/test_sim_lockstep.py):
   needed for the variational equations. Each crossing is recorded (time, surface, direction).
 * A side memory per surface makes the location robust when the restart point lies a rounding
   error on the old side; a touch that cannot be resolved (entering and leaving a surface within
-  a bracket too small to sample) is recorded at the step start and not truncated.
+  a bracket too small to sample) is recorded at the step start and not truncated. If the surface
+  so switched at t is to be switched back at t by a trial that ends (or turns) beyond the
+  projection window, the excursion was only shorter than the samples (a stiff flange turning a
+  grazing cycle back within ~1e-5 s): the trial is retried 16 times shorter instead, down to
+  ``T_TOUCH_MIN``, which brackets the exit.
 * Tracked components (``track``; the model's lateral channel first): every interior extremum is
   located on the dense output and recorded, their extremes over the tail window are kept, and
   the maxima of the lateral channel with a positive value are the Poincare points.
