@@ -47,8 +47,8 @@ SYMMETRY_TOL = 1e-6
 
 
 def _mismatch(problem, a, b) -> float:
-    xs = problem.x_scale if hasattr(problem, "x_scale") else np.ones(a.size)
-    return float(np.max(np.abs((np.asarray(a) - np.asarray(b)) / np.asarray(xs, float))))
+    """Largest scaled difference between two states."""
+    return float(np.max(np.abs((np.asarray(a) - np.asarray(b)) / np.asarray(problem.x_scale, float))))
 
 
 def cycle_symmetry(problem, z, settings, variational: bool = False):
