@@ -26,6 +26,10 @@ _BUILTINS = {
     "cooperrider-car": "railhopf.models.vehicle.builtin:COOPERRIDER_CAR",
     "cooperrider-bogie": "railhopf.models.vehicle.builtin:COOPERRIDER_BOGIE",
     "survey-wheelset-blocks": "railhopf.models.vehicle.builtin:SURVEY_WHEELSET_BLOCKS",
+    "cycle-pitchfork": "railhopf.models.reference:CYCLE_PITCHFORK",
+    "cycle-period-doubling": "railhopf.models.reference:CYCLE_PERIOD_DOUBLING",
+    "cycle-torus": "railhopf.models.reference:CYCLE_TORUS",
+    "rossler": "railhopf.models.reference:ROSSLER",
 }
 _entry_points_loaded = False
 
