@@ -176,13 +176,13 @@ def test_warm_start_on_a_smooth_fold_of_the_bautin_normal_form():
 
 
 def test_failed_warm_start_falls_back_to_the_search_from_the_hopf_point(nominal_fold):
-    # delta + 5 %: from the nominal predictor the corrector lands on an asymmetric cycle (one
-    # flange 40 % less deep, a lower speed): refused, and the search from the Hopf point runs
-    q = survey().replace(delta=1.05 * survey().delta)
+    # Kr = 1e9: the stiff flange puts the fold before grazing (Kr = 1e8 and below: after it), a
+    # fold of another kind than the nominal one: refused, and the search from the Hopf point runs
+    q = survey().replace(Kr=1e9)
     r = nonlinear_critical_speed(q, vmin=VMIN, vmax=VMAX, warm_start=nominal_fold)
     cold = nonlinear_critical_speed(q, vmin=VMIN, vmax=VMAX)
     assert r.status.ok and r.stats["start"] == "fallback"
-    assert "contacts differ" in r.stats["warm_start_failure"]
+    assert "not the nominal kind of fold" in r.stats["warm_start_failure"]
     assert r.speed_ms == cold.speed_ms and r.hopf_type == cold.hopf_type == "subcritical"
     assert cold.stats["start"] == "hopf"
     # a failure of the fallback is its status, with its reason (here: no Hopf point in the range)
