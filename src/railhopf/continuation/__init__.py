@@ -12,7 +12,7 @@ See docs/continuation.md.
 Public API
 ----------
 continue_hunting(params, *, vmin, vmax, param='V', speed=None, start='hopf', start_value=None,
-                 x0=None, options=ContinuationOptions()) -> CycleBranch
+                 x0=None, options=None) -> CycleBranch
 continue_cycles(problem, *, vmin, vmax, start='hopf', start_value=None, x0=None, period=None, options) -> CycleBranch
 switch_branch(branch, point, *, vmin=None, vmax=None, ds=None, options=None) -> CycleBranch
 cycle_problem(params, param='V', *, speed=None) -> CycleProblem

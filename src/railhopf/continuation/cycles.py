@@ -465,12 +465,14 @@ def assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, cou
 
 def continue_hunting(params, *, vmin: float, vmax: float, param: str = "V", speed: float | None = None,
                      start: str = "hopf", start_value: float | None = None, x0=None,
-                     options: ContinuationOptions = ContinuationOptions()) -> CycleBranch:
+                     options: ContinuationOptions | None = None) -> CycleBranch:
     """Branch of hunting cycles of the model of ``params`` between vmin and vmax.
 
     ``param='V'``: vmin/vmax are speeds [m/s]; otherwise the range of the named parameter (SI) at
     the fixed ``speed`` [m/s]. ``start='simulation'`` simulates at ``start_value`` (a speed for
-    'V'). See :func:`continue_cycles`.
+    'V'). See :func:`continue_cycles`. ``options`` default to ``ContinuationOptions()`` with the
+    model's ``continuation_defaults`` (a vehicle: integrator tolerances 1e-8 / 1e-10 and longer
+    steps, see docs/vehicles.md).
 
     Example
     -------
@@ -486,6 +488,8 @@ def continue_hunting(params, *, vmin: float, vmax: float, param: str = "V", spee
                 params.replace(**{param: float(v)})
             except (TypeError, ValueError) as exc:
                 raise ParameterError(f"{arg}={v!r} is not an allowed value of {param}: {exc}") from None
+    if options is None:
+        options = ContinuationOptions(**dict(model_of(params).continuation_defaults))
     problem = cycle_problem(params, param, speed=speed)
     return continue_cycles(problem, vmin=vmin, vmax=vmax, start=start, start_value=start_value, x0=x0,
                            options=options)

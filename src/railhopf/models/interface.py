@@ -185,6 +185,9 @@ class Model:
         see ``railhopf.engines``).
     origin : str or None
         ``"package.module:ATTRIBUTE"`` from which a worker process re-imports the model.
+    continuation_defaults : mapping
+        Fields of ``ContinuationOptions`` that differ for this model when no options are given
+        (a vehicle: looser integrator tolerances and longer steps).
     """
 
     name: str
@@ -211,6 +214,7 @@ class Model:
     capabilities: frozenset = frozenset()
     engine: str = "generic"
     origin: str | None = None
+    continuation_defaults: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self):
         if not self.states:

@@ -314,8 +314,14 @@ class VehicleModelBuilder:
             pack=pack, surfaces=self._surfaces, lateral=lateral, phase=phase, yaw=yaw,
             presets=presets, default_preset=d.default_preset or (next(iter(presets)) if presets else None),
             zero_equilibrium=False, symmetry=tuple(sym), origin=origin,
+            continuation_defaults=CONTINUATION_DEFAULTS,
             derived=lambda params, _d=d: _derived(_d, params),
         )
+
+
+#: a vehicle's shooting flows: its stiff, lightly damped wheel-rail modes (~270 Hz) make every
+#: tolerance decade cost ~40 % more steps; 1e-8 / 1e-10 locates cycles to ~1e-7 of their speed
+CONTINUATION_DEFAULTS = {"rtol": 1e-8, "atol": 1e-10, "ds": 0.2, "ds_max": 2.0}
 
 
 def _derived(desc: VehicleDescription, params) -> dict:
