@@ -264,6 +264,11 @@ def critical_speed(
     j = pos[0] if pos else int(np.argmax(w.real))
     lam = complex(w[j])
     f = abs(lam.imag) / (2 * math.pi)
+    if "curve_radius" in model.parameter_names and params.curve_radius:
+        from .models.vehicle.builder import cant_deficiency
+
+        # the uncompensated lateral acceleration in the track plane at the critical speed
+        stats["cant_deficiency_m_s2"] = cant_deficiency(float(vc), params.curve_radius, params.cant, params.g)
     kind = "hopf" if f > 1e-9 else "divergence"
     msg = (f"{'Hopf (hunting)' if kind == 'hopf' else 'divergence'} at {ms_to_kmh(vc):.6f} km/h"
            + (f", restabilises at {ms_to_kmh(vr):.6g} km/h" if np.isfinite(vr) else ""))

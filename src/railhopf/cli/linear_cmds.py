@@ -72,6 +72,11 @@ def critical_speed_cmd(
         ("wavelength", fmt(res.wavelength_m, ".4f", "m")),
         ("restabilising speed", fmt(res.restabilising_speed_kmh, ".4f", "km/h")),
     ]
+    if "curve_radius" in params.model.parameter_names:
+        track = "straight" if not params.curve_radius else f"curve R = {params.curve_radius:g} m, cant {params.cant:g} rad"
+        if "cant_deficiency_m_s2" in res.stats:
+            track += f"; cant deficiency at the critical speed {res.stats['cant_deficiency_m_s2']:.3f} m/s^2"
+        rows.insert(0, ("track", track))
     console.print(kv_table(f"Linear critical speed — {params.source or 'custom parameters'}", rows))
 
 
