@@ -320,8 +320,9 @@ class VehicleModelBuilder:
 
 
 #: a vehicle's shooting flows: its stiff, lightly damped wheel-rail modes (~270 Hz) make every
-#: tolerance decade cost ~40 % more steps; 1e-8 / 1e-10 locates cycles to ~1e-7 of their speed
-CONTINUATION_DEFAULTS = {"rtol": 1e-8, "atol": 1e-10, "ds": 0.2, "ds_max": 2.0}
+#: tolerance decade cost ~40 % more steps; 1e-8 / 1e-10 locates cycles to ~1e-7 of their speed, and
+#: the Newton tolerance sits above the flows' noise (1e-9 with rtol 1e-8 cannot be met)
+CONTINUATION_DEFAULTS = {"rtol": 1e-8, "atol": 1e-10, "newton_tol": 1e-7, "ds": 0.2, "ds_max": 2.0}
 
 
 def _derived(desc: VehicleDescription, params) -> dict:
