@@ -1,0 +1,300 @@
+"""Benchmark against DYTSI: the Cooperrider car on straight track, DYTSI vs railhopf side by side.
+
+DYTSI (DYnamics Train SImulator, D. Bigoni, DTU, LGPL-3.0-or-later) is a separate C++ program.
+It is not part of railhopf and this script does not build it: build DYTSI yourself from its
+public source (GitHub ``daniele-bigoni/dytsi``) following its own README, then give the path
+of the executable you built:
+
+    python benchmarks/bench_dytsi.py --dytsi /path/to/your/DYTSI [--vmin 96 --vmax 130 --step 2]
+    python benchmarks/bench_dytsi.py            # railhopf only; DYTSI's side from dytsi_reference.json
+
+Protocol (DYTSI's published straight-track bifurcation input, restricted to the chosen speeds):
+each speed is a fresh run of ``--duration`` s (default 10) from the all-zero state with the
+leading wheelset of the leading bogie displaced laterally by 1e-4 m; DYTSI runs GSL's BDF with
+abs 1e-8 / rel 1e-6 and stores every 0.01 s. The measure is max |y| of that wheelset over the
+last ``--tail`` s (default 2) of the stored 0.01 s samples, for both programs (railhopf samples
+on the same 0.01 s grid and runs over the span DYTSI actually integrates: its time loop adds one
+0.01 s interval, so a 10 s input ends at t = 10.01 s). CPU time is the child process's user+sys
+time for DYTSI (one process per speed: the RSGEO table is read and splined each time, ~0.1 s)
+and ``time.process_time`` of each ``simulate`` call for railhopf (after one untimed warm-up call
+that compiles the kernels).
+
+This script only writes DYTSI's XML input files (configuration) into a temporary folder, with
+the wheel-rail table shipped in railhopf (``models/vehicle/data/RSGEO_1o40.dat``, DYTSI's table
+unchanged), runs the given executable there and reads its ``output.dat``.
+
+The railhopf half needs the built-in model ``cooperrider-car`` with its preset ``dytsi``; its
+leading-wheelset lateral state is the model's ``lateral`` channel, and the initial state is
+``model.lateral_state(1e-4)`` (as in DYTSI, the all-zero state is the equilibrium on straight track:
+the vertical springs are preloaded).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+REFERENCE = HERE / "dytsi_reference.json"
+Y0 = 1e-4  # initial lateral offset of the leading wheelset [m]
+DT_STORE = 0.01  # DYTSI's StoreFrequency [s]
+LL_Y = "Leading Bogie - Leading Wheelset[ID 3]::Y"  # DYTSI's output column of that wheelset's y
+
+# DYTSI's straight-track bifurcation input (inputBifurcation-Cooperrider-straight.xml) with one
+# speed, the output folder and the table path filled in; {V}, {T}, {NAME} are substituted.
+_WHEELSET = """<{tag}><Y>{y}</Y><YDOT>0.0</YDOT><Z>0.0</Z><ZDOT>0.0</ZDOT><PSI>0.0</PSI><PSIDOT>0.0</PSIDOT>
+<BETA>0.0</BETA><PHI>0.0</PHI><PHIDOT>0.0</PHIDOT></{tag}>"""
+_BODY = """<{tag}><Y>0.0</Y><YDOT>0.0</YDOT><Z>0.0</Z><ZDOT>0.0</ZDOT><PSI>0.0</PSI><PSIDOT>0.0</PSIDOT>
+<PHI>0.0</PHI><PHIDOT>0.0</PHIDOT><CHI>0.0</CHI><CHIDOT>0.0</CHIDOT></{tag}>"""
+XML = """<?xml version="1.0" encoding="ISO-8859-1"?>
+<input OutputFolder="./Output">
+  <Bifurcation TestName="{NAME}">
+    <Solver Name="bdf">
+      <AbsPrecision>1e-8</AbsPrecision>
+      <RelPrecision>1e-6</RelPrecision>
+      <InitStepLength>1e-6</InitStepLength>
+      <StoreFrequency>0.01</StoreFrequency>
+      <JacStoreFrequency>10.0</JacStoreFrequency>
+    </Solver>
+    <Output><Format>TAB</Format><Plotting>GNUPlot</Plotting></Output>
+    <Model>
+      <CooperriderOrthogonalModel>
+        <RSGEO_Path Interp="cspline">RSGEO.dat</RSGEO_Path>
+        <r0>0.425</r0> <h1>0.0762</h1> <h2>1.5584</h2> <a>0.75</a>
+        <l1>0.30</l1> <l2>0.30</l2> <l3>0.30</l3>
+        <v1>0.6488</v1> <v2>0.30</v2> <v3>0.30</v3> <v4>0.3096</v4>
+        <u1>7.5</u1> <u2>1.074</u2> <x1>0.349</x1>
+        <s1>0.62</s1> <s2>0.6584</s2> <s3>0.68</s3> <s4>0.759</s4>
+        <k1>1823000.0</k1> <k2>3646000.0</k2> <k3>3646000.0</k3>
+        <k4>182300.0</k4> <k5>333300.0</k5> <k6>903350.0</k6>
+        <D1>20000.0</D1> <D2>29200.0</D2> <D3>0.0</D3> <D4>0.0</D4> <D5>0.0</D5> <D6>166669.0</D6>
+      </CooperriderOrthogonalModel>
+    </Model>
+    <TSpan><StartValue>0.0</StartValue><EndValue>{T}</EndValue></TSpan>
+    <SpeedRange><StartValue>{V}</StartValue><EndValue>{V}</EndValue><StepSize>1.0</StepSize></SpeedRange>
+    <RadiusRange><StartValue>1e99</StartValue><EndValue>1e99</EndValue></RadiusRange>
+    <Phi_seRange><StartValue>0.0</StartValue><EndValue>0.0</EndValue></Phi_seRange>
+    <StartingValues type="all">
+      <CarBody>
+        {CB}
+        <LeadingBogieFrame>
+          {LBF}
+          <LeadingWheelSet>{LL}</LeadingWheelSet>
+          <TrailingWheelSet>{LT}</TrailingWheelSet>
+        </LeadingBogieFrame>
+        <TrailingBogieFrame>
+          {TBF}
+          <LeadingWheelSet>{TL}</LeadingWheelSet>
+          <TrailingWheelSet>{TT}</TrailingWheelSet>
+        </TrailingBogieFrame>
+      </CarBody>
+    </StartingValues>
+  </Bifurcation>
+</input>
+"""
+
+
+def dytsi_xml(speed: float, duration: float, name: str) -> str:
+    return XML.format(
+        NAME=name, V=f"{speed:.6g}", T=f"{duration:.6g}",
+        CB=_BODY.format(tag="CarBodyValues"), LBF=_BODY.format(tag="LeadingBogieFrameValues"),
+        TBF=_BODY.format(tag="TrailingBogieFrameValues"),
+        LL=_WHEELSET.format(tag="LLWheelSetValues", y=Y0), LT=_WHEELSET.format(tag="LTWheelSetValues", y=0.0),
+        TL=_WHEELSET.format(tag="TLWheelSetValues", y=0.0), TT=_WHEELSET.format(tag="TTWheelSetValues", y=0.0))
+
+
+def machine() -> str:
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+        name = re.search(r"Model name:\s*(.+)", out).group(1).strip()
+    except (OSError, AttributeError):
+        name = platform.processor() or platform.machine()
+    return f"{name}, {os.cpu_count()} cores"
+
+
+def speeds_of(args) -> list[float]:
+    n = int(round((args.vmax - args.vmin) / args.step))
+    return [round(args.vmin + k * args.step, 6) for k in range(n + 1)]
+
+
+def tail_max(t: np.ndarray, y: np.ndarray, tail: float) -> float:
+    sel = t >= t.max() - tail - 1e-9
+    return float(np.max(np.abs(y[sel])))
+
+
+# --- DYTSI -----------------------------------------------------------------------------------
+def table_path() -> Path:
+    p = ROOT / "src" / "railhopf" / "models" / "vehicle" / "data" / "RSGEO_1o40.dat"
+    if not p.is_file():
+        import railhopf
+
+        p = Path(railhopf.__file__).parent / "models" / "vehicle" / "data" / "RSGEO_1o40.dat"
+    return p
+
+
+def read_output(path: Path, tail: float) -> tuple[float, float]:
+    """(max |y| of the leading wheelset over the last ``tail`` s, last stored time) of one run."""
+    with open(path) as f:
+        header = [h.strip('"') for h in f.readline().rstrip("\n").split("\t") if h]
+        rows = [[float(x) for x in line.split("\t") if x.strip()] for line in f if line.strip()]
+    a = np.asarray(rows)
+    t, y = a[:, header.index("Time")], a[:, header.index(LL_Y)]
+    return tail_max(t, y, tail), float(t.max())
+
+
+def run_dytsi(exe: str, speeds, duration: float, tail: float, keep: bool) -> dict:
+    exe = str(Path(exe).resolve())
+    tmp = tempfile.mkdtemp(prefix="bench_dytsi_")
+    Path(tmp, "RSGEO.dat").write_bytes(table_path().read_bytes())
+    out = {}
+    for v in speeds:
+        name = f"V{v:g}"
+        xml = Path(tmp, f"{name}.xml")
+        xml.write_text(dytsi_xml(v, duration, name))
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        proc = subprocess.run([exe, "-T", "-nt", xml.name], cwd=tmp, capture_output=True, text=True)
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+        res = Path(tmp, "Output", name, "output.dat")
+        if proc.returncode != 0 or not res.is_file():
+            sys.exit(f"DYTSI failed at V = {v:g} m/s (exit {proc.returncode}); its output is in {tmp}")
+        ymax, t_end = read_output(res, tail)
+        derailed = "Derailment detected" in proc.stdout
+        out[v] = {"max_abs_y_m": ymax, "cpu_s": cpu, "t_end_s": t_end, "derailed": derailed}
+        print(f"  DYTSI     V = {v:6.1f} m/s  max|y| = {ymax:.4e} m  cpu {cpu:6.2f} s"
+              + ("  (derailed)" if derailed else ""), flush=True)
+        if not keep:
+            shutil.rmtree(Path(tmp, "Output", name), ignore_errors=True)
+    if keep:
+        print(f"  DYTSI inputs and outputs kept in {tmp}")
+    else:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return out
+
+
+# --- railhopf --------------------------------------------------------------------------------
+def railhopf_setup():
+    sys.path.insert(0, str(ROOT / "src"))
+    import railhopf as rh
+    from railhopf.errors import ConfigError
+
+    try:
+        model = rh.get_model("cooperrider-car")
+    except ConfigError:
+        sys.exit("railhopf has no model 'cooperrider-car' registered (yet): the railhopf half of this benchmark "
+                 f"needs it and its preset 'dytsi'. Available models: {', '.join(rh.available_models())}")
+    params = rh.load_preset("dytsi", model="cooperrider-car")
+    return rh, model, params
+
+
+def run_railhopf(speeds, durations: dict, tail: float, rtol: float, atol: float) -> dict:
+    rh, model, params = railhopf_setup()
+    from railhopf.simulate import IntegratorOptions, simulate
+
+    opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=DT_STORE)
+    x0 = model.lateral_state(Y0)
+    il = model.lateral_index
+    print(f"  railhopf: model {model.name!r} ({model.dim} states), preset 'dytsi', lateral channel "
+          f"{model.lateral!r}, rtol {rtol:g}, atol {atol:g}", flush=True)
+    t = time.process_time()
+    simulate(params, speeds[0], x0, 0.05, options=opts)  # warm-up: compile or load the kernels
+    print(f"  railhopf warm-up (compile / cache load): {time.process_time() - t:.2f} s cpu", flush=True)
+    out = {}
+    for v in speeds:
+        c0 = time.process_time()
+        tr = simulate(params, v, x0, durations[v], options=opts)
+        cpu = time.process_time() - c0
+        ymax = tail_max(tr.t_s, tr.states[:, il], tail)
+        out[v] = {"max_abs_y_m": ymax, "cpu_s": cpu, "status": tr.status.name}
+        print(f"  railhopf  V = {v:6.1f} m/s  max|y| = {ymax:.4e} m  cpu {cpu:7.3f} s  {tr.status.name}", flush=True)
+    return out
+
+
+# --- report ----------------------------------------------------------------------------------
+def load_reference(speeds) -> tuple[dict, dict]:
+    ref = json.loads(REFERENCE.read_text())
+    rows = {float(r["speed_ms"]): r for r in ref["runs"]}
+    missing = [v for v in speeds if v not in rows]
+    if missing:
+        print(f"note: {REFERENCE.name} has no DYTSI numbers at {', '.join(f'{v:g}' for v in missing)} m/s")
+    return {v: {k: rows[v][k] for k in ("max_abs_y_m", "cpu_s", "t_end_s")} for v in speeds if v in rows}, ref
+
+
+def report(speeds, dy: dict, rh_: dict, source: str):
+    print()
+    print(f"DYTSI numbers: {source}")
+    print("| V [m/s] | DYTSI max\\|y\\| [m] | railhopf max\\|y\\| [m] | difference [m] | rel. diff | "
+          "DYTSI cpu [s] | railhopf cpu [s] | DYTSI/railhopf |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|")
+    tot_d = tot_r = 0.0
+    for v in speeds:
+        d, r = dy.get(v), rh_.get(v)
+        yd = d["max_abs_y_m"] if d else float("nan")
+        yr = r["max_abs_y_m"] if r else float("nan")
+        cd = d["cpu_s"] if d else float("nan")
+        cr = r["cpu_s"] if r else float("nan")
+        if d and r:
+            tot_d += cd
+            tot_r += cr
+        rel = (yr - yd) / yd if yd else float("nan")
+        ratio = cd / cr if cr else float("nan")
+        print(f"| {v:g} | {yd:.4e} | {yr:.4e} | {yr - yd:+.3e} | {rel:+.2%} | {cd:.2f} | {cr:.2f} | {ratio:.2f} |")
+    if tot_r > 0:
+        print(f"\ntotal cpu over the common speeds: DYTSI {tot_d:.1f} s, railhopf {tot_r:.1f} s, "
+              f"speed ratio DYTSI/railhopf = {tot_d / tot_r:.2f}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--dytsi", help="path to a DYTSI executable you built from its public source (optional)")
+    ap.add_argument("--vmin", type=float, default=96.0)
+    ap.add_argument("--vmax", type=float, default=130.0)
+    ap.add_argument("--step", type=float, default=2.0)
+    ap.add_argument("--duration", type=float, default=10.0, help="simulated time per speed [s] (default 10)")
+    ap.add_argument("--tail", type=float, default=2.0, help="max|y| over the last TAIL s (default 2)")
+    ap.add_argument("--rtol", type=float, default=1e-6, help="railhopf rtol (default 1e-6, DYTSI's)")
+    ap.add_argument("--atol", type=float, default=1e-8, help="railhopf atol (default 1e-8, DYTSI's)")
+    ap.add_argument("--dytsi-only", action="store_true", help="run only the DYTSI half (needs --dytsi)")
+    ap.add_argument("--keep", action="store_true", help="keep DYTSI's temporary inputs and outputs")
+    args = ap.parse_args(argv)
+    if args.step <= 0 or args.vmax < args.vmin:
+        ap.error("need --step > 0 and --vmax >= --vmin")
+    speeds = speeds_of(args)
+    print(f"machine: {machine()}; speeds {speeds[0]:g}..{speeds[-1]:g} m/s step {args.step:g}, "
+          f"{args.duration:g} s each, max|y| over the last {args.tail:g} s")
+
+    if args.dytsi:
+        dy = run_dytsi(args.dytsi, speeds, args.duration, args.tail, args.keep)
+        source = f"measured now with {args.dytsi}"
+    else:
+        if args.dytsi_only:
+            ap.error("--dytsi-only needs --dytsi")
+        if args.duration != 10.0 or args.tail != 2.0:
+            ap.error(f"{REFERENCE.name} holds 10 s runs measured over the last 2 s: give --dytsi to compare other "
+                     "--duration / --tail values")
+        dy, ref = load_reference(speeds)
+        source = (f"recorded in {REFERENCE.name} (DYTSI commit {ref['dytsi_commit'][:12]}, {ref['machine']}, "
+                  f"{ref['date']})")
+    # the span DYTSI integrated (t_end of its output, 10.01 s for a 10 s input); without a DYTSI
+    # number at a speed, the same one extra 0.01 s interval
+    durations = {v: dy[v]["t_end_s"] if v in dy else args.duration + DT_STORE for v in speeds}
+    rh_ = {} if args.dytsi_only else run_railhopf(speeds, durations, args.tail, args.rtol, args.atol)
+    report(speeds, dy, rh_, source)
+
+
+if __name__ == "__main__":
+    main()
