@@ -200,22 +200,37 @@ def railhopf_setup():
     return rh, model, params
 
 
-def run_railhopf(speeds, durations: dict, tail: float, rtol: float, atol: float) -> dict:
+def run_railhopf(speeds, durations: dict, tail: float, rtol: float, atol: float, start: str = "equilibrium",
+                 sequential: bool = False) -> dict:
+    """railhopf's half: each speed from the start state (or, ``sequential``, from the previous
+    speed's final state, DYTSI's type="first")."""
     rh, model, params = railhopf_setup()
     from railhopf.simulate import IntegratorOptions, simulate
 
     opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=DT_STORE)
-    x0 = model.lateral_state(Y0)
     il = model.lateral_index
     print(f"  railhopf: model {model.name!r} ({model.dim} states), preset 'dytsi', lateral channel "
-          f"{model.lateral!r}, rtol {rtol:g}, atol {atol:g}", flush=True)
+          f"{model.lateral!r}, rtol {rtol:g}, atol {atol:g}, start {start}"
+          f"{', each speed from the previous final state' if sequential else ''}", flush=True)
     t = time.process_time()
-    simulate(params, speeds[0], x0, 0.05, options=opts)  # warm-up: compile or load the kernels
+    simulate(params, speeds[0], model.lateral_state(Y0), 0.05, options=opts)  # warm-up: compile or load
     print(f"  railhopf warm-up (compile / cache load): {time.process_time() - t:.2f} s cpu", flush=True)
     out = {}
+    x_prev = None
     for v in speeds:
         c0 = time.process_time()
+        if sequential and x_prev is not None:
+            x0 = x_prev
+        elif start == "equilibrium":
+            # the same lateral disturbance from the model's equilibrium (5e-8 m below the zero state:
+            # the table's static load is 0.1 % above the car's axle load); from the zero state the
+            # 270 Hz wheel-rail modes ring at that amplitude and cost 3x the steps, without
+            # changing max|y| (to 1e-5 relative at 100 m/s)
+            x0 = model.equilibrium_state(params, v) + model.lateral_state(Y0)
+        else:
+            x0 = model.lateral_state(Y0)
         tr = simulate(params, v, x0, durations[v], options=opts)
+        x_prev = tr.final_state
         cpu = time.process_time() - c0
         ymax = tail_max(tr.t_s, tr.states[:, il], tail)
         out[v] = {"max_abs_y_m": ymax, "cpu_s": cpu, "status": tr.status.name}
@@ -270,10 +285,18 @@ def main(argv=None):
     ap.add_argument("--atol", type=float, default=1e-8, help="railhopf atol (default 1e-8, DYTSI's)")
     ap.add_argument("--dytsi-only", action="store_true", help="run only the DYTSI half (needs --dytsi)")
     ap.add_argument("--keep", action="store_true", help="keep DYTSI's temporary inputs and outputs")
+    ap.add_argument("--start", choices=("equilibrium", "zero"), default="equilibrium",
+                    help="railhopf's start: the 1e-4 m disturbance added to its equilibrium (default) or to the "
+                         "zero state as DYTSI does")
+    ap.add_argument("--down", action="store_true",
+                    help="down-sweep from --vmax to --vmin, each speed from the previous one's final state, against "
+                         "DYTSI's recorded down-sweep (130 -> 40 m/s); shows the nonlinear critical speed")
     args = ap.parse_args(argv)
     if args.step <= 0 or args.vmax < args.vmin:
         ap.error("need --step > 0 and --vmax >= --vmin")
     speeds = speeds_of(args)
+    if args.down:
+        return down_sweep(args, speeds[::-1])
     print(f"machine: {machine()}; speeds {speeds[0]:g}..{speeds[-1]:g} m/s step {args.step:g}, "
           f"{args.duration:g} s each, max|y| over the last {args.tail:g} s")
 
@@ -292,8 +315,23 @@ def main(argv=None):
     # the span DYTSI integrated (t_end of its output, 10.01 s for a 10 s input); without a DYTSI
     # number at a speed, the same one extra 0.01 s interval
     durations = {v: dy[v]["t_end_s"] if v in dy else args.duration + DT_STORE for v in speeds}
-    rh_ = {} if args.dytsi_only else run_railhopf(speeds, durations, args.tail, args.rtol, args.atol)
+    rh_ = {} if args.dytsi_only else run_railhopf(speeds, durations, args.tail, args.rtol, args.atol, args.start)
     report(speeds, dy, rh_, source)
+
+
+def down_sweep(args, speeds):
+    ref = json.loads(REFERENCE.read_text())["down_sweep"]
+    rows = {float(r["speed_ms"]): r for r in ref["runs"]}
+    print(f"machine: {machine()}; down-sweep {speeds[0]:g} -> {speeds[-1]:g} m/s, {args.duration:g} s each, "
+          f"each speed from the previous final state; DYTSI: recorded ({ref['protocol']})")
+    durations = {v: args.duration + DT_STORE for v in speeds}
+    rh_ = run_railhopf(speeds, durations, args.tail, args.rtol, args.atol, args.start, sequential=True)
+    dy = {v: {"max_abs_y_m": rows[v]["max_abs_y_m"], "cpu_s": rows[v]["cpu_s"]} for v in speeds if v in rows}
+    report(speeds, dy, rh_, "recorded down-sweep in " + REFERENCE.name)
+    hunting = [v for v in speeds if rh_[v]["max_abs_y_m"] > 1e-3]
+    if hunting:
+        print(f"\nrailhopf: lowest speed still hunting {min(hunting):g} m/s; DYTSI: "
+              f"{ref.get('nonlinear_critical_speed_ms', float('nan')):g} m/s ({ref.get('nonlinear_critical_speed_note', '')})")
 
 
 if __name__ == "__main__":
