@@ -213,20 +213,13 @@ def _fz(kf, d, variational, z, V, p, out, J, mode, fv, xw, side, gw, swc, gc):
         if variational:
             jac(z, V, p, J)
     if variational:
-        # Phi' = J Phi, skipping the zeros of J (a vehicle's J is mostly zero: a body couples only
-        # to its neighbours: 3-4x fewer products for the 66-state car); the same to rounding as
-        # the dense product (survey wheelset monodromy: 7e-14)
         for j in range(d):
             base = d + j * d
             for i in range(d):
-                out[base + i] = 0.0
-        for i in range(d):
-            for k in range(d):
-                a = J[i, k]
-                if a == 0.0:
-                    continue
-                for j in range(d):
-                    out[d + j * d + i] += a * z[d + j * d + k]
+                s = 0.0
+                for k in range(d):
+                    s += J[i, k] * z[base + k]
+                out[base + i] = s
         if projected:
             _dfdV(kf)(xw, V, p, fv)
         else:
