@@ -8,7 +8,7 @@ The public API (see the README and docs/):
 160.0
 """
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 from .errors import ConfigError, ParameterError, RailhopfError  # noqa: E402
 from .linear import (  # noqa: E402
