@@ -98,3 +98,24 @@ def test_derailment_ends_the_run_as_diverged(bogie):
     x0[m.state_index("ws1.yd")] = 1.0      # thrown against the flange
     tr = simulate(p, 60.0, x0, 1.0)
     assert tr.status.code == "diverged" and "ws1.y" in tr.message
+
+
+def test_bogie_branch_starts_at_the_linear_critical_speed(bogie):
+    """Continuation on a vehicle: the branch leaves the Hopf point that the linear analysis finds,
+    with the hunting period 2 pi / omega there, and (supercritical) its cycles grow as the
+    speed rises (the brute-force up-sweep of docs/benchmarks.md shows the same: small stable
+    cycles just above Vc)."""
+    from railhopf.continuation import continue_hunting
+    from railhopf.continuation.options import ContinuationOptions
+    from railhopf.models.vehicle.builder import CONTINUATION_DEFAULTS
+
+    m, p = bogie
+    lin = critical_speed(p, vmin=80, vmax=140)
+    br = continue_hunting(p, vmin=80, vmax=140, options=ContinuationOptions(**{**CONTINUATION_DEFAULTS,
+                                                                             "max_points": 4}))
+    assert br.hopf.value == pytest.approx(lin.critical_speed_ms, rel=1e-6)
+    assert br.hopf_type == "supercritical"
+    assert br.period_s[0] == pytest.approx(2 * np.pi / br.hopf.omega_rad_s, rel=1e-2)
+    v, a = br.values, br.y_max_m
+    assert np.all(np.diff(v) > 0) and np.all(np.diff(a) > 0)
+    assert br.stable[0]
