@@ -307,13 +307,70 @@ def _apply(KIN, FM, bi, rx, ry, rz, fx, fy, fz):
 
 
 @njit(**_OPTS)
+def _link_inactive(p, e):
+    """An element of zero stiffness and damping exerts exactly no force (DYTSI's D3-D5 = 0)."""
+    return (p[e + L_VAL] == 0.0 and p[e + L_PRE] == 0.0 and p[e + L_X1] == 0.0 and p[e + L_X2] == 0.0
+            and p[e + L_X3] == 0.0)
+
+
+@njit(**_OPTS)
+def _deadband_contact(s, v, gap):
+    """Whether a dead-band element is in contact at displacement s and rate v: |s| > gap, and
+    within EDGE_WINDOW of the edge the side the motion points to (real parts: complex steps)."""
+    d = _rabs(s) - gap
+    if _rabs(d).real <= EDGE_WINDOW * gap + 1e-15:
+        return s.real * v.real > 0.0
+    return d.real > 0.0
+
+
+@njit(**_OPTS)
+def _axis_force(kind, p, e, s, v):
+    """Force f on body b along the axis of an axis element at displacement s and rate v."""
+    val = p[e + L_VAL]
+    if kind == LINK_SPRING:
+        return -val * s + p[e + L_PRE]
+    if kind == LINK_DAMPER:
+        return -val * v
+    if kind == LINK_DEADBAND:
+        gap = p[e + L_X1]
+        if _deadband_contact(s, v, gap):
+            return -val * (s - gap) if s.real > 0.0 else -val * (s + gap)
+        return 0.0 * s
+    # LINK_DAMPER_POLY: an odd law C1 v + C2 v|v| + C3 v^3 + C4 v^3 |v|
+    av = _rabs(v)
+    return -v * (val + p[e + L_X1] * av + p[e + L_X2] * v * v + p[e + L_X3] * v * v * av)
+
+
+@njit(**_OPTS)
+def _kinematics(x, p, KIN):
+    """KIN[i] = (y, z, phi, chi, psi, and their rates) of body i (0 for a coordinate it lacks)."""
+    ob = int(p[H_OB])
+    for i in range(int(p[H_NB])):
+        bo = ob + BW * i
+        for j in range(5):
+            KIN[i, j] = _get(x, p, bo, B_POS + j)
+            KIN[i, 5 + j] = _get(x, p, bo, B_VEL + j)
+
+
+@njit(**_OPTS)
+def _contacts(x, V, p, FM):
+    """Add every wheel-rail contact's forces and moments to FM."""
+    oc = int(p[H_OC])
+    for k in range(int(p[H_NC])):
+        c = oc + CW * k
+        if int(p[c + C_KIND]) == CONTACT_TABLE:
+            _table_contact(x, V, p, c, FM)
+        else:
+            _conical_contact(x, V, p, c, FM)
+
+
+@njit(**_OPTS)
 def _links(x, p, FM, KIN):
     ol = int(p[H_OL])
     for k in range(int(p[H_NL])):
         e = ol + LW * k
-        if p[e + L_VAL] == 0.0 and p[e + L_PRE] == 0.0 and p[e + L_X1] == 0.0 and p[e + L_X2] == 0.0 \
-                and p[e + L_X3] == 0.0:
-            continue  # an element of zero stiffness or damping exerts exactly no force (DYTSI's D3-D5)
+        if _link_inactive(p, e):
+            continue
         kind = int(p[e + L_KIND])
         ia = int(p[e + L_A])
         ib = int(p[e + L_B])
@@ -351,25 +408,7 @@ def _links(x, p, FM, KIN):
                 s, v = sy, wy
             else:
                 s, v = sz, wz
-            if kind == LINK_SPRING:
-                f = -val * s + p[e + L_PRE]
-            elif kind == LINK_DAMPER:
-                f = -val * v
-            elif kind == LINK_DEADBAND:
-                gap = p[e + L_X1]
-                d = _rabs(s) - gap
-                tol = EDGE_WINDOW * gap + 1e-15
-                if _rabs(d).real <= tol:
-                    contact = s.real * v.real > 0.0
-                else:
-                    contact = d.real > 0.0
-                if contact:
-                    f = -val * (s - gap) if s.real > 0.0 else -val * (s + gap)
-                else:
-                    f = z0
-            else:  # LINK_DAMPER_POLY: an odd law C1 v + C2 v|v| + C3 v^3 + C4 v^3 |v|
-                av = _rabs(v)
-                f = -v * (val + p[e + L_X1] * av + p[e + L_X2] * v * v + p[e + L_X3] * v * v * av)
+            f = _axis_force(kind, p, e, s, v)
             fbx = fby = fbz = z0
             if axis == 0:
                 fbx = f
@@ -389,22 +428,13 @@ def vehicle_field(x, V, p, out, FM):
     columns 0-6 the forces, moments and spin torque on each body, 7-16 its coordinates and rates."""
     nb = int(p[H_NB])
     ob = int(p[H_OB])
-    oc = int(p[H_OC])
     KIN = FM[:, 7:]
     for i in range(nb):
-        bo = ob + BW * i
         for j in range(7):
             FM[i, j] = 0.0 * x[0]
-        for j in range(5):
-            KIN[i, j] = _get(x, p, bo, B_POS + j)
-            KIN[i, 5 + j] = _get(x, p, bo, B_VEL + j)
+    _kinematics(x, p, KIN)
     _links(x, p, FM, KIN)
-    for k in range(int(p[H_NC])):
-        c = oc + CW * k
-        if int(p[c + C_KIND]) == CONTACT_TABLE:
-            _table_contact(x, V, p, c, FM)
-        else:
-            _conical_contact(x, V, p, c, FM)
+    _contacts(x, V, p, FM)
     kappa = p[H_KAPPA]
     cant = p[H_CANT]
     g = p[H_G]
@@ -502,8 +532,7 @@ def _link_jacobian(x, p, KIN, D):
     col = np.empty(3)
     for k in range(int(p[H_NL])):
         e = ol + LW * k
-        if p[e + L_VAL] == 0.0 and p[e + L_PRE] == 0.0 and p[e + L_X1] == 0.0 and p[e + L_X2] == 0.0 \
-                and p[e + L_X3] == 0.0:
+        if _link_inactive(p, e):
             continue
         kind = int(p[e + L_KIND])
         bodies = (int(p[e + L_A]), int(p[e + L_B]))
@@ -563,25 +592,16 @@ def _link_jacobian(x, p, KIN, D):
             axis = int(p[e + L_AXIS])
             s_ = sv[axis]
             v_ = wv[axis]
+            F[axis] = _axis_force(kind, p, e, s_, v_)
             if kind == LINK_SPRING:
-                F[axis] = -val * s_ + p[e + L_PRE]
                 As[axis, axis] = -val
             elif kind == LINK_DAMPER:
-                F[axis] = -val * v_
                 Aw[axis, axis] = -val
             elif kind == LINK_DEADBAND:
-                gap = p[e + L_X1]
-                dd = abs(s_) - gap
-                if abs(dd) <= EDGE_WINDOW * gap + 1e-15:
-                    contact = s_ * v_ > 0.0
-                else:
-                    contact = dd > 0.0
-                if contact:
-                    F[axis] = -val * (s_ - gap) if s_ > 0.0 else -val * (s_ + gap)
+                if _deadband_contact(s_, v_, p[e + L_X1]):
                     As[axis, axis] = -val
             else:
                 av = abs(v_)
-                F[axis] = -v_ * (val + p[e + L_X1] * av + p[e + L_X2] * v_ * v_ + p[e + L_X3] * v_ * v_ * av)
                 Aw[axis, axis] = -(val + 2.0 * p[e + L_X1] * av + 3.0 * p[e + L_X2] * v_ * v_
                                    + 4.0 * p[e + L_X3] * v_ * v_ * av)
         # the force on b is F, on a -F; the derivative columns of every coordinate of a and b
@@ -642,13 +662,8 @@ def vehicle_jac(x, V, p, out):
     ob = int(p[H_OB])
     oc = int(p[H_OC])
     nc = int(p[H_NC])
-    FM = np.empty((nb, NFM))
-    KIN = FM[:, 7:]
-    for i in range(nb):
-        bo = ob + BW * i
-        for j in range(5):
-            KIN[i, j] = _get(x, p, bo, B_POS + j)
-            KIN[i, 5 + j] = _get(x, p, bo, B_VEL + j)
+    KIN = np.empty((nb, 10))
+    _kinematics(x, p, KIN)
     D = np.zeros((nb, 7, d))
     _link_jacobian(x, p, KIN, D)
     if nc > 0:
@@ -670,12 +685,7 @@ def vehicle_jac(x, V, p, out):
             for i in range(nb):
                 for j in range(7):
                     FMc[i, j] = 0.0
-            for k in range(nc):
-                cr = oc + CW * k
-                if int(p[cr + C_KIND]) == CONTACT_TABLE:
-                    _table_contact(xc, vc, p, cr, FMc)
-                else:
-                    _conical_contact(xc, vc, p, cr, FMc)
+            _contacts(xc, vc, p, FMc)
             for k in range(nc):
                 bi = int(p[oc + CW * k + C_BODY])
                 c = int(p[ob + BW * bi + slot])
