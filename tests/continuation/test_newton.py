@@ -60,3 +60,33 @@ def test_plain_mode_returns_the_cycle_without_monodromy():
     # converged by the quasi-Newton criterion alone (update below 1e-9, no exact check): the
     # cycle agrees with the branch's to 1e-8 scaled
     np.testing.assert_allclose(res.z / pr.z_scale, z / pr.z_scale, atol=1e-8)
+
+
+def test_restarts_reach_the_same_cycle_on_plain_flows():
+    """With a poor reused Jacobian (a cycle 60 km/h away) the first variational check does not
+    confirm convergence. With restarts the corrector takes that exact update and goes on with
+    plain flows from its Jacobian; without, exact Newton takes over. Same cycle, fewer
+    variational flows with restarts."""
+    br = continue_hunting(survey(), vmin=100 / 3.6, vmax=260 / 3.6)
+    k = int(np.argmin(np.abs(br.speed_kmh - 200.0)))
+    far = int(np.argmin(np.abs(br.speed_kmh - 140.0)))
+    pr = cycle_problem(survey())
+    st = IntegratorSettings()
+    S = pr.z_scale
+    z = np.concatenate([br.x0[k], [br.period_s[k], br.values[k]]])
+    J_far = evaluate(pr, np.concatenate([br.x0[far], [br.period_s[far], br.values[far]]]), st).jacobian
+    c = np.zeros(6)
+    c[-1] = 1.0
+    guess = z + 1e-1 * S * np.array([1.0, 0.0, -1.0, 0.5, 0.3, 0.0])
+    runs = {}
+    for restarts in (0, 3):
+        n0 = flow_counts()
+        res = newton_reuse(pr, guess, c, z[-1], st, J_far, restarts=restarts)
+        n1 = flow_counts()
+        assert res.converged, res.reason
+        runs[restarts] = (res, n1[1] - n0[1], n1[0] - n0[0])
+    for res, _, _ in runs.values():
+        np.testing.assert_allclose(res.z / S, z / S, atol=1e-8)
+        np.testing.assert_array_equal(res.ev.monodromy, evaluate(pr, res.z, st).monodromy)
+    # measured: 3 variational + 7 plain flows with restarts, 5 + 1 without
+    assert runs[3][1] < runs[0][1] and runs[3][2] > runs[0][2], {r: v[1:] for r, v in runs.items()}

@@ -211,14 +211,16 @@ def test_no_saltation_needed_monodromy_equals_finite_differences(branch, standin
     Phi = out[2]
     fd = np.empty((4, 4))
     for j in range(4):
-        h = 1e-6 * pr.x_scale[j]
+        h = 1e-5 * pr.x_scale[j]
         e = np.zeros(4)
         e[j] = h
         xp = standin_flow(pr.model, x0 + e, T, V, pr.p, 1e-12, 1e-14, 1e-4, T / 8, 10**6, True, False)[1]
         xm = standin_flow(pr.model, x0 - e, T, V, pr.p, 1e-12, 1e-14, 1e-4, T / 8, 10**6, True, False)[1]
         fd[:, j] = (xp - xm) / (2 * h)
-    # central differences: truncation ~h^2 |phi'''| plus 1e-12/h rounding -> ~1e-6 of |Phi|
-    np.testing.assert_allclose(Phi, fd, atol=1e-5 * np.abs(Phi).max())
+    # central differences: truncation ~h^2 |phi'''| ~ 1e-10, plus the flows' error (rtol 1e-12, and
+    # event times) over 2h ~ 1e-7 of |Phi|: measured 1.4e-8 (with h = 1e-6 the error term
+    # dominates and varies from cycle to cycle, 1e-7..7e-5)
+    np.testing.assert_allclose(Phi, fd, atol=1e-6 * np.abs(Phi).max())
     assert floquet_multipliers(Phi).trivial_error < 1e-8
 
 
@@ -347,3 +349,18 @@ def test_stiff_flange_kr_1e9_symmetry_breaking_pitchfork_and_the_asymmetric_cycl
     s = (159.5 - v[j]) / (v[j + 1] - v[j])
     assert ymax[j] + s * (ymax[j + 1] - ymax[j]) == pytest.approx(ss.y_max_m, abs=2e-6)
     assert ymin[j] + s * (ymin[j + 1] - ymin[j]) == pytest.approx(ss.y_min_m, abs=2e-6)
+
+
+def test_progress_reports_every_accepted_cycle(branch):
+    """The progress callback sees each cycle as it is accepted: numbered 1, 2, ... and at the
+    parameter values and amplitudes the branch then returns."""
+    calls = []
+    br = continue_hunting(survey(), vmin=VMIN, vmax=VMAX, progress=lambda n, lam, a: calls.append((n, lam, a)))
+    assert [c[0] for c in calls] == list(range(1, len(calls) + 1))
+    reported = {round(c[1], 12): c[2] for c in calls}
+    amp = np.maximum(np.abs(br.y_max_m), np.abs(br.y_min_m))
+    inner = list(zip(br.values[1:-1], amp[1:-1]))  # the branch's first cycle is the start, not a step
+    assert len(inner) >= 10
+    for v, a in inner:
+        assert reported[round(float(v), 12)] == pytest.approx(a, rel=1e-12)
+    np.testing.assert_array_equal(br.values, branch.values)

@@ -22,6 +22,7 @@ from ._common import (
     UnitOpt,
     VariantOpt,
     console,
+    err_console,
     fmt,
     handle_errors,
     kv_table,
@@ -62,6 +63,39 @@ def register(app: typer.Typer) -> None:
 
 #: --switch values and the special point each switches at
 SWITCH_KINDS = {"pitchfork": "branch_point", "period-doubling": "period_doubling"}
+
+
+class _BranchProgress:
+    """A live line (stderr, appears after a second, gone at the end): cycles so far, where the
+    branch is and how long it has run. The branch runs back and forth in the parameter, so there
+    is no total to draw a bar against."""
+
+    def __init__(self, param: str, unit: str, is_speed: bool):
+        import time
+
+        self._time = time.perf_counter
+        self.start = self._time()
+        self.param, self.is_speed = param, is_speed
+        self.unit = normalise_unit(unit) if is_speed else ""
+        self.bar = self.task = None
+
+    def __call__(self, n: int, lam: float, amp: float) -> None:
+        if self.bar is None:
+            if self._time() - self.start < 1.0:
+                return
+            from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+            self.bar = Progress(SpinnerColumn(), TextColumn("{task.description}", markup=False), TimeElapsedColumn(),
+                                console=err_console, transient=True)
+            self.bar.start()
+            self.task = self.bar.add_task("", total=None)
+        where = (f"{from_ms(lam, self.unit):.2f} {'km/h' if self.unit == 'kmh' else 'm/s'}" if self.is_speed
+                 else f"{self.param} = {lam:.5g}")
+        self.bar.update(self.task, description=f"continuation: cycle {n} at {where}, max|y| {amp * 1e3:.3f} mm")
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
 
 
 def _multiplier_note(s) -> str:
@@ -172,7 +206,12 @@ def continue_cmd(
         lo, hi, sp = vmin, vmax, speed_arg(speed, unit, "--speed")
         sv = from_simulation
     start = "simulation" if from_simulation is not None else "hopf"
-    br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv)
+    shown = _BranchProgress(param, unit, param == "V" and params.model.speed_positive)
+    try:
+        br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv,
+                                progress=shown)
+    finally:
+        shown.close()
     switched_from = None
     if switch is not None:
         kind = SWITCH_KINDS[switch]

@@ -108,16 +108,25 @@ def _section_crossing(problem, x, lam, dt, settings, max_chunks):
 
 
 def cycle_from_simulation(problem: CycleProblem, lam: float, options: ContinuationOptions, x0=None):
-    """Simulate from ``x0`` (default: the lateral channel at twice its scale, a flange-touching
-    disturbance for the survey wheelset) for ``transient_periods`` periods, take the state at the
-    next maximum of the lateral channel and the time to the following one, and polish by Newton
-    with lam fixed. Returns (point, reason)."""
+    """Simulate from ``x0`` for ``transient_periods`` periods, take the state at the next maximum
+    of the lateral channel and the time to the following one, and polish by Newton with lam
+    fixed. Returns (point, reason).
+
+    The default ``x0`` is the equilibrium with the lateral channel, and every other channel that
+    has a grazing (flange) surface, displaced by twice its scale: a flange-touching disturbance
+    of the survey wheelset, and of every wheelset of a vehicle. (A vehicle's leading wheelset
+    alone is not enough: on the Cooperrider car at 100 m/s that disturbance dies out, all four
+    wheelsets reach the 5.3 mm hunting cycle.)"""
     d = problem.dim
     i = problem.lateral_index
     settings = settings_of(options)
     if x0 is None:
-        x0 = np.zeros(d)
-        x0[i] = 2.0 * problem.x_scale[i]
+        try:
+            x0 = np.array(problem.equilibrium(lam), float)
+        except (ParameterError, np.linalg.LinAlgError):
+            x0 = np.zeros(d)
+        for c in {i} | {s.component for s in problem.model.surfaces if s.grazing}:
+            x0[c] += 2.0 * problem.x_scale[c]
     x0 = np.asarray(x0, float)
     try:
         w = np.linalg.eigvals(equilibria.equilibrium_jacobian(problem, lam))
@@ -163,14 +172,19 @@ def cycle_from_simulation(problem: CycleProblem, lam: float, options: Continuati
 
 
 # --- the continuation driver ----------------------------------------------------------------
-def _bounds_stop(problem, options, lmin, lmax, first: BranchPoint):
+def _bounds_stop(problem, options, lmin, lmax, first: BranchPoint, progress=None):
     i = problem.lateral_index
     amin = options.amplitude_floor * problem.x_scale[i]
     side = np.sign(first.z[i])
     amax = options.max_amplitude * problem.x_scale[i]
     Tmax = options.max_period_factor * problem.T_scale
 
+    count = [0]
+
     def stop(pt: BranchPoint):
+        if progress is not None:
+            count[0] += 1
+            progress(count[0], pt.lam(), pt.max_abs_y())
         if pt.lam() > lmax:
             return "upper"
         if pt.lam() < lmin:
@@ -223,7 +237,8 @@ def _clip_end(problem, pts, why, options, lmin, lmax):
     c[-1] = 1.0
     near = a if frac < 0.5 else b
     res = newton_reuse(problem, a.z + frac * (b.z - a.z), c, bound, settings_of(options), near.ev.jacobian,
-                       tol=options.newton_tol, max_iter=options.newton_max_iter)
+                       tol=options.newton_tol, max_iter=options.newton_max_iter,
+                       restarts=options.quasi_newton_restarts)
     if res.converged:
         return pts[:-1] + [make_point(problem, res, a.t)]
     return pts[:-1]
@@ -246,7 +261,7 @@ def _provenance(problem, options, **extra):
 
 def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="hopf", start_value=None, x0=None,
                     period: float | None = None,
-                    options: ContinuationOptions = ContinuationOptions()) -> CycleBranch:
+                    options: ContinuationOptions = ContinuationOptions(), progress=None) -> CycleBranch:
     """Branch of periodic orbits of ``problem`` for the parameter in [vmin, vmax].
 
     Parameters
@@ -261,6 +276,9 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         ``period`` (default the model's period scale); Newton with the parameter fixed, then
         both ways (no equilibrium or Hopf point is computed).
     options : ContinuationOptions
+    progress : callable or None
+        ``progress(n_cycles, lam, max_abs_y)`` after every accepted cycle (a progress display;
+        the continuation of a vehicle takes minutes).
 
     Returns
     -------
@@ -315,7 +333,7 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         if first is None:
             return failed(Status.NEWTON_FAILED, why)
         hopf = _classify_hopf(problem, hopf, first)
-        runs.append(_trim(run(problem, first, options, _bounds_stop(problem, options, vmin, vmax, first))))
+        runs.append(_trim(run(problem, first, options, _bounds_stop(problem, options, vmin, vmax, first, progress))))
         pts = runs[0].points
         why_end = runs[0].reason
     else:
@@ -326,7 +344,7 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         if first is None:
             return failed(Status.NOT_FOUND if start == "simulation" else Status.NEWTON_FAILED, why)
         back = dataclasses.replace(first, t=-first.t)
-        stop = _bounds_stop(problem, options, vmin, vmax, first)
+        stop = _bounds_stop(problem, options, vmin, vmax, first, progress)
         r1 = _trim(run(problem, back, options, stop))
         r2 = _trim(run(problem, first, options, stop))
         runs = [r1, r2]
@@ -366,7 +384,7 @@ def special_points(problem, pts, options) -> list:
 
     specials = []
     has_grazing = bool(problem._grazing)
-    symmetric = problem.model.symmetry is not None
+    symmetric = problem.symmetry is not None
     # grazing first: a fold in the same interval is then located past it (detection.locate)
     kinds = sorted(options.detect, key=lambda kd: kd != "grazing")
     for k in range(len(pts) - 1):
@@ -465,7 +483,7 @@ def assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, cou
 
 def continue_hunting(params, *, vmin: float, vmax: float, param: str = "V", speed: float | None = None,
                      start: str = "hopf", start_value: float | None = None, x0=None,
-                     options: ContinuationOptions | None = None) -> CycleBranch:
+                     options: ContinuationOptions | None = None, progress=None) -> CycleBranch:
     """Branch of hunting cycles of the model of ``params`` between vmin and vmax.
 
     ``param='V'``: vmin/vmax are speeds [m/s]; otherwise the range of the named parameter (SI) at
@@ -492,7 +510,7 @@ def continue_hunting(params, *, vmin: float, vmax: float, param: str = "V", spee
         options = ContinuationOptions(**dict(model_of(params).continuation_defaults))
     problem = cycle_problem(params, param, speed=speed)
     return continue_cycles(problem, vmin=vmin, vmax=vmax, start=start, start_value=start_value, x0=x0,
-                           options=options)
+                           options=options, progress=progress)
 
 
 __all__ = [

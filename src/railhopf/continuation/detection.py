@@ -110,7 +110,8 @@ def _correct_at_coordinate(problem, a, b, j, value, options):
     # huge second derivative (Kr), and Newton converges linearly there
     near = a if frac < 0.5 else b
     return newton_reuse(problem, a.z + frac * (b.z - a.z), c, float(value), settings_of(options), near.ev.jacobian,
-                        tol=options.newton_tol, max_iter=4 * options.newton_max_iter)
+                        tol=options.newton_tol, max_iter=4 * options.newton_max_iter,
+                        restarts=options.quasi_newton_restarts)
 
 
 def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=float("nan"),

@@ -109,7 +109,7 @@ def newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: i
 
 
 def newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: float = 1e-9, max_iter: int = 10,
-                 max_update: float = 2.0, check: bool = True) -> NewtonResult:
+                 max_update: float = 2.0, check: bool = True, restarts: int = 0) -> NewtonResult:
     """Solve F(z) = 0, c . z = b from z0, reusing the shooting Jacobian ``J0`` of a nearby point.
 
     Quasi-Newton phase: every iteration costs one *plain* flow (no variational equations, ~3-4x
@@ -120,6 +120,12 @@ def newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: flo
     convergence check (below ``tol``: accepted, and the monodromy matrix and the Jacobian
     returned belong to the accepted point). Otherwise, or if the quasi-Newton phase does not
     converge in ``max_iter`` flows, exact Newton (:func:`newton`) takes over from the last iterate.
+
+    ``restarts`` > 0: when the variational check does not confirm convergence, take its exact
+    Newton update and go back to quasi-Newton iterations from that exact Jacobian, up to
+    ``restarts`` times, before exact Newton takes over. For a model whose variational flow costs
+    tens of plain ones (a vehicle: 66 + 66^2 equations, the Jacobian by complex steps) this
+    spends plain flows where exact Newton would spend variational ones.
 
     Parameters and return as :func:`newton`; ``J0`` is the (d+1, d+2) unscaled shooting
     Jacobian of a point close to the solution (e.g. the previous cycle of the branch).
@@ -142,52 +148,19 @@ def newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: flo
     it = 0
     refreshes = 0
     it = 0
-    while it < max_iter:
-        it += 1
-        ev = evaluate(problem, z, settings, jacobian=False)
-        n_rhs += ev.n_rhs
-        if not ev.ok:
-            break
-        R = ev.residual / Sr
-        if R_prev is not None:  # Broyden update of the shooting rows: M_new dw = R - R_prev
-            y = R - R_prev - M[:m] @ dw
-            M[:m] += np.outer(y, dw) / (dw @ dw)
-        rhs = -np.concatenate([R, [c @ z - b]])
-        try:
-            dw_new = _solve(M, rhs)
-        except np.linalg.LinAlgError:
-            break
-        step = float(np.max(np.abs(dw_new)))
-        if not np.isfinite(step) or step > max_update:
-            break
-        z = z + dw_new * S
-        R_prev, dw = R, dw_new
-        ratio = step / prev_step if np.isfinite(prev_step) else 1.0
-        # (a stall is only taken for the noise floor when the variational check follows)
-        noise_floor = check and it >= 3 and step < 1e2 * tol and ratio > 0.5
-        prev_step = step
-        # the update to come is about ratio * step (superlinear convergence): stop when that is
-        # below tol; the variational evaluation below checks it
-        if step < tol or step * min(ratio, 1.0) < tol or noise_floor:
-            floor = noise_floor
-            if not check:
-                ev = evaluate(problem, z, settings, jacobian=False)
-                return NewtonResult(z, ev.ok, it, ev, n_rhs + ev.n_rhs, "" if ev.ok else "integration failed")
-            break
-        if ratio > 0.5 and it >= 2 and check:
-            # slow contraction: the reused Jacobian is too far off. Refresh it once with a
-            # variational flow at the current iterate (then Broyden again), else exact Newton
-            # (without the check, the plain iterations go on: Broyden catches up)
-            if refreshes >= 1:
+    budget = max_iter
+    while True:
+        while it < budget:
+            it += 1
+            ev = evaluate(problem, z, settings, jacobian=False)
+            n_rhs += ev.n_rhs
+            if not ev.ok:
                 break
-            refreshes += 1
-            evj = evaluate(problem, z, settings, jacobian=True)
-            n_rhs += evj.n_rhs
-            if not evj.ok:
-                break
-            M = np.vstack([scaled_jacobian(problem, evj.jacobian), (c * S)[None, :]])
-            R_prev, dw, prev_step = None, None, np.inf
-            rhs = -np.concatenate([evj.residual / Sr, [c @ z - b]])
+            R = ev.residual / Sr
+            if R_prev is not None:  # Broyden update of the shooting rows: M_new dw = R - R_prev
+                y = R - R_prev - M[:m] @ dw
+                M[:m] += np.outer(y, dw) / (dw @ dw)
+            rhs = -np.concatenate([R, [c @ z - b]])
             try:
                 dw_new = _solve(M, rhs)
             except np.linalg.LinAlgError:
@@ -195,10 +168,68 @@ def newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: flo
             step = float(np.max(np.abs(dw_new)))
             if not np.isfinite(step) or step > max_update:
                 break
-            if step < tol:
-                return NewtonResult(z, True, it, evj, n_rhs)
             z = z + dw_new * S
+            R_prev, dw = R, dw_new
+            ratio = step / prev_step if np.isfinite(prev_step) else 1.0
+            # (a stall is only taken for the noise floor when the variational check follows)
+            noise_floor = check and it >= 3 and step < 1e2 * tol and ratio > 0.5
             prev_step = step
+            # the update to come is about ratio * step (superlinear convergence): stop when that is
+            # below tol; the variational evaluation below checks it
+            if step < tol or step * min(ratio, 1.0) < tol or noise_floor:
+                floor = noise_floor
+                if not check:
+                    ev = evaluate(problem, z, settings, jacobian=False)
+                    return NewtonResult(z, ev.ok, it, ev, n_rhs + ev.n_rhs, "" if ev.ok else "integration failed")
+                break
+            if ratio > 0.5 and it >= 2 and check:
+                # slow contraction: the reused Jacobian is too far off. Refresh it once with a
+                # variational flow at the current iterate (then Broyden again), else exact Newton
+                # (without the check, the plain iterations go on: Broyden catches up)
+                if refreshes >= 1:
+                    break
+                refreshes += 1
+                evj = evaluate(problem, z, settings, jacobian=True)
+                n_rhs += evj.n_rhs
+                if not evj.ok:
+                    break
+                M = np.vstack([scaled_jacobian(problem, evj.jacobian), (c * S)[None, :]])
+                R_prev, dw, prev_step = None, None, np.inf
+                rhs = -np.concatenate([evj.residual / Sr, [c @ z - b]])
+                try:
+                    dw_new = _solve(M, rhs)
+                except np.linalg.LinAlgError:
+                    break
+                step = float(np.max(np.abs(dw_new)))
+                if not np.isfinite(step) or step > max_update:
+                    break
+                if step < tol:
+                    return NewtonResult(z, True, it, evj, n_rhs)
+                z = z + dw_new * S
+                prev_step = step
+        if restarts <= 0 or not check:
+            break
+        # the check as a restart point: exact update, then quasi-Newton again from its Jacobian
+        ev = evaluate(problem, z, settings, jacobian=True)
+        n_rhs += ev.n_rhs
+        if not ev.ok:
+            break
+        Mx = np.vstack([scaled_jacobian(problem, ev.jacobian), (c * S)[None, :]])
+        rhs = -np.concatenate([ev.residual / Sr, [c @ z - b]])
+        try:
+            dw_x = _solve(Mx, rhs)
+        except np.linalg.LinAlgError:
+            break
+        step = float(np.max(np.abs(dw_x)))
+        if step < tol or (floor and step < 1e3 * tol and step > 0.25 * prev_step):
+            return NewtonResult(z, True, it, ev, n_rhs)
+        if not np.isfinite(step) or step > max_update:
+            break
+        restarts -= 1
+        z = z + dw_x * S
+        M = Mx
+        R_prev, dw, prev_step, floor = None, None, step, False
+        budget = it + max_iter
     # exact phase: variational flows; the first one checks the quasi-Newton result
     for k in range(max_iter + 1):
         ev = evaluate(problem, z, settings, jacobian=True)

@@ -25,6 +25,9 @@ class ContinuationOptions:
     max_angle_rad : largest angle between consecutive tangents before the step is halved (0.3)
     newton_tol : scaled Newton update tolerance (1e-9)
     newton_max_iter : Newton iterations per corrector (8)
+    quasi_newton_restarts : times the quasi-Newton corrector restarts from the exact Jacobian of
+        a variational check that did not confirm convergence, before exact Newton takes over
+        (0; a vehicle, whose variational flow costs ~40 plain ones: 3)
     rtol, atol : integrator tolerances of the shooting flows (1e-10, 1e-12)
     start_amplitude : amplitude of the first cycle at a Hopf start, in units of the y scale (0.05)
     min_amplitude : stop when max|y| falls below this (y-scale units; default 0.5 * start)
@@ -53,6 +56,7 @@ class ContinuationOptions:
     max_angle_rad: float = 0.3
     newton_tol: float = 1e-9
     newton_max_iter: int = 8
+    quasi_newton_restarts: int = 0
     rtol: float = 1e-10
     atol: float = 1e-12
     start_amplitude: float = 0.05
@@ -79,6 +83,9 @@ class ContinuationOptions:
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise ParameterError(f"ContinuationOptions.{name}={v!r} must be an integer >= 1")
+        if not (isinstance(self.quasi_newton_restarts, int) and self.quasi_newton_restarts >= 0):
+            raise ParameterError(f"ContinuationOptions.quasi_newton_restarts={self.quasi_newton_restarts!r} must be "
+                                 "an integer >= 0")
         if self.shooting not in ("auto", "single"):
             raise ParameterError(f"ContinuationOptions.shooting={self.shooting!r}; allowed: 'auto' or 'single'")
         unknown = [k for k in self.detect if k not in DETECT_ALL]

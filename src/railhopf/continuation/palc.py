@@ -99,7 +99,8 @@ def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess
                                 settings)
     if reuse:
         return newton_reuse(problem, z_pred, c, float(c @ base.z + ds), settings, J0,
-                            tol=options.newton_tol, max_iter=options.newton_max_iter)
+                            tol=options.newton_tol, max_iter=options.newton_max_iter,
+                            restarts=options.quasi_newton_restarts)
     return newton(problem, z_pred, c, float(c @ base.z + ds), settings, tol=options.newton_tol,
                   max_iter=options.newton_max_iter)
 

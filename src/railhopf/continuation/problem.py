@@ -66,6 +66,7 @@ class CycleProblem:
         rs = np.concatenate([xs, [xs[self._phase]]])
         rs.flags.writeable = False
         set_(self, "_residual_scale", rs)
+        set_(self, "_symmetry", model.symmetry_for(self.params, None if self.param == "V" else self.param))
 
     @property
     def model(self):
@@ -85,6 +86,12 @@ class CycleProblem:
     def lateral_index(self) -> int:
         """The component that measures a cycle's amplitude (the model's lateral channel)."""
         return self._lateral
+
+    @property
+    def symmetry(self) -> tuple | None:
+        """Diagonal of the model's reflection S for these parameters, or None (a vehicle in a
+        curve, or a continuation in the curve radius or cant, has none)."""
+        return self._symmetry
 
     @property
     def is_speed(self) -> bool:

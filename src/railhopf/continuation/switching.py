@@ -55,7 +55,7 @@ def cycle_symmetry(problem, z, settings, variational: bool = False):
     """The symmetry of the cycle z = (x0, T, lam) under the model's S: ('spatio-temporal', H) with
     the half-period map H = S Phi(T/2), ('pointwise', None), or ('none', None). H is only
     computed with ``variational`` (one variational flow over T/2)."""
-    sym = problem.model.symmetry
+    sym = problem.symmetry
     if sym is None:
         return "none", None
     S = np.asarray(sym, float)
@@ -82,7 +82,7 @@ def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, m
     through a neighbour also cuts the asymmetric branch). The result carries the full-period
     evaluation (monodromy, multipliers) of the converged cycle."""
     d, k = problem.dim, problem.phase_index
-    Sm = np.asarray(problem.model.symmetry, float)
+    Sm = np.asarray(problem.symmetry, float)
     Sz, Sr = problem.z_scale, problem.residual_scale
     z = np.array(z0, float)
     c = np.asarray(c, float)
@@ -138,7 +138,7 @@ def asymmetry(problem, z, kind: str, settings) -> np.ndarray:
     """How far the cycle z is from the symmetry ``kind`` (scaled): phi(T/2) - S x0 for
     'spatio-temporal', S x0 - x0 for 'pointwise'; it changes sign on a branch through a symmetric
     cycle."""
-    S = np.asarray(problem.model.symmetry, float)
+    S = np.asarray(problem.symmetry, float)
     d = problem.dim
     x0 = np.asarray(z[:d], float)
     if kind == "pointwise":
@@ -176,7 +176,7 @@ def pitchfork_direction(problem, z, settings, branch_tangent=None):
         return v, kind, sigma
     ev = evaluate(problem, z, settings, jacobian=True)
     if kind == "pointwise":
-        S = np.asarray(problem.model.symmetry, float)
+        S = np.asarray(problem.symmetry, float)
         Q = np.eye(d)[:, S < 0]
         a, sigma = _null_vector(np.vstack([(ev.monodromy - np.eye(d)) @ Q, ek @ Q]))
         v[:d] = Q @ a

@@ -173,6 +173,9 @@ class Model:
         linear analysis then uses it without Newton's method.
     symmetry : tuple of float or None
         Diagonal of a reflection S with f(S x) = S f(x) (the y -> -y symmetry of straight track).
+    symmetry_breakers : tuple of str
+        Parameters that break ``symmetry`` unless they are zero (a vehicle: ``curve_radius`` and
+        ``cant``); :meth:`symmetry_for` gives the symmetry of a parameter set.
     scales : callable or None
         ``scales(params) -> (x_scale, period_s)`` of a typical hunting cycle; None: each
         state's ``scale`` and 1 s.
@@ -210,6 +213,7 @@ class Model:
     speed_positive: bool = True
     zero_equilibrium: bool = False
     symmetry: tuple | None = None
+    symmetry_breakers: tuple = ()
     scales: Callable | None = None
     capabilities: frozenset = frozenset()
     engine: str = "generic"
@@ -442,6 +446,29 @@ class Model:
             having = models_with(capability)
             raise ParameterError(f"{what} is implemented for {', '.join(having) or 'no model'}, not for model "
                                  f"{self.name!r}")
+
+    def symmetry_for(self, params, varied: str | None = None) -> tuple | None:
+        """The reflection S of ``params`` (None when it has none): the model's ``symmetry``
+        unless a symmetry-breaking parameter is nonzero or is the one ``varied``."""
+        if self.symmetry is None:
+            return None
+        for name in self.symmetry_breakers:
+            if name == varied or float(getattr(params, name)) != 0.0:
+                return None
+        # a description can be asymmetric in ways no flag tells (a one-sided link in a user's
+        # vehicle): check f(S x) = S f(x) on a few states of the size of a cycle
+        S = np.asarray(self.symmetry, float)
+        p = self.pack(params)
+        scale = np.array([s.scale for s in self.states], float)
+        rng = np.random.default_rng(0)
+        for _ in range(3):
+            x = 0.5 * scale * rng.uniform(-1.0, 1.0, self.dim)
+            f1, f2 = np.empty(self.dim), np.empty(self.dim)
+            self.kernels.rhs(x, 20.0, p, f1)
+            self.kernels.rhs(S * x, 20.0, p, f2)
+            if not np.all(np.abs(f2 - S * f1) <= 1e-9 * (np.abs(f1) + 1e-9 / scale)):
+                return None
+        return self.symmetry
 
     def x_scale(self, params) -> tuple[np.ndarray, float]:
         if self.scales is not None:

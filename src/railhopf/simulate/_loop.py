@@ -213,13 +213,17 @@ def _fz(kf, d, variational, z, V, p, out, J, mode, fv, xw, side, gw, swc, gc):
         if variational:
             jac(z, V, p, J)
     if variational:
-        for j in range(d):
-            base = d + j * d
-            for i in range(d):
-                s = 0.0
-                for k in range(d):
-                    s += J[i, k] * z[base + k]
-                out[base + i] = s
+        # Phi' = J Phi over the nonzeros of J only: a vehicle's J is 7-13 % full (a position
+        # row has one entry, an acceleration row those of the bodies linked to it), and this
+        # product is d times the work of everything else in a stage
+        for m in range(d, d + d * d):
+            out[m] = 0.0
+        for i in range(d):
+            for k in range(d):
+                a = J[i, k]
+                if a != 0.0:
+                    for m in range(d, d + d * d, d):
+                        out[m + i] += a * z[m + k]
         if projected:
             _dfdV(kf)(xw, V, p, fv)
         else:

@@ -234,3 +234,36 @@ def test_bad_vehicle_description_names_the_entry(edit, needle):
     with pytest.raises(ConfigError) as exc:
         vehicle_from_text(text)
     assert needle in str(exc.value)
+
+
+def test_symmetry_only_where_the_vehicle_has_it():
+    """The y -> -y reflection is offered to branch-point detection only where f(S x) = S f(x):
+    on straight level track, for a symmetric description, and not while the continuation varies
+    the curve radius or the cant (a one-sided spring breaks it too; checked on the kernels)."""
+    from railhopf.continuation.problem import cycle_problem
+    from railhopf.models.params import make_params
+
+    car = load_preset("dytsi", model="cooperrider-car")
+    S = np.asarray(car.model.symmetry)
+    assert cycle_problem(car, "V").symmetry is not None
+    assert cycle_problem(car.replace(curve_radius=1600.0, cant=0.0734), "V").symmetry is None
+    assert cycle_problem(car.replace(cant=0.01), "V").symmetry is None
+    assert car.model.symmetry_for(car, varied="curve_radius") is None
+    # the reason in the kernels: in the curve f(S x) differs from S f(x)
+    curve = car.replace(curve_radius=1600.0, cant=0.0734)
+    p = car.model.pack(curve)
+    x = np.zeros(car.model.dim)
+    f1, f2 = np.empty_like(x), np.empty_like(x)
+    car.model.kernels.rhs(x, 30.0, p, f1)
+    car.model.kernels.rhs(S * x, 30.0, p, f2)
+    assert np.max(np.abs(f2 - S * f1)) > 1e-3
+    sym = vehicle_from_text(ONE_WHEELSET.format(law="she"))
+    assert sym.symmetry_for(make_params(sym, {})) is not None
+    # a vertical spring under the left wheel only: its force k (z + phi) couples bounce to roll
+    one_sided = ONE_WHEELSET.replace('axis = "x"\nbody_a = "ground"\npoint_a = [0, 1, 0]\nbody_b = "ws"\n'
+                                     'point_b = [0, 1, 0]\nvalue = "k"\nmirror = true',
+                                     'axis = "z"\nbody_a = "ground"\npoint_a = [0, 1, 0]\nbody_b = "ws"\n'
+                                     'point_b = [0, 1, 0]\nvalue = "k"')
+    assert one_sided != ONE_WHEELSET
+    m = vehicle_from_text(one_sided.format(law="she"))
+    assert m.symmetry_for(make_params(m, {})) is None

@@ -34,6 +34,11 @@ _LAW_CODE = {"linear": VK.LAW_LINEAR, "she": VK.LAW_SHE, "vermeulen-johnson": VK
 # (limit, scale) of the velocity
 _LIMITS = {"y": (0.1, 5e-3, 20.0, 0.15), "z": (0.1, 1e-4, 20.0, 3e-3), "phi": (0.5, 1e-3, 200.0, 3e-2),
            "chi": (0.5, 1e-4, 200.0, 3e-3), "psi": (0.5, 5e-3, 200.0, 0.15), "beta": (1e3, 0.1, 0.0, 0.0)}
+# A wheelset's bounce, roll and spin ride on the stiff, almost undamped Hertz contact (modes near
+# 250-270 Hz): high harmonics of a hunting cycle excite them resonantly, in spikes every few
+# milliseconds of period. Measured in the usual scales those spikes dominate the arclength and
+# stall the continuation at each one; these scales keep the arclength on the lateral motion.
+_WHEELSET_SCALES = {"z": (1e-2, 0.3), "phi": (0.1, 3.0), "beta": (10.0, 0.0)}
 
 
 def _table_for(name: str, source: str) -> ContactTable:
@@ -86,6 +91,8 @@ class VehicleModelBuilder:
             for d in b.dofs:
                 unit, meaning = DOF_MEANING[d]
                 lim, sc, vlim, vsc = _LIMITS[d]
+                if b.kind == "wheelset" and table is not None and d in _WHEELSET_SCALES:
+                    sc, vsc = _WHEELSET_SCALES[d]
                 if d == "beta":
                     beta = len(states)
                     states.append(State(f"{b.name}.beta", unit, OTHER, f"{b.name}: {meaning}", lim, sc))
@@ -313,7 +320,7 @@ class VehicleModelBuilder:
             kernels=Kernels(VK.vehicle_rhs, VK.vehicle_jac, VK.vehicle_dfdV, VK.vehicle_switch_values),
             pack=pack, surfaces=self._surfaces, lateral=lateral, phase=phase, yaw=yaw,
             presets=presets, default_preset=d.default_preset or (next(iter(presets)) if presets else None),
-            zero_equilibrium=False, symmetry=tuple(sym), origin=origin,
+            zero_equilibrium=False, symmetry=tuple(sym), symmetry_breakers=("curve_radius", "cant"), origin=origin,
             continuation_defaults=CONTINUATION_DEFAULTS,
             derived=lambda params, _d=d: _derived(_d, params),
         )
@@ -322,7 +329,8 @@ class VehicleModelBuilder:
 #: a vehicle's shooting flows: its stiff, lightly damped wheel-rail modes (~270 Hz) make every
 #: tolerance decade cost ~40 % more steps; 1e-8 / 1e-10 locates cycles to ~1e-7 of their speed, and
 #: the Newton tolerance sits above the flows' noise (1e-9 with rtol 1e-8 cannot be met)
-CONTINUATION_DEFAULTS = {"rtol": 1e-8, "atol": 1e-10, "newton_tol": 1e-7, "ds": 0.2, "ds_max": 2.0}
+CONTINUATION_DEFAULTS = {"rtol": 1e-8, "atol": 1e-10, "newton_tol": 1e-7, "ds": 0.2, "ds_max": 2.0,
+                         "target_iterations": 8, "quasi_newton_restarts": 3}
 
 
 def _derived(desc: VehicleDescription, params) -> dict:
