@@ -270,12 +270,14 @@ def test_random_parameter_sets_give_a_branch_or_a_reason():
 
 def test_a_stiff_flange_stop_says_where_and_what_was_not_tried():
     """With Kr = 1e10 N/m the branch turns at the flange within ~1e-9 m of amplitude, below what
-    the integrator resolves (docs/continuation.md): the run stops there, and the message names
-    the place and the remedies. The cycles below grazing do not touch the flange, so the place
-    is the grazing point of any Kr: 156.531057 km/h, max|y| = delta (Kr = 1e7 branch above)."""
+    the integrator resolves (docs/continuation.md): without the bridge from the far side the run
+    stops there, and the message names the place and the remedies. The cycles below grazing do
+    not touch the flange, so the place is the grazing point of any Kr: 156.531057 km/h,
+    max|y| = delta (Kr = 1e7 branch above)."""
     import re
 
-    br = continue_hunting(survey().replace(Kr=1e10), vmin=60 / 3.6, vmax=300 / 3.6)
+    br = continue_hunting(survey().replace(Kr=1e10), vmin=60 / 3.6, vmax=300 / 3.6,
+                          options=ContinuationOptions(bridge_grazing=False))
     assert br.status is rh.results.Status.STEP_TOO_SMALL
     m = re.search(r"at ([0-9.]+) km/h \(max\|y\| = ([0-9.e-]+)", br.message)
     assert m, br.message
@@ -349,6 +351,34 @@ def test_stiff_flange_kr_1e9_symmetry_breaking_pitchfork_and_the_asymmetric_cycl
     s = (159.5 - v[j]) / (v[j + 1] - v[j])
     assert ymax[j] + s * (ymax[j + 1] - ymax[j]) == pytest.approx(ss.y_max_m, abs=2e-6)
     assert ymin[j] + s * (ymin[j + 1] - ymin[j]) == pytest.approx(ss.y_min_m, abs=2e-6)
+
+
+def test_stiff_flange_kr_1e10_bridged_across_grazing_to_300_kmh(branch):
+    """Kr = 1e10 N/m: the branch from the Hopf point stops at the grazing point (its turn there
+    lies within the integrator's projection window); the continuation bridges it from a cycle
+    simulated on the flange-contact branch and completes to 300 km/h. Independent values: the
+    grazing cycle does not touch the flange, so its speed is that of the default Kr; a
+    brute-force simulation at 250 km/h settles on the branch's stable cycle there."""
+    from railhopf.simulate import steady_state
+
+    p = survey().replace(Kr=1e10)
+    br = continue_hunting(p, vmin=60 / 3.6, vmax=300 / 3.6)
+    assert br.status.ok, br.message
+    assert "bridged the grazing point" in br.message
+    assert br.speed_kmh[-1] == pytest.approx(300.0, abs=1e-6)
+    assert len(br.grazing) == 1 and br.grazing[0].status.ok
+    assert br.grazing[0].value == pytest.approx(branch.grazing[0].value, rel=1e-9)
+    # the fold is bracketed by the two sides of the gap, which starts at grazing (measured
+    # width 1.9e-5 km/h; Kr = 1e9 puts the fold 1e-9 relative from grazing)
+    (fold,) = br.folds
+    lo, hi = fold.interval
+    assert lo == pytest.approx(br.grazing[0].value, rel=1e-9) and 0 < hi - lo < 1e-4 / 3.6
+    assert br.nonlinear_critical_speed_kmh == pytest.approx(br.grazing[0].speed_kmh, rel=1e-7)
+    # (from y = 2 delta a 1e10 N/m flange throws the wheelset off: start inside the clearance)
+    ss = steady_state(p, rh.kmh_to_ms(250.0), (0.006, 0, 0, 0), 20.0)
+    assert ss.status.ok
+    (amp,) = br.interpolate_amplitude(rh.kmh_to_ms(250.0), stable_only=True)
+    assert amp == pytest.approx(max(ss.y_max_m, -ss.y_min_m), abs=2e-6)
 
 
 def test_progress_reports_every_accepted_cycle(branch):

@@ -336,6 +336,9 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         runs.append(_trim(run(problem, first, options, _bounds_stop(problem, options, vmin, vmax, first, progress))))
         pts = runs[0].points
         why_end = runs[0].reason
+        bridge = _bridge_grazing(problem, options, runs[0], vmin, vmax, progress)
+        if bridge is not None:
+            runs, pts, why_end = bridge
     else:
         if start == "simulation":
             first, why = cycle_from_simulation(problem, float(start_value), options, x0)
@@ -358,6 +361,67 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
                 if hopf is not None and hopf.status.ok and start == "hopf" else "")
     return assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, counts0, (vmin, vmax), why_end,
                            msg_head)
+
+
+#: where, between the stop and the far end of the range, the bridge simulates (first try first)
+BRIDGE_SPEEDS = (0.25, 0.6)
+
+
+def _at_grazing(problem, pt: BranchPoint) -> bool:
+    if not problem._grazing:
+        return False
+    g = problem.grazing_test(pt.ev.tail)
+    return math.isfinite(g) and abs(g) < 1e-3 * problem.x_scale[problem.lateral_index]
+
+
+def _bridge_grazing(problem, options, first_run, vmin, vmax, progress):
+    """Go on past a grazing point at which the branch from the Hopf point stopped.
+
+    A stiff contact (the survey's flange at Kr = 1e10) turns the branch at the grazing point
+    within ~1e-9 m of amplitude, less than the integrator's projection window: the flows of the
+    cycles there are erratic and the corrector cannot step through. The far side is reached
+    from a simulation on the contact branch (at 25 %, else 60 %, of the way from the stop to the
+    end of the range the branch was heading away from), continued back to the grazing point and
+    on to the end of the range. Joined when both sides stop at the same grazing point (within
+    1e-3 of the parameter scale); the special points between the two sides are then bracketed
+    by them (their location may still fail there: status 'bracketed').
+    Returns (runs, points, why_end) or None (no stop at grazing, no cycle found, not joined).
+    """
+    pts = first_run.points
+    end = pts[-1]
+    if (not options.bridge_grazing or first_run.status != Status.STEP_TOO_SMALL or len(pts) < 2
+            or not _at_grazing(problem, end)):
+        return None
+    # the contact branch lies on the side of the stop away from the Hopf point (where the
+    # subcritical branch came from)
+    far = vmax if end.lam() < pts[0].lam() else vmin
+    for frac in BRIDGE_SPEEDS:
+        lam = end.lam() + frac * (far - end.lam())
+        start, _why = cycle_from_simulation(problem, lam, options)
+        if start is None:
+            continue
+        stop = _bounds_stop(problem, options, vmin, vmax, start, progress)
+        r1 = _trim(run(problem, dataclasses.replace(start, t=-start.t), options, stop))
+        r2 = _trim(run(problem, start, options, stop))
+        gap = [abs((r.points[-1].z[-1] - end.z[-1]) / problem.z_scale[-1]) for r in (r1, r2)]
+        k = int(np.argmin(gap))
+        toward, away = (r1, r2) if k == 0 else (r2, r1)
+        if gap[k] > 1e-3 or not _at_grazing(problem, toward.points[-1]):
+            continue
+        away_pts = _clip_end(problem, away.points, away.reason, options, vmin, vmax)
+        rev = [dataclasses.replace(p, t=-p.t) for p in reversed(toward.points)]
+        joined = pts + rev + away_pts[1:]
+        lo, hi = sorted((end.lam(), toward.points[-1].lam()))
+        kmh = problem.is_speed and problem.model.speed_positive
+        where = f"[{lo * 3.6:.10g}, {hi * 3.6:.10g}] km/h" if kmh else f"{problem.param} in [{lo:.10g}, {hi:.10g}]"
+        at = f"{lam * 3.6:.6g} km/h" if kmh else f"{problem.param} = {lam:.6g}"
+        note = (f"bridged the grazing point {where} from a cycle simulated at {at}: the branch turns there "
+                "within the integrator's projection window, single shooting steps through it from neither side")
+        bridged = [dataclasses.replace(first_run, status=Status.SUCCESS, reason=note),
+                   dataclasses.replace(toward, status=Status.SUCCESS, reason="grazing (from the far side)"),
+                   away]
+        return bridged, joined, f"{note} / {away.reason}"
+    return None
 
 
 def _empty_branch(problem, options, hopf, start, status, msg, prov, t_start, value_range):

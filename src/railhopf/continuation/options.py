@@ -42,6 +42,9 @@ class ContinuationOptions:
         segment's monodromy then amplifies errors by at most ~10); ``CycleBranch.stats``
         reports 'single' or 'single+multiple'
     multiple_shooting_above : multiplier modulus above which 'auto' uses multiple shooting (1e3)
+    bridge_grazing : when the branch from a Hopf point stops at a grazing point (a stiff contact
+        turns it there within the integrator's resolution), go on from a cycle simulated on the
+        far side and join the two parts (True)
     locate_tol : arclength tolerance of special-point location (1e-10)
     locate_max_iter : iterations of the Illinois/secant location (40)
     detect : kinds of special points to detect and locate
@@ -66,6 +69,7 @@ class ContinuationOptions:
     max_multiplier: float = 1e4
     shooting: str = "single"
     multiple_shooting_above: float = 1e3
+    bridge_grazing: bool = True
     locate_tol: float = 1e-10
     locate_max_iter: int = 40
     detect: tuple = DETECT_ALL
