@@ -65,7 +65,6 @@ def critical_speed_cmd(
         print_json(res)
         return
     rows = [
-        ("variant", params.variant),
         ("status", res.message),
         ("critical speed", f"{fmt(res.critical_speed_kmh, '.4f', 'km/h')}  ({fmt(res.critical_speed_ms, '.5f', 'm/s')})"),
         ("hunting frequency", fmt(res.frequency_hz, ".4f", "Hz")),
@@ -77,7 +76,10 @@ def critical_speed_cmd(
         if "cant_deficiency_m_s2" in res.stats:
             track += f"; cant deficiency at the critical speed {res.stats['cant_deficiency_m_s2']:.3f} m/s^2"
         rows.insert(0, ("track", track))
-    console.print(kv_table(f"Linear critical speed — {params.source or 'custom parameters'}", rows))
+    if len(params.model.variants) > 1:  # a model without variants has nothing to say here
+        rows.insert(0, ("variant", params.variant))
+    console.print(kv_table(f"Linear critical speed — {params.model.name}, {params.source or 'custom parameters'}",
+                           rows))
 
 
 @handle_errors

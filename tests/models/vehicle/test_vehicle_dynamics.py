@@ -119,3 +119,43 @@ def test_bogie_branch_starts_at_the_linear_critical_speed(bogie):
     v, a = br.values, br.y_max_m
     assert np.all(np.diff(v) > 0) and np.all(np.diff(a) > 0)
     assert br.stable[0]
+
+
+@pytest.mark.slow
+def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
+    """The continuation's simulation start on the car (every wheelset displaced by 10 mm, into
+    flange contact) lands on the large hunting cycle at 100 m/s, which Newton then solves as a
+    periodic orbit: its max|ws1.y| equals DYTSI's down-sweep value at 100 m/s (5.3307 mm,
+    benchmarks/dytsi_reference.json, reached there from the 130 m/s cycle) within the 0.15 %
+    that the two codes' down-sweeps agree to.
+
+    Its Floquet multipliers: the lateral motion is stable, but the frames' pitch modes, undamped
+    in the DYTSI input (D3 = D4 = D5 = 0, 7.93 Hz), sit near a 3:2 resonance with the 5.32 Hz
+    hunting and are parametrically excited: two pairs at angle ~ +-176 deg with |mu| = 1.00118
+    and 1.00096 (frame 2, frame 1), the same to 1e-7 at rtol 1e-8 ... 1e-11, so a property of
+    the model, not of the integration (growth 0.1 % per period: ~160 s to e-fold, beyond a 10 s
+    simulation per speed). The trivial multiplier is off by 1.2e-4 at rtol 1e-8 (2.8e-5 at
+    1e-11: the table's C1 interpolation costs the integrator its order at every node)."""
+    from railhopf.continuation import cycle_from_simulation, cycle_problem
+    from railhopf.continuation.options import ContinuationOptions
+    from railhopf.models.vehicle.builder import CONTINUATION_DEFAULTS
+
+    p = load_preset("dytsi", model="cooperrider-car")
+    pr = cycle_problem(p, "V")
+    pt, why = cycle_from_simulation(pr, 100.0, ContinuationOptions(**CONTINUATION_DEFAULTS))
+    assert pt is not None, why
+    assert pt.max_abs_y() == pytest.approx(0.005330717484, rel=1.5e-3)
+    assert 1 / pt.period() == pytest.approx(5.32, abs=0.02)  # the simulated hunting frequency
+    fl = pt.floquet
+    assert fl.trivial_error < 2e-4
+    mu = fl.multipliers[np.argsort(-np.abs(fl.multipliers))]
+    assert np.all((np.abs(mu[:4]) > 1.0) & (np.abs(mu[:4]) < 1.002))
+    assert np.all(np.abs(np.angle(mu[:4])) > 3.0)  # near -1: parametric resonance of the pitch
+    # pitch components dominate their eigenvectors
+    w, vecs = np.linalg.eig(pt.ev.monodromy)
+    chi = [i for i, n in enumerate(p.model.state_names) if ".chi" in n]
+    for k in np.argsort(-np.abs(w))[:4]:
+        v = np.abs(vecs[:, k] / pr.x_scale)
+        assert v[chi].max() == pytest.approx(v.max())
+    # the rest: the trivial multiplier, then the car body's sway at 0.990
+    assert abs(mu[4] - 1.0) < 2e-4 and np.abs(mu[5]) < 0.995
