@@ -10,6 +10,7 @@ from rich.table import Table
 
 from .. import continuation as C
 from ..errors import ParameterError
+from ..results import Status
 from ..units import from_ms, normalise_unit
 from . import _guard
 from ._common import (
@@ -80,8 +81,15 @@ class _BranchProgress:
         self.bar = self.task = None
 
     def __call__(self, n: int, lam: float, amp: float) -> None:
+        now = self._time()
+        if not err_console.is_terminal:
+            # a log, not a terminal: a plain line every 30 s instead of a live one
+            if now - getattr(self, "_last", self.start) >= 30.0:
+                self._last = now
+                err_console.print(f"continuation: {self._text(n, lam, amp)} ({now - self.start:.0f} s)")
+            return
         if self.bar is None:
-            if self._time() - self.start < 1.0:
+            if now - self.start < 1.0:
                 return
             from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
@@ -89,9 +97,12 @@ class _BranchProgress:
                                 console=err_console, transient=True)
             self.bar.start()
             self.task = self.bar.add_task("", total=None)
+        self.bar.update(self.task, description=f"continuation: {self._text(n, lam, amp)}")
+
+    def _text(self, n: int, lam: float, amp: float) -> str:
         where = (f"{from_ms(lam, self.unit):.2f} {'km/h' if self.unit == 'kmh' else 'm/s'}" if self.is_speed
                  else f"{self.param} = {lam:.5g}")
-        self.bar.update(self.task, description=f"continuation: cycle {n} at {where}, max|y| {amp * 1e3:.3f} mm")
+        return f"cycle {n} at {where}, max|y| {amp * 1e3:.3f} mm"
 
     def close(self) -> None:
         if self.bar is not None:
@@ -137,7 +148,11 @@ def continue_cmd(
     config: Optional[Path] = ConfigOpt,
     set_: Optional[List[str]] = SetOpt,
     variant: Optional[str] = VariantOpt,
-    from_: str = typer.Option("hopf", "--from", help="Start: 'hopf' (the small cycle at the Hopf point)."),
+    from_: Optional[str] = typer.Option(None, "--from", help="Start: 'hopf' (the small cycle at the Hopf point). "
+                                        "Default: hopf; for a vehicle the cycle simulated at 0.92 x its linear "
+                                        "critical speed, followed each way to its first fold."),
+    max_folds: Optional[int] = typer.Option(None, "--max-folds", help="Stop each way after this many folds "
+                                            "(default: none; 1 with a vehicle's default start)."),
     from_simulation: Optional[float] = typer.Option(None, "--from-simulation",
                                                     help="Start from the cycle simulated at this speed (in --unit)."),
     vmin: Optional[float] = typer.Option(None, "--vmin", help="Lower end of the range (speed in --unit, or the "
@@ -189,8 +204,24 @@ def continue_cmd(
         raise ParameterError(f"--vmax={vmax:g} must be above --vmin={vmin:g}")
     if switch is not None and switch not in SWITCH_KINDS:
         raise ParameterError(f"--switch={switch!r}; allowed: {', '.join(SWITCH_KINDS)}")
-    if from_ not in ("hopf", "simulation"):
+    if from_ is not None and from_ not in ("hopf", "simulation"):
         raise ParameterError(f"--from={from_!r}; allowed: hopf (or use --from-simulation SPEED)")
+    if max_folds is not None and max_folds < 1:
+        raise ParameterError(f"--max-folds={max_folds}: must be an integer >= 1")
+    auto_start = (from_ is None and from_simulation is None and param == "V"
+                  and params.model.simulation_start is not None)
+    if auto_start:
+        from .. import linear
+
+        lin = linear.critical_speed(params, vmin=speed_arg(vmin, unit, "--vmin"), vmax=speed_arg(vmax, unit, "--vmax"))
+        if lin.status.ok:
+            from_simulation = from_ms(params.model.simulation_start * lin.critical_speed_ms, unit)
+            max_folds = 1 if max_folds is None else max_folds
+            if not json_:
+                console.print(f"start: the cycle simulated at {params.model.simulation_start:g} x the linear critical "
+                              f"speed ({from_simulation:.2f} {'km/h' if normalise_unit(unit) == 'kmh' else 'm/s'}), "
+                              f"followed each way to fold {max_folds}; --from hopf for the branch from the Hopf point")
+    from_ = from_ or "hopf"
     if from_ == "simulation" and from_simulation is None:
         raise ParameterError("--from simulation needs the speed: use --from-simulation SPEED")
     if param == "V" and not params.model.speed_positive:
@@ -207,10 +238,17 @@ def continue_cmd(
         sv = from_simulation
     start = "simulation" if from_simulation is not None else "hopf"
     shown = _BranchProgress(param, unit, param == "V" and params.model.speed_positive)
+    options = None
+    if max_folds is not None:
+        options = C.ContinuationOptions(**{**dict(params.model.continuation_defaults), "max_folds": int(max_folds)})
     try:
         br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv,
-                                progress=shown)
+                                options=options, progress=shown)
     finally:
+        shown.close()
+    if auto_start and start == "simulation" and br.status is Status.NOT_FOUND:
+        warn(f"{br.message}; continuing from the Hopf point instead")
+        br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start="hopf", progress=shown)
         shown.close()
     switched_from = None
     if switch is not None:

@@ -117,17 +117,32 @@ def cycle_from_simulation(problem: CycleProblem, lam: float, options: Continuati
     of the survey wheelset, and of every wheelset of a vehicle. (A vehicle's leading wheelset
     alone is not enough: on the Cooperrider car at 100 m/s that disturbance dies out, all four
     wheelsets reach the 5.3 mm hunting cycle.)"""
-    d = problem.dim
+    if x0 is not None:
+        return _cycle_from_transient(problem, lam, options, np.asarray(x0, float))
+    try:
+        xe = np.array(problem.equilibrium(lam), float)
+    except (ParameterError, np.linalg.LinAlgError):
+        xe = np.zeros(problem.dim)
+    channels = {problem.lateral_index} | {s.component for s in problem.model.surfaces if s.grazing}
+    # a transient that fails from the default disturbance is tried from smaller ones (measured:
+    # the car at 100.09 m/s from 10 mm stops at 5 s with step_too_small; from 8 mm it does not)
+    for factor in DISTURBANCES:
+        x0 = xe.copy()
+        for c in channels:
+            x0[c] += factor * problem.x_scale[c]
+        pt, why = _cycle_from_transient(problem, lam, options, x0)
+        if pt is not None or "transient simulation failed" not in why:
+            return pt, why
+    return pt, why
+
+
+#: default disturbances of a simulation start, in units of each channel's scale (first first)
+DISTURBANCES = (2.0, 1.6, 1.2)
+
+
+def _cycle_from_transient(problem, lam, options, x0):
     i = problem.lateral_index
     settings = settings_of(options)
-    if x0 is None:
-        try:
-            x0 = np.array(problem.equilibrium(lam), float)
-        except (ParameterError, np.linalg.LinAlgError):
-            x0 = np.zeros(d)
-        for c in {i} | {s.component for s in problem.model.surfaces if s.grazing}:
-            x0[c] += 2.0 * problem.x_scale[c]
-    x0 = np.asarray(x0, float)
     try:
         w = np.linalg.eigvals(equilibria.equilibrium_jacobian(problem, lam))
     except (ParameterError, np.linalg.LinAlgError):  # no equilibrium, or none where the model is defined
@@ -210,6 +225,7 @@ _REASONS = {
     "amplitude_floor": "the cycles shrank back to the equilibrium (amplitude floor)",
     "amplitude_cap": "the amplitude exceeded max_amplitude",
     "period_cap": "the period exceeded max_period_factor times its scale (approach to a homoclinic orbit?)",
+    "fold_limit": "stopped just past the fold (max_folds): the cycles beyond it are not followed",
     "symmetric": "the cycles became symmetric again (the branch rejoined the symmetric one at a branch point)",
     "multiplier_cap": ("a Floquet multiplier exceeded max_multiplier: the cycles are too unstable for single "
                        "shooting to continue accurately (the branch beyond is not computed); not tried: a larger "

@@ -42,6 +42,9 @@ class ContinuationOptions:
         segment's monodromy then amplifies errors by at most ~10); ``CycleBranch.stats``
         reports 'single' or 'single+multiple'
     multiple_shooting_above : multiplier modulus above which 'auto' uses multiple shooting (1e3)
+    max_folds : stop each run after the branch has turned in the parameter this many times
+        (None: no limit). With 1, a run from a stable cycle ends just past the fold that is the
+        nonlinear critical speed instead of following the unstable cycles beyond it
     bridge_grazing : when the branch from a Hopf point stops at a grazing point (a stiff contact
         turns it there within the integrator's resolution), go on from a cycle simulated on the
         far side and join the two parts (True)
@@ -69,6 +72,7 @@ class ContinuationOptions:
     max_multiplier: float = 1e4
     shooting: str = "single"
     multiple_shooting_above: float = 1e3
+    max_folds: int | None = None
     bridge_grazing: bool = True
     locate_tol: float = 1e-10
     locate_max_iter: int = 40
@@ -90,6 +94,8 @@ class ContinuationOptions:
         if not (isinstance(self.quasi_newton_restarts, int) and self.quasi_newton_restarts >= 0):
             raise ParameterError(f"ContinuationOptions.quasi_newton_restarts={self.quasi_newton_restarts!r} must be "
                                  "an integer >= 0")
+        if self.max_folds is not None and not (isinstance(self.max_folds, int) and self.max_folds >= 1):
+            raise ParameterError(f"ContinuationOptions.max_folds={self.max_folds!r} must be None or an integer >= 1")
         if self.shooting not in ("auto", "single"):
             raise ParameterError(f"ContinuationOptions.shooting={self.shooting!r}; allowed: 'auto' or 'single'")
         unknown = [k for k in self.detect if k not in DETECT_ALL]

@@ -188,6 +188,7 @@ def run(problem, first: BranchPoint, options, stop) -> PalcRun:
     S = problem.z_scale
     just_rejected = False
     n_multi = max_seg = 0
+    n_folds = 0
     graze = bool(problem._grazing)
     while len(pts) < options.max_points:
         base = pts[-1]
@@ -238,6 +239,10 @@ def run(problem, first: BranchPoint, options, stop) -> PalcRun:
         why = stop(pt)
         if why:
             return PalcRun(pts, Status.SUCCESS, why, n_rej, n_newton, n_rhs, n_multi, max_seg)
+        if options.max_folds is not None and t_new[-1] * base.t[-1] < 0:
+            n_folds += 1
+            if n_folds >= options.max_folds:
+                return PalcRun(pts, Status.SUCCESS, "fold_limit", n_rej, n_newton, n_rhs, n_multi, max_seg)
         # the quasi-Newton corrector spends one more (cheap) flow than exact Newton would; the
         # tangent angle sets the step where the branch curves (aim at half the largest angle)
         target = options.target_iterations + 1

@@ -191,6 +191,10 @@ class Model:
     continuation_defaults : mapping
         Fields of ``ContinuationOptions`` that differ for this model when no options are given
         (a vehicle: looser integrator tolerances and longer steps).
+    simulation_start : float or None
+        Where ``railhopf continue`` starts when no start is given: None from the Hopf point; a
+        number f from the cycle simulated at f times the linear critical speed, followed both
+        ways and each way only to its first fold (a vehicle: 0.92, on its large hunting cycle).
     """
 
     name: str
@@ -219,6 +223,7 @@ class Model:
     engine: str = "generic"
     origin: str | None = None
     continuation_defaults: Mapping[str, float] = field(default_factory=dict)
+    simulation_start: float | None = None
 
     def __post_init__(self):
         if not self.states:

@@ -321,7 +321,7 @@ class VehicleModelBuilder:
             pack=pack, surfaces=self._surfaces, lateral=lateral, phase=phase, yaw=yaw,
             presets=presets, default_preset=d.default_preset or (next(iter(presets)) if presets else None),
             zero_equilibrium=False, symmetry=tuple(sym), symmetry_breakers=("curve_radius", "cant"), origin=origin,
-            continuation_defaults=CONTINUATION_DEFAULTS,
+            continuation_defaults=CONTINUATION_DEFAULTS, simulation_start=SIMULATION_START,
             derived=lambda params, _d=d: _derived(_d, params),
         )
 
@@ -329,6 +329,14 @@ class VehicleModelBuilder:
 #: a vehicle's shooting flows: its stiff, lightly damped wheel-rail modes (~270 Hz) make every
 #: tolerance decade cost ~40 % more steps; 1e-8 / 1e-10 locates cycles to ~1e-7 of their speed, and
 #: the Newton tolerance sits above the flows' noise (1e-9 with rtol 1e-8 cannot be met)
+#: ``railhopf continue`` on a vehicle starts from the cycle simulated at this fraction of the
+#: linear critical speed: the branch from the car's Hopf point first winds for many minutes
+#: around 111-113 m/s, where the front and rear bogies' hunting modes nearly coincide (at
+#: 110 m/s both are unstable, real parts 0.109 and 0.002 1/s), before its cycles grow; the large
+#: cycle a down-sweep follows to the
+#: nonlinear critical speed exists at 0.92 Vc (100 m/s for the car, 5.33 mm)
+SIMULATION_START = 0.92
+
 CONTINUATION_DEFAULTS = {"rtol": 1e-8, "atol": 1e-10, "newton_tol": 1e-7, "ds": 0.2, "ds_max": 2.0,
                          "target_iterations": 8, "quasi_newton_restarts": 3}
 
