@@ -394,3 +394,16 @@ def test_progress_reports_every_accepted_cycle(branch):
     for v, a in inner:
         assert reported[round(float(v), 12)] == pytest.approx(a, rel=1e-12)
     np.testing.assert_array_equal(br.values, branch.values)
+
+
+def test_max_folds_stops_just_past_the_fold(branch):
+    """max_folds=1: the run from the Hopf point ends right after the branch turns, and the fold
+    it located is the full branch's (the branch up to there is the same computation)."""
+    br = continue_hunting(survey(), vmin=VMIN, vmax=VMAX, options=ContinuationOptions(max_folds=1))
+    assert br.status.ok and br.stats["end"] == "fold_limit", br.message
+    assert "stopped just past the fold" in br.message
+    (fold,) = br.folds
+    assert fold.value == pytest.approx(branch.folds[0].value, rel=1e-9)
+    assert br.values.size < branch.values.size
+    # the fold lies between the last two cycles: the run stopped at the first turn
+    assert fold.index == br.values.size - 2
