@@ -126,10 +126,20 @@ def equilibrium(kf, d, V, p):
     if _newton(kf, d, V, p, x):
         return True, x
     x[:] = 0.0
+    ok = True
     for k in range(1, HOMOTOPY_STEPS + 1):
         if not _newton(kf, d, V * k / HOMOTOPY_STEPS, p, x):
-            return False, x
-    return True, x
+            ok = False
+            break
+    if ok:
+        return True, x
+    # Newton from x = 0 fails at isolated speeds (measured: the car in the 1600 m curve at
+    # 26.25 m/s, converging at 26.0 and 26.5): start from the equilibrium of a speed 1 % off
+    for s in (0.99, 1.01, 0.97, 1.03):
+        x[:] = 0.0
+        if _newton(kf, d, V * s, p, x) and _newton(kf, d, V, p, x):
+            return True, x
+    return False, x
 
 
 @njit(cache=True)

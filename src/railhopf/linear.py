@@ -258,10 +258,21 @@ def critical_speed(
         return CriticalSpeedResult(nan, nan, nan, nan, complex(nan, nan), np.full(model.dim, nan, complex), "none",
                                    False, False, rng, Status.NEWTON_FAILED, msg, prov, {**stats, "v_lost_ms": float(vc)})
     w, V = np.linalg.eig(A)
-    # the critical eigenvalue: largest real part; of a complex pair, the member with Im > 0
-    cand = [k for k in range(model.dim) if abs(w[k].real - w.real.max()) < 1e-6 * max(1.0, abs(w).max())]
-    pos = [k for k in cand if w[k].imag > 0]
-    j = pos[0] if pos else int(np.argmax(w.real))
+    # the critical eigenvalue: the one that crosses. At the root its real part is ~0, but so is
+    # that of an undamped mode (the Cooperrider frames' pitch, 7.93 Hz, Re ~ -1e-4 in a curve):
+    # take the eigenvalue at vc nearest to the most unstable one just past the crossing; of a
+    # complex pair, the member with Im > 0
+    past = np.linalg.eigvals(_S(model).matrix_at(*_kernels(model), vc + max(10 * xtol, 1e-6 * abs(vc)), p))
+    if np.all(np.isfinite(past)):
+        target = past[np.argmax(past.real)]
+        target = complex(target.real, abs(target.imag))
+        j = int(np.argmin(np.abs(w - target)))
+    else:
+        cand = [k for k in range(model.dim) if abs(w[k].real - w.real.max()) < 1e-6 * max(1.0, abs(w).max())]
+        pos = [k for k in cand if w[k].imag > 0]
+        j = pos[0] if pos else int(np.argmax(w.real))
+    if w[j].imag < 0:
+        j = int(np.argmin(np.abs(w - np.conj(w[j]))))
     lam = complex(w[j])
     f = abs(lam.imag) / (2 * math.pi)
     if "curve_radius" in model.parameter_names and params.curve_radius:
@@ -270,8 +281,15 @@ def critical_speed(
         # the uncompensated lateral acceleration in the track plane at the critical speed
         stats["cant_deficiency_m_s2"] = cant_deficiency(float(vc), params.curve_radius, params.cant, params.g)
     kind = "hopf" if f > 1e-9 else "divergence"
-    msg = (f"{'Hopf (hunting)' if kind == 'hopf' else 'divergence'} at {ms_to_kmh(vc):.6f} km/h"
-           + (f", restabilises at {ms_to_kmh(vr):.6g} km/h" if np.isfinite(vr) else ""))
+    msg = f"{'Hopf (hunting)' if kind == 'hopf' else 'divergence'} at {ms_to_kmh(vc):.6f} km/h"
+    if np.isfinite(vr) and vr > vc:
+        msg += f", restabilises at {ms_to_kmh(vr):.6g} km/h"
+    elif np.isfinite(vr):
+        # unstable at the lowest speeds searched (or within rounding of neutral: an undamped
+        # mode's real part is ~1e-12 there), stable from vr up to vc: not a restabilisation
+        msg += f" (stable from {ms_to_kmh(vr):.6g} km/h; unstable or neutral below)"
+        stats["stable_from_ms"] = float(vr)
+        vr = float("nan")
     return CriticalSpeedResult(
         float(vc), f, float(vc / f) if f > 0 else float("inf"), float(vr), lam, _normalise(V[:, j]), kind,
         False, False, rng, Status.SUCCESS, msg, prov, stats,

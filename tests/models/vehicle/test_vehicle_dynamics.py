@@ -159,3 +159,38 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
         assert v[chi].max() == pytest.approx(v.max())
     # the rest: the trivial multiplier, then the car body's sway at 0.990
     assert abs(mu[4] - 1.0) < 2e-4 and np.abs(mu[5]) < 0.995
+
+
+def test_curve_critical_speed_reports_the_mode_that_crosses():
+    """In the 1600 m curve the frames' undamped pitch modes (7.93 Hz) sit at Re ~ -1e-4 1/s, as
+    close to zero as the hunting mode at its crossing: the frequency reported is that of the mode
+    that is unstable just above the critical speed (the largest real part at Vc + 0.05 m/s), and
+    a start 'unstable or neutral' at the lowest speeds is not reported as a restabilisation."""
+    from railhopf.linear import linear_matrix
+
+    p = load_preset("dytsi", model="cooperrider-car").replace(curve_radius=1600.0, cant=0.0734)
+    r = critical_speed(p)
+    assert r.status.ok
+    w = np.linalg.eigvals(linear_matrix(p, r.critical_speed_ms + 0.05))
+    k = int(np.argmax(w.real))
+    assert w[k].real > 0
+    assert r.frequency_hz == pytest.approx(abs(w[k].imag) / (2 * np.pi), rel=1e-2)
+    assert abs(r.frequency_hz - 7.93) > 1.0
+    assert np.isnan(r.restabilising_speed_ms)
+    assert r.stats.get("stable_from_ms", 0.0) < r.critical_speed_ms
+
+
+def test_curve_equilibrium_found_at_every_speed_and_vc_independent_of_the_range():
+    """Newton from x = 0 used to fail at isolated speeds in the curve (26.25 m/s), and a failure
+    reads as a lost equilibrium: the critical speed then depended on the search grid. Every
+    speed of a 0.05 m/s grid now converges (|f| at rounding) and three ranges give one Vc."""
+    p = load_preset("dytsi", model="cooperrider-car").replace(curve_radius=1600.0, cant=0.0734)
+    m, P = p.model, p.model.pack(p)
+    f = np.empty(m.dim)
+    for V in np.arange(15.0, 60.0, 0.05):
+        ok, x = m.equilibrium_packed(V, P)
+        assert ok, V
+        m.kernels.rhs(np.asarray(x), V, P, f)
+        assert np.abs(f).max() < 1e-8, V
+    vcs = [critical_speed(p, vmin=lo, vmax=hi).critical_speed_ms for lo, hi in ((15, 60), (20, 40), (5, 150))]
+    assert max(vcs) - min(vcs) < 1e-6
