@@ -59,3 +59,21 @@ def test_trivial_multiplier_found_by_its_eigenvector_near_a_fold():
     assert fl.nontrivial[0] == pytest.approx(0.99995, abs=1e-12) and fl.stable
     # by value alone the nontrivial one would be mistaken for the trivial one
     assert floquet_multipliers(M).multipliers[0] == pytest.approx(0.99995, abs=1e-12)
+
+
+def test_a_neutral_pair_wandering_across_the_circle_is_not_a_torus():
+    """A pair kept on the unit circle by an undamped mode (the car's frame pitch: |mu| moved by
+    the integration error to 0.9999993 and 1.0000007, trivial multiplier off by 1.5e-4) is not
+    taken for a Neimark-Sacker point; a pair that leaves the circle by more than that is."""
+    from types import SimpleNamespace
+
+    from railhopf.continuation.detection import _ns_beyond_noise
+    from railhopf.continuation.floquet import FloquetResult
+
+    def pt(pair_modulus, trivial_error):
+        mu = np.array([1.0 + trivial_error, pair_modulus * np.exp(1.3j), pair_modulus * np.exp(-1.3j), 0.3])
+        return SimpleNamespace(floquet=FloquetResult(mu, trivial_error, True, pair_modulus, 0))
+
+    assert not _ns_beyond_noise(pt(0.9999993, 1.5e-4), pt(1.0000007, 1.5e-4))
+    assert _ns_beyond_noise(pt(0.99, 1.5e-4), pt(1.01, 1.5e-4))
+    assert _ns_beyond_noise(pt(0.9999, 1e-9), pt(1.0001, 1e-9))  # accurate flows: small is enough

@@ -36,17 +36,23 @@ def cycle_at_hopf(problem: CycleProblem, hopf: HopfPoint, options: ContinuationO
     d = problem.dim
     i = problem.lateral_index
     x_eq = hopf.equilibrium if hopf.equilibrium is not None else np.zeros(d)
-    eps = options.start_amplitude * problem.x_scale[i]
     # the first parameter guess is the Hopf value nudged up by 1e-9 of its scale: harmless for
     # Newton, and it keeps the guess off a parameter value of exactly 0 for the test systems
     lam_guess = hopf.value + 1e-9 * problem.lam_scale
-    z0 = np.concatenate([x_eq + eps * hopf.eigenvector.real,
-                         [2 * math.pi / hopf.omega_rad_s, lam_guess]])
-    z0[problem.phase_index] = x_eq[problem.phase_index]
     c = np.zeros(d + 2)
     c[i] = 1.0
-    res = newton(problem, z0, c, x_eq[i] + eps, settings_of(options), tol=options.newton_tol,
-                 max_iter=max(options.newton_max_iter, 12), max_update=50.0)
+    # a smaller first cycle where the linear guess is too far off: the car in a curve, whose
+    # rear wheelsets' mode (2.82 Hz, -0.24 1/s) is nearly in 1:1 resonance with the hunting one
+    # (2.80 Hz), converges from 0.002 of the y scale, not from 0.05 or 0.01
+    for shrink in (1.0, 0.2, 0.04):
+        eps = shrink * options.start_amplitude * problem.x_scale[i]
+        z0 = np.concatenate([x_eq + eps * hopf.eigenvector.real,
+                             [2 * math.pi / hopf.omega_rad_s, lam_guess]])
+        z0[problem.phase_index] = x_eq[problem.phase_index]
+        res = newton(problem, z0, c, x_eq[i] + eps, settings_of(options), tol=options.newton_tol,
+                     max_iter=max(options.newton_max_iter, 12), max_update=50.0)
+        if res.converged:
+            break
     if not res.converged:
         return None, f"no small cycle near the Hopf point: {res.reason}"
     t = null_tangent(problem, res.ev.jacobian)

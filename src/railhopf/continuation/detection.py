@@ -62,7 +62,28 @@ def changes_sign(kind: str, a: BranchPoint, b: BranchPoint, problem, bound=float
         return False
     if kind == "neimark_sacker" and FQ.n_complex_pairs(a.floquet) != FQ.n_complex_pairs(b.floquet):
         return False
+    if kind == "neimark_sacker" and ga * gb < 0 and not _ns_beyond_noise(a, b):
+        return False
     return ga * gb < 0
+
+
+def _ns_beyond_noise(a: BranchPoint, b: BranchPoint) -> bool:
+    """Whether a complex multiplier really crosses the unit circle between a and b: it is
+    inside at one and outside at the other, and at one of them farther from the circle than the
+    monodromy's accuracy (ten times the larger trivial-multiplier error, at least 1e-6). An
+    undamped mode (the Cooperrider frames' pitch) keeps a pair on the circle, which the
+    integration error moves across it by ~1e-6 back and forth: not a torus."""
+    noise = max(1e-6, 10.0 * max(a.floquet.trivial_error, b.floquet.trivial_error))
+    mb = b.floquet.nontrivial
+    mb = mb[np.abs(mb.imag) > 1e-12]
+    for mu in a.floquet.nontrivial:
+        if abs(mu.imag) <= 1e-12 or mb.size == 0:
+            continue
+        nu = mb[int(np.argmin(np.abs(mb - mu)))]
+        da, db = abs(mu) - 1.0, abs(nu) - 1.0
+        if da * db < 0 and max(abs(da), abs(db)) > noise:
+            return True
+    return False
 
 
 def _monotone_coordinate(problem, a: BranchPoint, b: BranchPoint) -> int:
