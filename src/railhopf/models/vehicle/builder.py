@@ -338,7 +338,10 @@ class VehicleModelBuilder:
 SIMULATION_START = 0.92
 
 CONTINUATION_DEFAULTS = {"rtol": 1e-8, "atol": 1e-10, "newton_tol": 1e-7, "ds": 0.2, "ds_max": 2.0,
-                         "target_iterations": 8, "quasi_newton_restarts": 3}
+                         "target_iterations": 8, "quasi_newton_restarts": 3,
+                         # each location iterate costs a vehicle 2-4 variational flows (~10 s
+                         # for the car): locate to the cycles' own accuracy, in a bounded count
+                         "locate_tol": 1e-6, "locate_max_iter": 10}
 
 
 def _derived(desc: VehicleDescription, params) -> dict:
