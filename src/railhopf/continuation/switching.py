@@ -61,12 +61,15 @@ def cycle_symmetry(problem, z, settings, variational: bool = False):
     S = np.asarray(sym, float)
     d = problem.dim
     x0, T, lam = np.asarray(z[:d], float), float(z[d]), float(z[d + 1])
-    if _mismatch(problem, S * x0, x0) < SYMMETRY_TOL:
+    # a cycle is only as symmetric as it is accurate: the car's (rtol 1e-8, Newton 1e-7) maps
+    # onto its mirror image to 1.5e-6..3.8e-6 of the scales
+    tol = max(SYMMETRY_TOL, 1e3 * settings.rtol)
+    if _mismatch(problem, S * x0, x0) < tol:
         return "pointwise", None
     out = _flow(problem, x0, 0.5 * T, lam, settings, variational)
     if int(out[0]) != 0:
         return "none", None
-    if _mismatch(problem, np.asarray(out[1]), S * x0) < SYMMETRY_TOL:
+    if _mismatch(problem, np.asarray(out[1]), S * x0) < tol:
         return "spatio-temporal", (S[:, None] * np.asarray(out[2]) if variational else None)
     return "none", None
 

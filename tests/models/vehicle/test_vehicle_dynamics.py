@@ -159,6 +159,13 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
         assert v[chi].max() == pytest.approx(v.max())
     # the rest: the trivial multiplier, then the car body's sway at 0.990
     assert abs(mu[4] - 1.0) < 2e-4 and np.abs(mu[5]) < 0.995
+    # the hunting cycle of the symmetric car is spatio-temporally symmetric, x(t + T/2) = S x(t),
+    # to its accuracy (measured 3.8e-6 of the scales at rtol 1e-8, above the survey's 1e-6)
+    from railhopf.continuation.palc import settings_of
+    from railhopf.continuation.switching import cycle_symmetry
+
+    kind, _ = cycle_symmetry(pr, pt.z, settings_of(ContinuationOptions(**CONTINUATION_DEFAULTS)))
+    assert kind == "spatio-temporal"
 
 
 def test_curve_critical_speed_reports_the_mode_that_crosses():
