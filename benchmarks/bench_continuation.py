@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import re
 import shutil
 import subprocess
@@ -43,6 +42,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _machine import machine  # benchmarks/, beside this script
 
 import railhopf as rh
 from railhopf.continuation import continue_hunting, nonlinear_critical_speed
@@ -54,15 +54,6 @@ AUTO_FILES = ("wheelset.f90", "c.wheelset.eq", "c.wheelset.po", "wheelset.auto")
 VMIN, VMAX = 100 / 3.6, 260 / 3.6
 VD = 0.2  # damper-velocity scale of the smoothing [m/s]: b*psid at the fold is 0.217 m/s
 DEFAULT_S = "1e-1,3e-2,1e-2,3e-3,1e-3,1e-4,1e-5,1e-6"
-
-
-def machine():
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-        name = re.search(r"Model name:\s*(.+)", out).group(1).strip()
-    except (OSError, AttributeError):
-        name = platform.processor() or platform.machine()
-    return f"{name}, {os.cpu_count()} cores"
 
 
 # --- ours ------------------------------------------------------------------------------------

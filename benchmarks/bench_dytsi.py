@@ -33,9 +33,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
-import re
 import resource
 import shutil
 import subprocess
@@ -45,6 +42,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _machine import machine  # benchmarks/, beside this script
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -114,15 +112,6 @@ def dytsi_xml(speed: float, duration: float, name: str) -> str:
         TBF=_BODY.format(tag="TrailingBogieFrameValues"),
         LL=_WHEELSET.format(tag="LLWheelSetValues", y=Y0), LT=_WHEELSET.format(tag="LTWheelSetValues", y=0.0),
         TL=_WHEELSET.format(tag="TLWheelSetValues", y=0.0), TT=_WHEELSET.format(tag="TTWheelSetValues", y=0.0))
-
-
-def machine() -> str:
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-        name = re.search(r"Model name:\s*(.+)", out).group(1).strip()
-    except (OSError, AttributeError):
-        name = platform.processor() or platform.machine()
-    return f"{name}, {os.cpu_count()} cores"
 
 
 def speeds_of(args) -> list[float]:

@@ -14,9 +14,6 @@ point of each sweep and its time per point is scaled to 162 points (printed as s
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -30,6 +27,8 @@ from railhopf.sweep import bifurcation_diagram
 
 # the baseline's right-hand side: the plain-Python model of the tests, as a user would write it
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from _machine import machine  # noqa: E402  (benchmarks/, beside this script)
+
 from helpers import rhs_python  # noqa: E402
 
 KMH = 1 / 3.6
@@ -48,14 +47,6 @@ def user_sweep(P, speeds, x0, T=20.0, tail=5.0):
     return np.array(amps)
 
 
-def cpu_name() -> str:
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-        return next(line.split(":", 1)[1].strip() for line in out.splitlines() if line.startswith("Model name"))
-    except Exception:
-        return platform.processor() or "unknown"
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--full", action="store_true", help="time the baseline on all 162 points")
@@ -65,7 +56,7 @@ def main():
 
     P = rh.load_preset("survey2012")
     speeds = np.arange(100.0, 260.0 + 1e-9, 2.0) * KMH
-    print(f"machine: {cpu_name()}, {os.cpu_count()} cores; railhopf {rh.__version__}")
+    print(f"machine: {machine()}; railhopf {rh.__version__}")
 
     # warm-up: compile/load the numba cache in this process and a short pool run
     bifurcation_diagram(P, speeds[::20], "both", scheduler="serial")

@@ -36,6 +36,7 @@ import time
 import warnings
 
 import numpy as np
+from _machine import machine  # benchmarks/, beside this script
 from scipy.optimize import brentq
 
 import railhopf as rh
@@ -48,16 +49,6 @@ TOL5 = {**{n: {"tolerance": "±10 %"} for n in ("Kx", "Ky", "Cy", "C1")},
 SPEC5 = {"parameters": TOL5}
 SPEC6 = {"parameters": {**TOL5, "Kr": {"tolerance": "±10 %"}}}
 TARGET_S = 180.0
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return f"{cpu}, {os.cpu_count()} cores"
 
 
 def load() -> str:
