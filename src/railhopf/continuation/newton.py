@@ -50,6 +50,17 @@ def scaled_jacobian(problem, J: np.ndarray) -> np.ndarray:
     return (J / problem.residual_scale[:, None]) * problem.z_scale[None, :]
 
 
+def _exact_update(problem, ev: ShootingEval, z, c, b: float):
+    """The scaled bordered matrix of a variational evaluation ``ev`` at z and the exact Newton
+    update there: (M, dw), dw None when M is singular."""
+    M = np.vstack([scaled_jacobian(problem, ev.jacobian), (c * problem.z_scale)[None, :]])
+    rhs = -np.concatenate([ev.residual / problem.residual_scale, [c @ z - b]])
+    try:
+        return M, _solve(M, rhs)
+    except np.linalg.LinAlgError:
+        return M, None
+
+
 def newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: int = 10,
            max_update: float = 2.0) -> NewtonResult:
     """Solve F(z) = 0, c . z = b from z0.
@@ -69,7 +80,6 @@ def newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: i
     NewtonResult (``converged`` False with a ``reason`` on failure; never raises for that).
     """
     S = problem.z_scale
-    Sr = residual_scale(problem)
     z = np.array(z0, float)
     c = np.asarray(c, float)
     n_rhs = 0
@@ -82,11 +92,8 @@ def newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: i
             return NewtonResult(z, False, it, ev, n_rhs, f"integration failed: {_flow_message(ev.status_code)}")
         if it == max_iter:
             break
-        M = np.vstack([scaled_jacobian(problem, ev.jacobian), (c * S)[None, :]])
-        rhs = -np.concatenate([ev.residual / Sr, [c @ z - b]])
-        try:
-            dw = _solve(M, rhs)
-        except np.linalg.LinAlgError:
+        _, dw = _exact_update(problem, ev, z, c, b)
+        if dw is None:
             return NewtonResult(z, False, it, ev, n_rhs, "singular bordered Jacobian")
         if not np.all(np.isfinite(dw)):
             return NewtonResult(z, False, it, ev, n_rhs, "non-finite Newton update")
@@ -193,12 +200,9 @@ def newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: flo
                 n_rhs += evj.n_rhs
                 if not evj.ok:
                     break
-                M = np.vstack([scaled_jacobian(problem, evj.jacobian), (c * S)[None, :]])
+                M, dw_new = _exact_update(problem, evj, z, c, b)
                 R_prev, dw, prev_step = None, None, np.inf
-                rhs = -np.concatenate([evj.residual / Sr, [c @ z - b]])
-                try:
-                    dw_new = _solve(M, rhs)
-                except np.linalg.LinAlgError:
+                if dw_new is None:
                     break
                 step = float(np.max(np.abs(dw_new)))
                 if not np.isfinite(step) or step > max_update:
@@ -214,11 +218,8 @@ def newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: flo
         n_rhs += ev.n_rhs
         if not ev.ok:
             break
-        Mx = np.vstack([scaled_jacobian(problem, ev.jacobian), (c * S)[None, :]])
-        rhs = -np.concatenate([ev.residual / Sr, [c @ z - b]])
-        try:
-            dw_x = _solve(Mx, rhs)
-        except np.linalg.LinAlgError:
+        Mx, dw_x = _exact_update(problem, ev, z, c, b)
+        if dw_x is None:
             break
         step = float(np.max(np.abs(dw_x)))
         if step < tol or (floor and step < 1e3 * tol and step > 0.25 * prev_step):
@@ -236,11 +237,8 @@ def newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: flo
         n_rhs += ev.n_rhs
         if not ev.ok:
             return NewtonResult(z, False, it + k, ev, n_rhs, f"integration failed: {_flow_message(ev.status_code)}")
-        Mx = np.vstack([scaled_jacobian(problem, ev.jacobian), (c * S)[None, :]])
-        rhs = -np.concatenate([ev.residual / Sr, [c @ z - b]])
-        try:
-            dw = _solve(Mx, rhs)
-        except np.linalg.LinAlgError:
+        _, dw = _exact_update(problem, ev, z, c, b)
+        if dw is None:
             return NewtonResult(z, False, it + k, ev, n_rhs, "singular bordered Jacobian")
         step = float(np.max(np.abs(dw)))
         if not np.isfinite(step):
