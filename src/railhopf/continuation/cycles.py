@@ -368,14 +368,10 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
             first, why = cycle_at(problem, float(start_value), x0, float(period or problem.T_scale), options)
         if first is None:
             return failed(Status.NOT_FOUND if start == "simulation" else Status.NEWTON_FAILED, why)
-        back = dataclasses.replace(first, t=-first.t)
-        stop = _bounds_stop(problem, options, vmin, vmax, first, progress)
-        r1 = _trim(run(problem, back, options, stop))
-        r2 = _trim(run(problem, first, options, stop))
+        r1, r2 = _both_ways(problem, first, options, vmin, vmax, progress)
         runs = [r1, r2]
         r1_pts = _clip_end(problem, r1.points, r1.reason, options, vmin, vmax)
-        rev = [dataclasses.replace(p, t=-p.t) for p in reversed(r1_pts[1:])]
-        pts = rev + r2.points
+        pts = _backwards(r1_pts[1:]) + r2.points
         why_end = f"{r1.reason} / {r2.reason}"
         if r1.reason == "amplitude_floor" and hopf is not None and hopf.status.ok:
             hopf = _classify_hopf(problem, hopf, r1.points[-1])
@@ -383,6 +379,19 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
                 if hopf is not None and hopf.status.ok and start == "hopf" else "")
     return assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, counts0, (vmin, vmax), why_end,
                            msg_head)
+
+
+def _both_ways(problem, first: BranchPoint, options, vmin, vmax, progress):
+    """The runs from ``first`` against and along its tangent (each with the amplitude-floor
+    point dropped)."""
+    stop = _bounds_stop(problem, options, vmin, vmax, first, progress)
+    back = _trim(run(problem, dataclasses.replace(first, t=-first.t), options, stop))
+    return back, _trim(run(problem, first, options, stop))
+
+
+def _backwards(points: list) -> list:
+    """The cycles of a run in the opposite order, their tangents turned to match."""
+    return [dataclasses.replace(p, t=-p.t) for p in reversed(points)]
 
 
 #: where, between the stop and the far end of the range, the bridge simulates (first try first)
@@ -422,17 +431,14 @@ def _bridge_grazing(problem, options, first_run, vmin, vmax, progress):
         start, _why = cycle_from_simulation(problem, lam, options)
         if start is None:
             continue
-        stop = _bounds_stop(problem, options, vmin, vmax, start, progress)
-        r1 = _trim(run(problem, dataclasses.replace(start, t=-start.t), options, stop))
-        r2 = _trim(run(problem, start, options, stop))
+        r1, r2 = _both_ways(problem, start, options, vmin, vmax, progress)
         gap = [abs((r.points[-1].z[-1] - end.z[-1]) / problem.z_scale[-1]) for r in (r1, r2)]
         k = int(np.argmin(gap))
         toward, away = (r1, r2) if k == 0 else (r2, r1)
         if gap[k] > 1e-3 or not _at_grazing(problem, toward.points[-1]):
             continue
         away_pts = _clip_end(problem, away.points, away.reason, options, vmin, vmax)
-        rev = [dataclasses.replace(p, t=-p.t) for p in reversed(toward.points)]
-        joined = pts + rev + away_pts[1:]
+        joined = pts + _backwards(toward.points) + away_pts[1:]
         lo, hi = sorted((end.lam(), toward.points[-1].lam()))
         kmh = problem.is_speed and problem.model.speed_positive
         where = f"[{lo * 3.6:.10g}, {hi * 3.6:.10g}] km/h" if kmh else f"{problem.param} in [{lo:.10g}, {hi:.10g}]"
