@@ -407,3 +407,10 @@ def test_max_folds_stops_just_past_the_fold(branch):
     assert br.values.size < branch.values.size
     # the fold lies between the last two cycles: the run stopped at the first turn
     assert fold.index == br.values.size - 2
+
+
+@pytest.mark.parametrize("field,value", [("max_folds", 0), ("max_folds", 1.5), ("quasi_newton_restarts", -1),
+                                         ("bridge_grazing", "yes")])
+def test_new_options_reject_bad_values_by_name(field, value):
+    with pytest.raises(rh.errors.ParameterError, match=field):
+        ContinuationOptions(**{field: value})

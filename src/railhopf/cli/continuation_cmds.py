@@ -79,12 +79,13 @@ class _BranchProgress:
         self.param, self.is_speed = param, is_speed
         self.unit = normalise_unit(unit) if is_speed else ""
         self.bar = self.task = None
+        self._last = self.start  # time of the last plain line (logs)
 
     def __call__(self, n: int, lam: float, amp: float) -> None:
         now = self._time()
         if not err_console.is_terminal:
             # a log, not a terminal: a plain line every 30 s instead of a live one
-            if now - getattr(self, "_last", self.start) >= 30.0:
+            if now - self._last >= 30.0:
                 self._last = now
                 err_console.print(f"continuation: {self._text(n, lam, amp)} ({now - self.start:.0f} s)")
             return
@@ -248,8 +249,11 @@ def continue_cmd(
         shown.close()
     if auto_start and start == "simulation" and br.status is Status.NOT_FOUND:
         warn(f"{br.message}; continuing from the Hopf point instead")
-        br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start="hopf", progress=shown)
-        shown.close()
+        shown = _BranchProgress(param, unit, True)
+        try:
+            br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start="hopf", progress=shown)
+        finally:
+            shown.close()
     switched_from = None
     if switch is not None:
         kind = SWITCH_KINDS[switch]

@@ -94,6 +94,8 @@ class ContinuationOptions:
         if not (isinstance(self.quasi_newton_restarts, int) and self.quasi_newton_restarts >= 0):
             raise ParameterError(f"ContinuationOptions.quasi_newton_restarts={self.quasi_newton_restarts!r} must be "
                                  "an integer >= 0")
+        if not isinstance(self.bridge_grazing, bool):
+            raise ParameterError(f"ContinuationOptions.bridge_grazing={self.bridge_grazing!r} must be True or False")
         if self.max_folds is not None and not (isinstance(self.max_folds, int) and self.max_folds >= 1):
             raise ParameterError(f"ContinuationOptions.max_folds={self.max_folds!r} must be None or an integer >= 1")
         if self.shooting not in ("auto", "single"):
