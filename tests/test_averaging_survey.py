@@ -86,20 +86,24 @@ def test_supercritical_variant_has_its_small_cycle_above_vc():
 
 
 def _floquet(params, speed, x0, T):
-    """Floquet multipliers of the periodic orbit through x0 (period T) by a finite-difference monodromy."""
+    """Floquet multipliers of the periodic orbit through x0 (period T) by a central-difference
+    monodromy. The flow map is only piecewise smooth (flange and damper kinks, which solve_ivp
+    steps across), so its noise is ~1e-9 of the scales whatever rtol: a step of 1e-4 of the
+    scales keeps the noise at ~1e-5 and the O(h) error of a difference across a kink at ~1e-4
+    at most (measured: trivial multipliers off by 1e-8 and 1.2e-7; the forward difference with
+    1e-6 used before gave 2e-4 on one machine and 4.8e-3 on another)."""
     def f(t, x):
         return rhs_python(params, speed, x)
 
     def flow(x):
         return solve_ivp(f, (0.0, T), x, method="DOP853", rtol=1e-12, atol=1e-15).y[:, -1]
 
-    base = flow(x0)
     M = np.empty((4, 4))
     for j in range(4):
-        h = 1e-6 * SCALE[j]
+        h = 1e-4 * SCALE[j]
         e = np.zeros(4)
         e[j] = h
-        M[:, j] = (flow(x0 + e) - base) / h
+        M[:, j] = (flow(x0 + e) - flow(x0 - e)) / (2 * h)
     return np.linalg.eigvals(M)
 
 
@@ -120,8 +124,8 @@ def test_averaging_stability_agrees_with_floquet_multipliers():
         assert ier == 1
         mults = _floquet(p, v, np.array([z[0], z[1], z[2], 0.0]), z[3])
         k1 = int(np.argmin(np.abs(mults - 1.0)))
-        # the trivial multiplier is 1 to the finite-difference accuracy (measured 2e-4 across the flange kinks)
-        assert abs(mults[k1] - 1.0) < 1e-3
+        # the trivial multiplier is 1 to the difference's accuracy (see _floquet)
+        assert abs(mults[k1] - 1.0) < 1e-5
         lead = np.delete(mults, k1)[np.argmax(np.abs(np.delete(mults, k1)))]
         # averaging's dH1/da is the Floquet exponent of the amplitude: ln|mu| / T. Measured:
         # 0.0641 vs 0.0612 1/s (unstable), -6.26 vs -5.58 1/s (stable); 15 % allows the O(mu) error
