@@ -134,8 +134,13 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
     hunting and are parametrically excited: two pairs at angle ~ +-176 deg with |mu| = 1.00118
     and 1.00096 (frame 2, frame 1), the same to 1e-7 at rtol 1e-8 ... 1e-11, so a property of
     the model, not of the integration (growth 0.1 % per period: ~160 s to e-fold, beyond a 10 s
-    simulation per speed). The trivial multiplier is off by 1.2e-4 at rtol 1e-8 (2.8e-5 at
-    1e-11: the table's C1 interpolation costs the integrator its order at every node)."""
+    simulation per speed). The trivial multiplier is only good to ~1e-3 at rtol 1e-8: the
+    variational equations are not in the error norm, and their right-hand side J(x) has a kink at
+    every node of the table's C1 interpolation (one per 1e-5 m: ~2e4 node crossings per period
+    over the eight wheels), so the monodromy is integrated at a lower order than the state.
+    Measured: 1.2e-4 and 9.2e-4 for this cycle on two machines (rounding changes the steps),
+    5e-5 ... 1.0e-3 along the branch down to 87 m/s; with the monodromy in the error norm 1.6e-6,
+    at 15 times the cost, on the 88.8 m/s cycle, whose pitch pairs agree between the two to 1e-6."""
     from railhopf.continuation import cycle_from_simulation, cycle_problem
     from railhopf.continuation.options import ContinuationOptions
     from railhopf.models.vehicle.builder import CONTINUATION_DEFAULTS
@@ -147,7 +152,7 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
     assert pt.max_abs_y() == pytest.approx(0.005330717484, rel=1.5e-3)
     assert 1 / pt.period() == pytest.approx(5.32, abs=0.02)  # the simulated hunting frequency
     fl = pt.floquet
-    assert fl.trivial_error < 2e-4
+    assert fl.trivial_error < 2e-3
     mu = fl.multipliers[np.argsort(-np.abs(fl.multipliers))]
     assert np.all((np.abs(mu[:4]) > 1.0) & (np.abs(mu[:4]) < 1.002))
     assert np.all(np.abs(np.angle(mu[:4])) > 3.0)  # near -1: parametric resonance of the pitch
@@ -158,7 +163,7 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
         v = np.abs(vecs[:, k] / pr.x_scale)
         assert v[chi].max() == pytest.approx(v.max())
     # the rest: the trivial multiplier, then the car body's sway at 0.990
-    assert abs(mu[4] - 1.0) < 2e-4 and np.abs(mu[5]) < 0.995
+    assert abs(mu[4] - 1.0) < 2e-3 and np.abs(mu[5]) < 0.995
     # the hunting cycle of the symmetric car is spatio-temporally symmetric, x(t + T/2) = S x(t),
     # to its accuracy (measured 3.8e-6 of the scales at rtol 1e-8, above the survey's 1e-6)
     from railhopf.continuation.palc import settings_of
