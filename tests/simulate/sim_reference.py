@@ -38,10 +38,12 @@ def _events(params, last=None, last_dir=0):
 
 
 def scipy_reference(params, speed, x0, duration, t_eval=None, rtol=1e-12, atol=1e-14, restart=True,
-                    speed_rate=0.0):
+                    speed_rate=0.0, fine=None):
     """(times, states (n, 4), crossing times, nfev) of the run; ``t_eval`` sample times (sorted).
 
     With ``restart=False`` a single plain solve_ivp call (what a user would write).
+    ``fine=(t_a, t_b, h)``: steps of at most h in [t_a, t_b) (solve_ivp looks for events only at
+    its step ends, so a flange touch shorter than its steps needs them there).
     """
     def fun(t, x):
         return rhs_python(params, speed + speed_rate * t, x)
@@ -57,14 +59,23 @@ def scipy_reference(params, speed, x0, duration, t_eval=None, rtol=1e-12, atol=1
     last, last_dir = None, 0
     t_eval = None if t_eval is None else np.asarray(t_eval, float)
     while t < duration:
+        t_end, max_step = duration, np.inf
+        if fine is not None:
+            t_end = min([b for b in fine[:2] if b > t] + [duration])
+            if fine[0] <= t < fine[1]:
+                max_step = fine[2]
         # a sample exactly at a restart time belongs to the piece that ends there
-        te = None if t_eval is None else t_eval[((t_eval > t) | (not ts) & (t_eval >= t)) & (t_eval <= duration)]
-        sol = solve_ivp(fun, (t, duration), x, method="DOP853", rtol=rtol, atol=atol,
-                        events=_events(params, last, last_dir), t_eval=te)
+        te = None if t_eval is None else t_eval[((t_eval > t) | (not ts) & (t_eval >= t)) & (t_eval <= t_end)]
+        sol = solve_ivp(fun, (t, t_end), x, method="DOP853", rtol=rtol, atol=atol,
+                        events=_events(params, last, last_dir), t_eval=te, max_step=max_step,
+                        dense_output=fine is not None)
         nfev += sol.nfev
         if len(sol.t):
             ts.append(np.asarray(sol.t))
             xs.append(np.asarray(sol.y).T)
+        if sol.status == 0 and t_end < duration:  # the end of a piece of the window, no crossing
+            t, x, last, last_dir = t_end, sol.sol(t_end), None, 0  # (sol.y holds only t_eval)
+            continue
         if sol.status != 1:
             break
         hits = [(ev[0], k) for k, ev in enumerate(sol.t_events) if ev.size]

@@ -71,3 +71,28 @@ def test_states_and_crossings_agree_with_event_restart_reference(speed_kmh, x0):
         else:
             slope = np.interp(c.t_s + 2.5e-3, ts, xs[:, 3]) - np.interp(c.t_s - 2.5e-3, ts, xs[:, 3])
         assert np.sign(slope) == c.direction
+
+
+@pytest.mark.parametrize("rtol", [1e-10, 1e-13])
+def test_shallow_stiff_flange_touch_entered_with_the_free_step(rtol):
+    """Kr = 1e10 N/m, a cycle just past grazing (156.53108 km/h, one period): a left-flange touch
+    1.8e-9 m deep and 4.2e-5 s long, entered with a step of the free motion (~3 ms, 8 periods of
+    the 2.6 kHz flange mode). That trial's error estimate was ~1e13 and the exit located on its
+    interpolant at 98 % of the step; the aims ran out and, at rtol 1e-13, the step was taken across
+    the exit (left 4.4e-5 s late). Reference: solve_ivp restarted at every crossing, with steps of
+    at most 1 us around the touch so that its event check sees it."""
+    params = survey().replace(Kr=1e10)
+    V = 43.48085460235916
+    x0 = (0.009100001244341094, 0.0, -0.00022931386126741113, -0.21739250669910654)
+    T1 = 0.20975071483501728
+    te = np.linspace(0.0, T1, 21)
+    _, xs, cross, _ = scipy_reference(params, V, x0, T1, t_eval=te, rtol=1e-13, atol=1e-16,
+                                      fine=(0.1045, 0.1052, 1e-6))
+    ours = simulate(params, V, x0, T1, options=IntegratorOptions(rtol=rtol, atol=rtol * 1e-3, save_dt=T1 / 20))
+    assert ours.status.ok
+    ct = np.array([c.t_s for c in ours.crossings])
+    assert ct.size == cross.size == 6  # the touch: crossings 3 and 4
+    # measured 2.6e-9 s (rtol 1e-10: the entry, at 1.7e-4 m/s, is where a 4e-13 m error shows)
+    # and 2.6e-12 s (rtol 1e-13)
+    np.testing.assert_allclose(ct, cross, rtol=0, atol=1e-8 if rtol > 1e-12 else 1e-10)
+    assert _rel_err(ours.states, xs) < 1e2 * rtol  # measured 9.6e-10 (rtol 1e-10), 1.3e-12 (1e-13)

@@ -21,8 +21,9 @@ two can be stepped in lockstep, see tests/simulate/test_sim_lockstep.py):
   step), the crossing is located by Brent's method on the dense output (to ~1e-13 s), the step
   is *recomputed* from its start with the shortened length so that it ends on the surface, and
   the next step restarts there from a fresh evaluation of f (no reuse of the FSAL stage: the
-  "made_jump" of diffrax). Because f is continuous across the surfaces no saltation matrix is
-  needed for the variational equations. Each crossing is recorded (time, surface, direction).
+  "made_jump" of diffrax). A trial whose error estimate exceeds ``ERR_LOCATE`` (1.7e5) is
+  rejected by the step control before anything is located on its interpolant. Because f is
+  continuous across the surfaces no saltation matrix is needed for the variational equations. Each crossing is recorded (time, surface, direction).
 * A side memory per surface makes the location robust when the restart point lies a rounding
   error on the old side; a touch that cannot be resolved (entering and leaving a surface within
   a bracket too small to sample) is recorded at the step start and not truncated. If the surface
@@ -123,6 +124,9 @@ RESTART_FRACTION = 0.6        # least first step after a switch, relative to the
 MAX_AIMS = 8                  # trials per step spent aiming at a crossing before plain step control
 TOUCH_SAMPLES = 16            # interior points at which an unbracketed crossing is looked for
 T_TOUCH_MIN = 1e-9            # [s] a touch shorter than the sample spacing is resolved down to this
+# A trial whose error estimate is beyond this (1.7e5, where the controller cuts the step by its
+# largest factor) is rejected before anything is located on its interpolant (see the step loop)
+ERR_LOCATE = (SAFETY / MIN_FACTOR) ** 8
 # A stage closer than this (relative) to a surface, or beyond it, is evaluated in the current mode
 # at this distance on the mode's side; it exceeds the 1e-9 delta window in which the wheelset's
 # flange_stiffness picks the side from the direction of motion.
@@ -818,7 +822,12 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                 err = _error_norm(Kst, h, z, znew, rtol, atol, m)
                 dense_ok = False
                 k_star = -1
-                if ns > 0 and switching and n_aim < MAX_AIMS:
+                # The stages beyond a surface use the current mode's extension, so a trial is one
+                # smooth mode and its estimate is honest. One far outside the tolerance (a stiff
+                # flange mode entered with the free motion's step: err ~1e13) has an interpolant
+                # that places crossings anywhere: it used to aim at 98 % of each retry until
+                # MAX_AIMS, and the step then went across the exit. The step control cuts it first.
+                if ns > 0 and switching and n_aim < MAX_AIMS and err <= ERR_LOCATE:
                     k_star, theta_star, touch_k, touch_hi, touch_g, nr = _locate_switch(
                         kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
                         side, gw, swc, gc, ns, ilat, gnew, gv, gext, xs_buf)
