@@ -374,6 +374,12 @@ def test_stiff_flange_kr_1e10_bridged_across_grazing_to_300_kmh(branch):
     lo, hi = fold.interval
     assert lo == pytest.approx(br.grazing[0].value, rel=1e-9) and 0 < hi - lo < 1e-4 / 3.6
     assert br.nonlinear_critical_speed_kmh == pytest.approx(br.grazing[0].speed_kmh, rel=1e-7)
+    # the trivial multiplier is exactly 1 on a periodic orbit; the brief's bound for stiff
+    # contacts (measured 1.0e-7: rtol 1e-10 amplified by multipliers up to ~20). It was 1.2e-3 on
+    # a cycle near the second grazing at 296.00 km/h, accepted by the corrector at a false noise
+    # floor, 2e-6 ... 7e-6 on cycles within the Newton tolerance of the orbit, and 5e-6 on one
+    # whose flow stepped across the exit of a 1.8e-9 m flange touch
+    assert br.trivial_error.max() < 1e-6
     # (from y = 2 delta a 1e10 N/m flange throws the wheelset off: start inside the clearance)
     ss = steady_state(p, rh.kmh_to_ms(250.0), (0.006, 0, 0, 0), 20.0)
     assert ss.status.ok
@@ -410,7 +416,7 @@ def test_max_folds_stops_just_past_the_fold(branch):
 
 
 @pytest.mark.parametrize("field,value", [("max_folds", 0), ("max_folds", 1.5), ("quasi_newton_restarts", -1),
-                                         ("bridge_grazing", "yes")])
+                                         ("bridge_grazing", "yes"), ("trivial_tol", 0.0)])
 def test_new_options_reject_bad_values_by_name(field, value):
     with pytest.raises(rh.errors.ParameterError, match=field):
         ContinuationOptions(**{field: value})

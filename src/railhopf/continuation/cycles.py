@@ -50,7 +50,8 @@ def cycle_at_hopf(problem: CycleProblem, hopf: HopfPoint, options: ContinuationO
                              [2 * math.pi / hopf.omega_rad_s, lam_guess]])
         z0[problem.phase_index] = x_eq[problem.phase_index]
         res = newton(problem, z0, c, x_eq[i] + eps, settings_of(options), tol=options.newton_tol,
-                     max_iter=max(options.newton_max_iter, 12), max_update=50.0)
+                     max_iter=max(options.newton_max_iter, 12), max_update=50.0,
+                     trivial_tol=options.trivial_tol)
         if res.converged:
             break
     if not res.converged:
@@ -70,7 +71,7 @@ def cycle_at(problem: CycleProblem, lam: float, x0, period_guess: float, options
     c = np.zeros(d + 2)
     c[-1] = 1.0
     res = newton(problem, z0, c, lam, settings_of(options), tol=options.newton_tol,
-                 max_iter=max(options.newton_max_iter, 12), max_update=50.0)
+                 max_iter=max(options.newton_max_iter, 12), max_update=50.0, trivial_tol=options.trivial_tol)
     if not res.converged:
         return None, f"Newton from the simulated state did not converge: {res.reason}"
     t = null_tangent(problem, res.ev.jacobian)

@@ -11,6 +11,12 @@ longer shrinking (the integrator's noise floor, reached for unstable cycles whos
 multipliers amplify the integration error). The point is then
 evaluated once more, so that the monodromy matrix, the extrema of y and the Jacobian returned
 belong to the converged point itself (Floquet multipliers and tangents are computed from them).
+
+Floquet check (``trivial_tol``): the trivial multiplier of a converged point is 1 only at the
+periodic orbit itself, and near a grazing of a stiff contact it moves by ~1e4 per unit of the
+scaled update, so a point within ``tol`` of the orbit (or taken for the noise floor while the
+updates still contract linearly) can be off by 1e-6 ... 1e-3. Such a point gets further exact
+Newton iterations while their updates keep contracting (:func:`refine`).
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._kernels import solve as _kernel_solve
+from .floquet import floquet_multipliers
 from .shooting import ShootingEval, evaluate
 
 
@@ -61,8 +68,62 @@ def _exact_update(problem, ev: ShootingEval, z, c, b: float):
         return M, None
 
 
+def trivial_error(ev: ShootingEval) -> float:
+    """|mu_trivial - 1| of a variational evaluation (nan without a monodromy matrix)."""
+    d = ev.monodromy.shape[0]
+    if not np.all(np.isfinite(ev.monodromy)):
+        return float("nan")
+    return floquet_multipliers(ev.monodromy, ev.jacobian[:d, d]).trivial_error
+
+
+def refine(problem, res: NewtonResult, c, b: float, settings, trivial_tol: float | None,
+           max_iter: int = 8) -> NewtonResult:
+    """Exact Newton iterations beyond convergence for a point that fails the Floquet check.
+
+    A converged ``res`` whose trivial multiplier is farther than ``trivial_tol`` from 1 is not yet
+    the periodic orbit to the accuracy its monodromy needs: its exact update (from the evaluation
+    it already has) is applied and the point re-evaluated, as long as the updates shrink at least
+    by half (below that they are the integrator's noise, and more iterations cannot help) and the
+    check still fails, at most ``max_iter`` times. Returns the point with the smallest update
+    (``res`` itself when none improved), with the flows and iterations spent counted.
+    """
+    if (trivial_tol is None or not res.converged or res.ev is None
+            or not trivial_error(res.ev) > trivial_tol):  # (nan: no monodromy, nothing to check)
+        return res
+    S = problem.z_scale
+    _, dw = _exact_update(problem, res.ev, res.z, c, b)
+    if dw is None or not np.all(np.isfinite(dw)):
+        return res
+    best, best_step = res, float(np.max(np.abs(dw)))
+    n_rhs, iterations = res.n_rhs, res.iterations
+    for _ in range(max_iter):
+        z = best.z + dw * S
+        ev = evaluate(problem, z, settings, jacobian=True)
+        n_rhs += ev.n_rhs
+        iterations += 1
+        if not ev.ok:
+            break
+        _, dw_new = _exact_update(problem, ev, z, c, b)
+        if dw_new is None:
+            break
+        step = float(np.max(np.abs(dw_new)))
+        if not step <= 0.5 * best_step:
+            break
+        best, best_step, dw = NewtonResult(z, True, iterations, ev, n_rhs), step, dw_new
+        if trivial_error(ev) <= trivial_tol:
+            break
+    return NewtonResult(best.z, True, iterations, best.ev, n_rhs, best.reason)
+
+
 def newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: int = 10,
-           max_update: float = 2.0) -> NewtonResult:
+           max_update: float = 2.0, trivial_tol: float | None = None) -> NewtonResult:
+    """Solve F(z) = 0, c . z = b from z0 (then :func:`refine` with ``trivial_tol``)."""
+    res = _newton(problem, z0, c, b, settings, tol=tol, max_iter=max_iter, max_update=max_update)
+    return refine(problem, res, c, b, settings, trivial_tol, max_iter)
+
+
+def _newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: int = 10,
+            max_update: float = 2.0) -> NewtonResult:
     """Solve F(z) = 0, c . z = b from z0.
 
     Parameters
@@ -116,7 +177,17 @@ def newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: i
 
 
 def newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: float = 1e-9, max_iter: int = 10,
-                 max_update: float = 2.0, check: bool = True, restarts: int = 0) -> NewtonResult:
+                 max_update: float = 2.0, check: bool = True, restarts: int = 0,
+                 trivial_tol: float | None = None) -> NewtonResult:
+    """Solve F(z) = 0, c . z = b from z0, reusing the shooting Jacobian ``J0`` of a nearby point
+    (then :func:`refine` with ``trivial_tol``; details in :func:`_newton_reuse`)."""
+    res = _newton_reuse(problem, z0, c, b, settings, J0, tol=tol, max_iter=max_iter, max_update=max_update,
+                        check=check, restarts=restarts)
+    return refine(problem, res, c, b, settings, trivial_tol, max_iter)
+
+
+def _newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: float = 1e-9, max_iter: int = 10,
+                  max_update: float = 2.0, check: bool = True, restarts: int = 0) -> NewtonResult:
     """Solve F(z) = 0, c . z = b from z0, reusing the shooting Jacobian ``J0`` of a nearby point.
 
     Quasi-Newton phase: every iteration costs one *plain* flow (no variational equations, ~3-4x
@@ -281,5 +352,6 @@ def _flow_message(code: int) -> str:
 
 
 __all__ = [
-    "NewtonResult", "residual_scale", "scaled_jacobian", "newton", "newton_reuse", "tangent", "null_tangent",
+    "NewtonResult", "residual_scale", "scaled_jacobian", "trivial_error", "refine", "newton", "newton_reuse", "tangent",
+    "null_tangent",
 ]

@@ -25,6 +25,11 @@ class ContinuationOptions:
     max_angle_rad : largest angle between consecutive tangents before the step is halved (0.3)
     newton_tol : scaled Newton update tolerance (1e-9)
     newton_max_iter : Newton iterations per corrector (8)
+    trivial_tol : Floquet check of a corrected cycle: when its trivial multiplier is farther than
+        this from 1, exact Newton iterations go on while their updates still contract (1e-7; the
+        trivial multiplier is 1 only on the orbit itself, and near the grazing of a stiff contact
+        the scaled tolerance ``newton_tol`` leaves it off by up to 1e-5, a false noise floor by
+        1e-3; docs/continuation.md, "Stiff flanges")
     quasi_newton_restarts : times the quasi-Newton corrector restarts from the exact Jacobian of
         a variational check that did not confirm convergence, before exact Newton takes over
         (0; a vehicle, whose variational flow costs ~40 plain ones: 3)
@@ -62,6 +67,7 @@ class ContinuationOptions:
     max_angle_rad: float = 0.3
     newton_tol: float = 1e-9
     newton_max_iter: int = 8
+    trivial_tol: float = 1e-7
     quasi_newton_restarts: int = 0
     rtol: float = 1e-10
     atol: float = 1e-12
@@ -81,7 +87,7 @@ class ContinuationOptions:
 
     def __post_init__(self):
         for name in ("ds", "ds_min", "ds_max", "rtol", "atol", "start_amplitude", "max_amplitude", "newton_tol",
-                     "locate_tol", "max_angle_rad", "max_period_factor", "transient_periods", "max_multiplier"):
+                     "trivial_tol", "locate_tol", "max_angle_rad", "max_period_factor", "transient_periods", "max_multiplier"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and v > 0):
                 raise ParameterError(f"ContinuationOptions.{name}={v!r} must be a number > 0")

@@ -100,9 +100,9 @@ def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess
     if reuse:
         return newton_reuse(problem, z_pred, c, float(c @ base.z + ds), settings, J0,
                             tol=options.newton_tol, max_iter=options.newton_max_iter,
-                            restarts=options.quasi_newton_restarts)
+                            restarts=options.quasi_newton_restarts, trivial_tol=options.trivial_tol)
     return newton(problem, z_pred, c, float(c @ base.z + ds), settings, tol=options.newton_tol,
-                  max_iter=options.newton_max_iter)
+                  max_iter=options.newton_max_iter, trivial_tol=options.trivial_tol)
 
 
 def correct_multiple(problem, z_pred, c, b, max_modulus, options, settings) -> NewtonResult:
