@@ -204,7 +204,13 @@ def test_absurd_initial_state_is_refused_by_the_cli():
 
 def test_api_simulate_with_huge_state_ends():
     """The integrator hang on a state of 1e200 (a NaN step size) is fixed in the integrator; this
-    time-boxed test keeps it fixed (the CLI also refuses such a state up front)."""
+    time-boxed test keeps it fixed (the CLI also refuses such a state up front). The same run
+    from a normal state first compiles the integrator into numba's cache, so that the child's
+    time is the run's, not a cold compilation's (which took > 20 s on a loaded 2-core CI);
+    a hang is endless, so the generous limit still catches it."""
+    from railhopf.simulate import simulate
+
+    assert simulate(rh.load_preset("survey2012"), 47.2, [0, 0, 0, 1e-3], 0.1).status.ok
     code = textwrap.dedent("""
         import railhopf as rh
         from railhopf.simulate import simulate
@@ -212,9 +218,9 @@ def test_api_simulate_with_huge_state_ends():
         assert not tr.status.ok
     """)
     try:
-        r = subprocess.run([sys.executable, "-c", code], timeout=20, capture_output=True)
+        r = subprocess.run([sys.executable, "-c", code], timeout=120, capture_output=True)
     except subprocess.TimeoutExpired:
-        pytest.fail("simulate(..., x0=[0, 0, 0, 1e200]) did not end within 20 s")
+        pytest.fail("simulate(..., x0=[0, 0, 0, 1e200]) did not end within 120 s")
     assert r.returncode == 0, r.stderr.decode()[-500:]
 
 

@@ -227,6 +227,8 @@ def test_cant_deficiency():
     (lambda t: t.replace('rolling_radius = 0.4248829\n', ''), "needs 'rolling_radius'"),
     (lambda t: t.replace('value = "k"\npreload = "load"', 'value = "k * (2"\npreload = "-load"'), "is not an expression"),
     (lambda t: t.replace('creep = "{law}"', 'creep = "kalker"'), "contacts[0].creep = 'kalker'"),
+    (lambda t: t.replace('table = "RSGEO_1o40"', 'table = "RSGEO_1o40"\ninterpolation = "splin"'),
+     "contacts[0].interpolation = 'splin' (did you mean 'spline'?); allowed: pchip, spline"),
     (lambda t: t + "\n[[bodies]]\nname = \"ws\"\ndofs = [\"y\"]\nmass = 1.0\n", "body name 'ws' is used twice"),
 ])
 def test_bad_vehicle_description_names_the_entry(edit, needle):

@@ -1,4 +1,4 @@
-"""Contact-geometry table: loading, PCHIP interpolation kernel, mirror, derailment, malformed files."""
+"""Contact-geometry table: loading, PCHIP and spline interpolation kernels, mirror, derailment, malformed files."""
 
 from __future__ import annotations
 
@@ -84,6 +84,71 @@ def test_agrees_with_scipy_pchip(table, raw):
     dscale = np.maximum(np.abs(ref(ys, 1)).max(axis=0), 1e-300)
     assert (np.abs(vals[:, 0, :] - ref(ys)) / scale).max() < 1e-11
     assert (np.abs(vals[:, 1, :] - ref(ys, 1)) / dscale).max() < 1e-11
+
+
+@pytest.fixture(scope="module")
+def spline_table():
+    return builtin_contact_table("RSGEO_1o40", interpolation="spline")
+
+
+def test_spline_agrees_with_scipy_natural_cubic_spline(spline_table, raw):
+    # the C2 option is GSL's cspline (DYTSI's): the natural cubic spline, here against scipy's
+    # independent implementation (different solve and evaluation order): measured 7e-14 of the
+    # column's scale for values, 4e-13 of the largest slope for derivatives
+    t = spline_table
+    assert t.interpolation == "spline"
+    x = t.y0 + t.dy * np.arange(t.n)
+    ref = CubicSpline(x, raw[:, 1:], bc_type="natural")
+    ys = np.linspace(t.y_min, t.y_max, 7919)
+    vals = _eval_many(t, ys)
+    scale = np.maximum(np.abs(raw[:, 1:]).max(axis=0), 1e-300)
+    dscale = np.maximum(np.abs(ref(ys, 1)).max(axis=0), 1e-300)
+    assert (np.abs(vals[:, 0, :] - ref(ys)) / scale).max() < 1e-11
+    assert (np.abs(vals[:, 1, :] - ref(ys, 1)) / dscale).max() < 1e-11
+
+
+def test_spline_is_c2_and_pchip_is_not(table, spline_table):
+    # second derivative from the left and the right of every interior node, relative to the
+    # column's largest: continuous for the spline (measured 2e-16), jumping by the order of the
+    # largest for PCHIP (0.9-1.0) -- the property that makes the variational equations of a
+    # vehicle smooth across the table's nodes
+    def jumps(t):
+        c, h = t.coef, t.dy
+        left = 2.0 * c[:-1, 2] + 6.0 * c[:-1, 3] * h
+        right = 2.0 * c[1:, 2]
+        scale = np.abs(2.0 * c[:, 2]).max(axis=0) + 1e-300
+        return (np.abs(left - right) / scale).max(axis=0)
+
+    k = [COLUMNS.index(n) for n in ("N0", "rolling_radius", "contact_angle", "c11")]
+    assert jumps(spline_table)[k].max() < 1e-13
+    assert jumps(table)[k].min() > 0.5
+    # and the natural end condition: M = 0 at both ends
+    c, h = spline_table.coef, spline_table.dy
+    assert np.abs(c[0, 2]).max() == 0.0
+    assert np.abs(2 * c[-1, 2] + 6 * c[-1, 3] * h).max() < 1e-9 * np.abs(2 * c[:, 2]).max()
+
+
+def test_spline_reproduces_straight_lines():
+    # a straight line has M = 0 everywhere, so the natural spline is the line itself: exact
+    y = np.linspace(-2e-3, 2e-3, 41)
+    cols = np.tile(1.0 + 0.5 * y[:, None], (1, len(COLUMNS)))
+    t = ContactTable.from_columns(y, cols, interpolation="spline")
+    ys = np.linspace(-2e-3, 2e-3, 333)
+    vals = _eval_many(t, ys)
+    assert np.abs(vals[:, 0, :] - (1.0 + 0.5 * ys[:, None])).max() < 1e-15
+    assert np.abs(vals[:, 1, :] - 0.5).max() < 1e-10
+
+
+@pytest.mark.parametrize("bad", ["cubic", "PCHIP", 3, None])
+def test_unknown_interpolation_is_refused(tmp_path, bad):
+    y = np.linspace(-1e-3, 1e-3, 5)
+    cols = np.ones((5, len(COLUMNS)))
+    with pytest.raises(ParameterError, match="interpolation=.*'pchip', 'spline'"):
+        ContactTable.from_columns(y, cols, interpolation=bad)
+    with pytest.raises(ConfigError, match="interpolation=.*'pchip', 'spline'"):
+        builtin_contact_table("RSGEO_1o40", interpolation=bad)
+    with pytest.raises(ConfigError, match="interpolation=.*'pchip', 'spline'"):
+        load_contact_table(DATA, interpolation=bad)
 
 
 def test_derivative_against_central_differences(table):

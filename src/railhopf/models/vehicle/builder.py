@@ -41,15 +41,20 @@ _LIMITS = {"y": (0.1, 5e-3, 20.0, 0.15), "z": (0.1, 1e-4, 20.0, 3e-3), "phi": (0
 _WHEELSET_SCALES = {"z": (1e-2, 0.3), "phi": (0.1, 3.0), "beta": (10.0, 0.0)}
 
 
-def _table_for(name: str, source: str) -> ContactTable:
+def _table_for(name: str, source: str, interpolation: str) -> ContactTable:
     from .contact_table import BUILTIN_TABLES
 
     if name in BUILTIN_TABLES:
-        return builtin_contact_table(name)
+        return builtin_contact_table(name, interpolation)
     path = Path(name)
     if not path.is_absolute() and source and Path(source).exists():
         path = Path(source).parent / path
-    return load_contact_table(path)
+    return load_contact_table(path, interpolation)
+
+
+def _key(contact) -> tuple[str, str]:
+    """A table contact's table: the same file with another interpolation is another table."""
+    return contact.table, contact.interpolation
 
 
 def _flange_offset(table: ContactTable) -> float:
@@ -72,9 +77,9 @@ class VehicleModelBuilder:
         self.desc = desc
         self.tables = {}
         for c in desc.contacts:
-            if c.kind == "table" and c.table not in self.tables:
+            if c.kind == "table" and _key(c) not in self.tables:
                 try:
-                    self.tables[c.table] = _table_for(c.table, desc.source)
+                    self.tables[_key(c)] = _table_for(c.table, desc.source, c.interpolation)
                 except ConfigError as exc:
                     raise ConfigError(f"{c.where}.table: {exc}") from None
         self._state_layout()
@@ -86,7 +91,7 @@ class VehicleModelBuilder:
             pos = [-1] * 5
             vel = [-1] * 5
             beta = -1
-            table = next((self.tables[c.table] for c in self.desc.contacts
+            table = next((self.tables[_key(c)] for c in self.desc.contacts
                           if c.wheelset == bi and c.kind == "table"), None)
             for d in b.dofs:
                 unit, meaning = DOF_MEANING[d]
@@ -167,7 +172,7 @@ class VehicleModelBuilder:
             if ct.kind != "table":
                 continue
             pos = self.slots[ct.wheelset][0]
-            yf = _flange_offset(self.tables[ct.table])
+            yf = _flange_offset(self.tables[_key(ct)])
             if not math.isfinite(yf):
                 continue
             name = self.desc.bodies[ct.wheelset].name
@@ -222,10 +227,10 @@ class VehicleModelBuilder:
             o = oc + VK.CW * k
             template[o + VK.C_BODY] = ct.wheelset
             if ct.kind == "table":
-                t = self.tables[ct.table]
+                t = self.tables[_key(ct)]
                 template[o + VK.C_KIND] = VK.CONTACT_TABLE
                 template[o + VK.C_LAW] = _LAW_CODE[ct.creep]
-                template[o + VK.C_TOFF] = toffs[ct.table]
+                template[o + VK.C_TOFF] = toffs[_key(ct)]
                 template[o + VK.C_NCELL] = t.coef.shape[0]
                 template[o + VK.C_GRID: o + VK.C_GRID + 4] = t.grid
             else:

@@ -233,6 +233,33 @@ def _cubic_coefficients(h: float, v: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(coef)
 
 
+def _spline_coefficients(h: float, v: np.ndarray) -> np.ndarray:
+    """Per-cell monomial coefficients (ncell, 4, ncol) of the natural cubic spline in t = y - y_i
+    (second derivative zero at both ends: GSL's ``cspline``, the interpolation DYTSI uses).
+
+    On a uniform grid the node second derivatives M solve M[i-1] + 4 M[i] + M[i+1] =
+    6 (v[i+1] - 2 v[i] + v[i-1]) / h^2 (diagonally dominant, so the banded solve is stable)."""
+    from scipy.linalg import solve_banded
+
+    n = v.shape[0]
+    m = np.zeros_like(v)
+    if n > 2:
+        ab = np.empty((3, n - 2))
+        ab[0], ab[1], ab[2] = 1.0, 4.0, 1.0
+        m[1:-1] = solve_banded((1, 1), ab, 6.0 * (v[2:] - 2.0 * v[1:-1] + v[:-2]) / (h * h))
+    delta = np.diff(v, axis=0) / h
+    coef = np.empty((n - 1, 4, v.shape[1]))
+    coef[:, 0, :] = v[:-1]
+    coef[:, 1, :] = delta - h * (2.0 * m[:-1] + m[1:]) / 6.0
+    coef[:, 2, :] = 0.5 * m[:-1]
+    coef[:, 3, :] = (m[1:] - m[:-1]) / (6.0 * h)
+    return np.ascontiguousarray(coef)
+
+
+#: the interpolations of a table: name -> coefficient builder (see the module docstring)
+INTERPOLATIONS = {"pchip": _cubic_coefficients, "spline": _spline_coefficients}
+
+
 # --- API -------------------------------------------------------------------------------------
 def _readonly(a: np.ndarray) -> np.ndarray:
     a = np.ascontiguousarray(a, dtype=np.float64)
@@ -265,6 +292,9 @@ class ContactTable:
         outside is derailment.
     source : str
         Where the table came from (path or built-in name).
+    interpolation : str
+        ``"pchip"`` (C1, shape preserving; the default) or ``"spline"`` (C2, natural cubic
+        spline, DYTSI's); see the module docstring.
     """
 
     y: np.ndarray
@@ -287,18 +317,21 @@ class ContactTable:
     y_min: float
     y_max: float
     source: str = ""
+    interpolation: str = "pchip"
 
     @classmethod
-    def from_columns(cls, y, columns: np.ndarray, source: str = "") -> "ContactTable":
-        """Build from a uniform y grid [m] and an (n, 12) array of columns in ``COLUMNS`` order.
+    def from_columns(cls, y, columns: np.ndarray, source: str = "", interpolation: str = "pchip") -> "ContactTable":
+        """Build from a uniform y grid [m] and an (n, 12) array of columns in ``COLUMNS`` order,
+        interpolated by ``interpolation`` (``INTERPOLATIONS``).
 
         Raises
         ------
         ParameterError
-            Wrong shapes, fewer than 3 points, non-finite values, or a y grid that is not
-            strictly increasing and uniform. (Positivity of N0, a, b, ... is checked by
-            ``load_contact_table`` only.)
+            Wrong shapes, fewer than 3 points, non-finite values, a y grid that is not
+            strictly increasing and uniform, or an unknown interpolation. (Positivity of N0,
+            a, b, ... is checked by ``load_contact_table`` only.)
         """
+        _check_interpolation(interpolation, ParameterError)
         y = np.asarray(y, dtype=np.float64)
         columns = np.asarray(columns, dtype=np.float64)
         if y.ndim != 1 or y.shape[0] < 3 or columns.shape != (y.shape[0], N_COLUMNS):
@@ -316,7 +349,7 @@ class ContactTable:
         dy = float((y[-1] - y[0]) / (n - 1))
         # the coefficients are built on the ideal grid y0 + i dy, the same points the kernel
         # uses to locate a cell, so a node reproduces its tabulated value to rounding
-        coef = _cubic_coefficients(dy, columns)
+        coef = INTERPOLATIONS[interpolation](dy, columns)
         fields = {name: _readonly(columns[:, k]) for k, name in enumerate(COLUMNS)}
         return cls(
             y=_readonly(y),
@@ -328,6 +361,7 @@ class ContactTable:
             y_min=y0,
             y_max=float(y[-1]),
             source=source,
+            interpolation=interpolation,
         )
 
     @property
@@ -387,6 +421,14 @@ class ContactTable:
         if not kernel(self.coef, self.grid, yf, out):
             raise self._range_error(yf, side)
         return {name: (float(out[0, k]), float(out[1, k])) for k, name in enumerate(COLUMNS)}
+
+
+def _check_interpolation(interpolation, error) -> None:
+    if not isinstance(interpolation, str) or interpolation not in INTERPOLATIONS:
+        raise error(
+            f"interpolation={interpolation!r} is not allowed; the contact table's interpolation is one of "
+            f"{', '.join(repr(k) for k in INTERPOLATIONS)}{closest(str(interpolation), tuple(INTERPOLATIONS))}"
+        )
 
 
 def _fail(path, line_no: int | None, msg: str) -> ConfigError:
@@ -479,8 +521,9 @@ def _parse(text: str, path) -> tuple[np.ndarray, np.ndarray]:
     return y, cols
 
 
-def load_contact_table(path) -> ContactTable:
-    """Read an RSGEO contact-geometry table.
+def load_contact_table(path, interpolation: str = "pchip") -> ContactTable:
+    """Read an RSGEO contact-geometry table, interpolated by ``interpolation`` (``"pchip"`` or
+    ``"spline"``).
 
     Format: line 1 a comment starting with ``#``; line 2 a header of 13 column names; then rows
     of 13 numbers (y and the columns of ``COLUMNS``, SI units), y strictly increasing on a
@@ -491,8 +534,10 @@ def load_contact_table(path) -> ContactTable:
     ConfigError
         Missing or unreadable file, binary or non-UTF-8 content, wrong number of columns,
         non-numeric or non-finite values, y not increasing or not uniform, a non-positive
-        N0, a, b, rolling_radius or q0 -- naming the file and the line.
+        N0, a, b, rolling_radius or q0 -- naming the file and the line; an unknown
+        interpolation.
     """
+    _check_interpolation(interpolation, ConfigError)
     p = Path(path)
     try:
         raw = p.read_bytes()
@@ -511,36 +556,38 @@ def load_contact_table(path) -> ContactTable:
         msg = f"not UTF-8 text (byte {raw[exc.start]:#04x} at offset {exc.start}); expected a text table in the RSGEO format"
         raise _fail(p, line_no, msg) from None
     y, cols = _parse(text, p)
-    return ContactTable.from_columns(y, cols, source=str(p))
+    return ContactTable.from_columns(y, cols, source=str(p), interpolation=interpolation)
 
 
-def builtin_contact_table(name: str = "RSGEO_1o40") -> ContactTable:
-    """A contact table shipped with railhopf (``BUILTIN_TABLES``), e.g. DYTSI's ``RSGEO_1o40``.
+def builtin_contact_table(name: str = "RSGEO_1o40", interpolation: str = "pchip") -> ContactTable:
+    """A contact table shipped with railhopf (``BUILTIN_TABLES``), e.g. DYTSI's ``RSGEO_1o40``,
+    interpolated by ``interpolation`` (``"pchip"`` or ``"spline"``).
 
     Raises
     ------
     ConfigError
-        Unknown name (the message lists the available ones).
+        Unknown name (the message lists the available ones) or interpolation.
     """
     if name not in BUILTIN_TABLES:
         raise ConfigError(
             f"unknown built-in contact table {name!r}; available: {', '.join(BUILTIN_TABLES)}"
             f"{closest(str(name), BUILTIN_TABLES)}"
         )
-    return _load_builtin(name)
+    _check_interpolation(interpolation, ConfigError)
+    return _load_builtin(name, interpolation)
 
 
 @functools.lru_cache(maxsize=None)
-def _load_builtin(name: str) -> ContactTable:
+def _load_builtin(name: str, interpolation: str) -> ContactTable:
     ref = resources.files("railhopf.models.vehicle") / "data" / f"{name}.dat"
     with resources.as_file(ref) as p:
-        table = load_contact_table(p)
+        table = load_contact_table(p, interpolation)
     # the arrays are shared with the loaded table; they are read-only
     return dataclasses.replace(table, source=name)
 
 
 __all__ = [
     "C_N0", "C_DELTA", "C_A", "C_B", "C_YW", "C_R", "C_C11", "C_C22", "C_C23", "C_Z", "C_Q0", "C_YR",
-    "N_COLUMNS", "COLUMNS", "MIRROR_SIGN", "BUILTIN_TABLES", "eval_table", "eval_table_right", "ContactTable",
+    "N_COLUMNS", "COLUMNS", "MIRROR_SIGN", "BUILTIN_TABLES", "INTERPOLATIONS", "eval_table", "eval_table_right", "ContactTable",
     "load_contact_table", "builtin_contact_table",
 ]

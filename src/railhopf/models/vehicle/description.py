@@ -36,6 +36,7 @@ Format (docs/vehicles.md has the full reference)::
     wheelset = "ws1"
     kind = "table"                 # "table" (RSGEO, semi-elastic Hertz) or "conical" (linear theory)
     table = "RSGEO_1o40"
+    interpolation = "pchip"        # of the table: "pchip" (C1, shape preserving) or "spline" (C2)
     creep = "she"                  # linear, she, vermeulen-johnson, polach
 """
 
@@ -59,6 +60,8 @@ BODY_KINDS = ("rigid", "wheelset")
 LINK_KINDS = ("spring", "damper", "spring_line", "damper_line", "deadband_spring", "damper_poly")
 AXES = ("x", "y", "z")
 CONTACT_KINDS = ("table", "conical")
+#: interpolations of a contact table (contact_table.INTERPOLATIONS)
+TABLE_INTERPOLATIONS = ("pchip", "spline")
 CREEP_LAWS = ("linear", "she", "vermeulen-johnson", "polach")
 #: the long names of railhopf.models.vehicle.creep.CreepLaw, accepted too
 CREEP_ALIASES = {"linear-kalker": "linear", "shen-hedrick-elkins": "she"}
@@ -189,6 +192,7 @@ class Contact:
     table: str | None = None
     creep: str = "she"
     values: dict = field(default_factory=dict)   # name -> Expr (see CONTACT_FIELDS)
+    interpolation: str = "pchip"                 # of the table (TABLE_INTERPOLATIONS)
 
 
 #: fields of a contact, by kind: name -> (default, required)
@@ -393,7 +397,7 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
         if kind not in CONTACT_KINDS:
             raise ConfigError(f"{w}.kind = {kind!r}; allowed: {', '.join(CONTACT_KINDS)}")
         fields = CONTACT_FIELDS[kind]
-        _check_keys(c, ("wheelset", "kind", "table", "creep", *fields), w)
+        _check_keys(c, ("wheelset", "kind", "table", "creep", "interpolation", *fields), w)
         wi = body_ref(_need(c, "wheelset", w), f"{w}.wheelset")
         if wi < 0 or bodies[wi].kind != "wheelset":
             raise ConfigError(f"{w}.wheelset = {c['wheelset']!r} is not a body of kind 'wheelset'")
@@ -405,10 +409,14 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
                 raise ConfigError(f"{w}: '{f_name}' is missing (a {kind} contact needs {', '.join(k for k, v in fields.items() if v[1])})")
             vals[f_name] = Expr(c.get(f_name, default), f"{w}.{f_name}", known)
         table = None
+        interpolation = c.get("interpolation", "pchip")
         creep = c.get("creep", "she" if kind == "table" else "linear")
         creep = CREEP_ALIASES.get(creep, creep)
         if kind == "table":
             table = str(c.get("table", "RSGEO_1o40"))
+            if interpolation not in TABLE_INTERPOLATIONS:
+                raise ConfigError(f"{w}.interpolation = {interpolation!r}{closest(str(interpolation), TABLE_INTERPOLATIONS)}; "
+                                  f"allowed: {', '.join(TABLE_INTERPOLATIONS)}")
             if creep not in CREEP_LAWS:
                 raise ConfigError(f"{w}.creep = {creep!r}{closest(str(creep), CREEP_LAWS)}; allowed: {', '.join(CREEP_LAWS)} "
                                   f"(or {', '.join(CREEP_ALIASES)})")
@@ -417,12 +425,14 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
                 raise ConfigError(f"{w}: a table contact needs the wheelset DOFs y, z, phi, psi, beta; "
                                   f"{bodies[wi].name} has {', '.join(bodies[wi].dofs)}")
         else:
+            if "interpolation" in c:
+                raise ConfigError(f"{w}.interpolation: only a table contact has an interpolation (this one is conical)")
             if creep != "linear":
                 raise ConfigError(f"{w}.creep = {creep!r}: the conical contact is the linear theory (creep = 'linear')")
             if not {"y", "psi"} <= set(bodies[wi].dofs) or set(bodies[wi].dofs) - {"y", "psi"}:
                 raise ConfigError(f"{w}: a conical contact acts on a wheelset with the DOFs y and psi only; "
                                   f"{bodies[wi].name} has {', '.join(bodies[wi].dofs)}")
-        contacts.append(Contact(wi, kind, w, table, creep, vals))
+        contacts.append(Contact(wi, kind, w, table, creep, vals, interpolation))
 
     state_names = [f"{b.name}.{d}{s}" for b in bodies for d in b.dofs for s in (("",) if d == "beta" else ("", "d"))]
     wheelsets = [b for b in bodies if b.kind == "wheelset" and "y" in b.dofs]
