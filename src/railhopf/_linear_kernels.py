@@ -1,7 +1,9 @@
 """Compiled linear-stability kernels of any model (also a template: see railhopf.engines): the Jacobian at the equilibrium, its spectral
 abscissa, the critical-speed search and its parallel batch over parameter sets.
 
-``kf`` = (rhs, jac) of the model as first-class function values (``railhopf.models.kernels``).
+``kf`` = (rhs, jac, zero_eq, lim): the model's kernels as first-class function values
+(``railhopf.models.kernels``), whether x = 0 is its equilibrium, and the limits of its domain
+per state (``Model.domain_limits``: a root beyond them is not an equilibrium).
 The equilibrium at speed V is found by Newton's method from x = 0 (for a model with f(0) = 0,
 such as a vehicle on straight track, that is one right-hand-side evaluation and x = 0 exactly).
 """
@@ -14,8 +16,8 @@ from numba import njit, prange
 
 # BEGIN KERNEL BINDING (see simulate/_loop.py: helpers reach the kernels only through these)
 @njit(cache=True, inline="always")
-def _bind(rhs, jac, zero_eq):
-    return (rhs, jac, zero_eq)
+def _bind(rhs, jac, zero_eq, lim):
+    return (rhs, jac, zero_eq, lim)
 
 
 @njit(cache=True, inline="always")
@@ -123,7 +125,11 @@ def equilibrium(kf, d, V, p):
     x = np.zeros(d)
     if kf[2]:
         return True, x
-    if _newton(kf, d, V, p, x):
+    # a root beyond the model's domain is not an equilibrium of the model: measured,
+    # the car in the 1600 m curve at 17.8195 m/s, where Newton from x = 0 converged to a
+    # wheelset at y = 17.76 mm, beyond the contact table's 17 mm (the kernels extrapolate the
+    # end cell there, the simulation ends at that surface as derailment)
+    if _newton(kf, d, V, p, x) and _inside(kf, x, d):
         return True, x
     x[:] = 0.0
     ok = True
@@ -131,15 +137,25 @@ def equilibrium(kf, d, V, p):
         if not _newton(kf, d, V * k / HOMOTOPY_STEPS, p, x):
             ok = False
             break
-    if ok:
+    if ok and _inside(kf, x, d):
         return True, x
     # Newton from x = 0 fails at isolated speeds (measured: the car in the 1600 m curve at
     # 26.25 m/s, converging at 26.0 and 26.5): start from the equilibrium of a speed 1 % off
     for s in (0.99, 1.01, 0.97, 1.03):
         x[:] = 0.0
-        if _newton(kf, d, V * s, p, x) and _newton(kf, d, V, p, x):
+        if _newton(kf, d, V * s, p, x) and _newton(kf, d, V, p, x) and _inside(kf, x, d):
             return True, x
     return False, x
+
+
+@njit(cache=True)
+def _inside(kf, x, d):
+    """True when every |x_i| is within the model's domain (``Model.domain_limits``)."""
+    lim = kf[3]
+    for i in range(d):
+        if not abs(x[i]) <= lim[i]:
+            return False
+    return True
 
 
 @njit(cache=True)
@@ -334,9 +350,9 @@ def critical_speed_search(kf, d, p, vmin, vmax, n_grid, xtol):
 
 
 @njit(cache=True, parallel=True)
-def critical_speed_batch(rhs, jac, zero_eq, d, P, vmin, vmax, n_grid, xtol):
+def critical_speed_batch(rhs, jac, zero_eq, lim, d, P, vmin, vmax, n_grid, xtol):
     """Critical speed [m/s] for each packed parameter row of P (nan where none in range)."""
-    kf = _bind(rhs, jac, zero_eq)
+    kf = _bind(rhs, jac, zero_eq, lim)
     n = P.shape[0]
     out = np.empty(n)
     codes = np.empty(n, dtype=np.int64)
@@ -350,20 +366,20 @@ def critical_speed_batch(rhs, jac, zero_eq, d, P, vmin, vmax, n_grid, xtol):
 # --- entry points called from Python: the kernels as separate arguments (a tuple of function
 # values cannot be typed at the Python boundary) ---------------------------------------------
 @njit(cache=True)
-def matrix_at(rhs, jac, zero_eq, d, V, p):
-    return linear_matrix(_bind(rhs, jac, zero_eq), d, V, p)
+def matrix_at(rhs, jac, zero_eq, lim, d, V, p):
+    return linear_matrix(_bind(rhs, jac, zero_eq, lim), d, V, p)
 
 
 @njit(cache=True)
-def abscissa_at(rhs, jac, zero_eq, d, V, p):
-    return spectral_abscissa(_bind(rhs, jac, zero_eq), d, V, p)
+def abscissa_at(rhs, jac, zero_eq, lim, d, V, p):
+    return spectral_abscissa(_bind(rhs, jac, zero_eq, lim), d, V, p)
 
 
 @njit(cache=True)
-def search(rhs, jac, zero_eq, d, p, vmin, vmax, n_grid, xtol):
-    return critical_speed_search(_bind(rhs, jac, zero_eq), d, p, vmin, vmax, n_grid, xtol)
+def search(rhs, jac, zero_eq, lim, d, p, vmin, vmax, n_grid, xtol):
+    return critical_speed_search(_bind(rhs, jac, zero_eq, lim), d, p, vmin, vmax, n_grid, xtol)
 
 
 @njit(cache=True)
-def equilibrium_at(rhs, jac, zero_eq, d, V, p):
-    return equilibrium(_bind(rhs, jac, zero_eq), d, V, p)
+def equilibrium_at(rhs, jac, zero_eq, lim, d, V, p):
+    return equilibrium(_bind(rhs, jac, zero_eq, lim), d, V, p)

@@ -86,7 +86,7 @@ def _specialise(kind: str, model) -> object:
     imports = "\n".join(f"from {m} import {q} as _K{i}" for i, (m, q) in enumerate(refs))
     args = ", ".join(roles)
     getters = ("_rhs", "_jac", "_dfdV", "_swv")[:nk]
-    extra = ", zero_eq" if kind == "linear" else ""
+    extra = ", zero_eq, lim" if kind == "linear" else ""
     binding = (f"# BEGIN KERNEL BINDING (specialised for model {model.name!r})\n{imports}\n\n\n"
                f"@njit(cache=True, inline=\"always\")\ndef _bind({args}{extra}):\n"
                f"    return ({', '.join(['0'] * nk)}{extra})\n")

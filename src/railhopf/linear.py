@@ -32,9 +32,9 @@ XTOL_DEFAULT = 1e-9
 
 
 def _kernels(model):
-    """(rhs, jac, zero_equilibrium, d) for the entry points of the model's linear engine."""
+    """(rhs, jac, zero_equilibrium, domain limits, d) for the entry points of the model's linear engine."""
     rhs, jac = engine(model).pointers[:2]
-    return rhs, jac, model.zero_equilibrium, model.dim
+    return rhs, jac, model.zero_equilibrium, model.domain_limits(), model.dim
 
 
 def _S(model):

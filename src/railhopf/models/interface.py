@@ -30,7 +30,10 @@ class State:
     ``kind`` is ``"position"`` (a displacement or angle), ``"velocity"`` (its time derivative)
     or ``"other"`` (e.g. a first-order spin perturbation). A run whose |x| exceeds ``limit``
     ends as diverged; ``scale`` is the size of this component in a typical hunting cycle (it
-    weighs the arclength norm of continuation).
+    weighs the arclength norm of continuation). ``domain`` says that ``limit`` is also where the
+    model ends (a wheelset at the end of its contact table), so that no root of f beyond it is
+    taken for an equilibrium; other limits only guard a simulation against divergence (a car
+    body's quasi-static offset in a curve may exceed one).
     """
 
     name: str
@@ -39,6 +42,7 @@ class State:
     description: str = ""
     limit: float = math.inf
     scale: float = 1.0
+    domain: bool = False
 
     @property
     def label(self) -> str:
@@ -335,6 +339,12 @@ class Model:
 
         return self._cached("tracked", make)
 
+    def domain_limits(self) -> np.ndarray:
+        """|x_i| beyond which the model is not defined, per state (inf where it is everywhere):
+        the ``limit`` of the states marked ``domain``."""
+        return self._cached("domain_limits", lambda: np.array(
+            [s.limit if s.domain else math.inf for s in self.states], dtype=float))
+
     def limits(self, overrides: Mapping[str, float] | None = None) -> np.ndarray:
         """Divergence limits |x_i| per state, with ``overrides`` by state name."""
         lim = self._cached("limits", lambda: np.array([s.limit for s in self.states], dtype=float))
@@ -423,7 +433,8 @@ class Model:
         from ..engines import engine
 
         eng = engine(self)
-        return eng.linear.equilibrium_at(*eng.pointers[:2], self.zero_equilibrium, self.dim, float(V), p)
+        return eng.linear.equilibrium_at(*eng.pointers[:2], self.zero_equilibrium, self.domain_limits(), self.dim,
+                                         float(V), p)
 
     def surface_offsets(self, params) -> np.ndarray:
         """c_k of every surface, g_k(x) = x[component_k] - c_k (from g at x = 0, exactly)."""

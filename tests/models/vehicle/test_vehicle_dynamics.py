@@ -37,7 +37,9 @@ def test_linear_critical_speed_brackets_the_onset_of_growth(bogie):
 
     m, p = bogie
     r = critical_speed(p, vmin=80, vmax=140)
-    assert r.status.ok and r.critical_speed_ms == pytest.approx(108.96, abs=0.05)
+    # 109.178 m/s on the splined table (108.96 on the PCHIP one: the speed moves with the
+    # interpolant's slopes at y = 0, see the car's test against DYTSI below)
+    assert r.status.ok and r.critical_speed_ms == pytest.approx(109.18, abs=0.01)
     opts = IntegratorOptions(rtol=1e-8, atol=1e-12)
     for dv in (-0.5, 0.5):
         V = r.critical_speed_ms + dv
@@ -47,6 +49,32 @@ def test_linear_critical_speed_brackets_the_onset_of_growth(bogie):
         hunting = lam[np.argmin(np.abs(lam - r.eigenvalue))]
         assert np.sign(rate) == np.sign(dv)
         assert rate == pytest.approx(hunting.real, rel=0.25)
+
+
+def test_car_linear_critical_speed_equals_dytsi():
+    """DYTSI's own eigenvalue analysis of its Cooperrider car (straight track) gives 109.01 m/s
+    (benchmarks/dytsi_reference.json); railhopf's, on the table splined as DYTSI splines it,
+    109.0064 m/s. On the PCHIP table the same car gives 108.793 m/s: PCHIP's node slopes
+    (harmonic means of the secants) differ from the spline's on the slightly rough tread data;
+    the rolling radius's slope at y = 0, the equivalent conicity, is 0.34 % larger, and Vc
+    follows it."""
+    car = load_preset("dytsi", model="cooperrider-car")
+    r = critical_speed(car, vmin=80, vmax=140)
+    assert r.status.ok and r.critical_speed_ms == pytest.approx(109.01, abs=0.01)
+    pchip = _with_interpolation(car, "pchip")
+    r2 = critical_speed(pchip, vmin=80, vmax=140)
+    assert r2.critical_speed_ms == pytest.approx(108.793, abs=0.01)
+
+
+def _with_interpolation(params, interpolation: str):
+    """The same vehicle and parameters with the contact tables interpolated otherwise."""
+    from importlib import resources
+
+    from railhopf.models.vehicle.builder import vehicle_from_text
+
+    ref = resources.files("railhopf.models.vehicle") / "vehicles" / "cooperrider_car.toml"
+    text = ref.read_text().replace('interpolation = "spline"', f'interpolation = "{interpolation}"')
+    return load_preset("dytsi", model=vehicle_from_text(text, "cooperrider_car (pchip)"))
 
 
 def test_curve_equilibrium_is_quasi_static_curving(bogie):
@@ -68,7 +96,7 @@ def test_cli_critical_speed_and_track_options():
     res = runner.invoke(app, ["critical-speed", "--model", "cooperrider-bogie", "--preset", "dytsi", "--json"])
     assert res.exit_code == 0, res.output
     d = json.loads(res.stdout)
-    assert d["critical_speed_ms"] == pytest.approx(108.96, abs=0.05) and d["frequency_hz"] > 4
+    assert d["critical_speed_ms"] == pytest.approx(109.18, abs=0.01) and d["frequency_hz"] > 4
     res = runner.invoke(app, ["critical-speed", "--model", "cooperrider-bogie", "--radius", "1600", "--cant",
                               "0.0734", "--json"])
     assert res.exit_code == 0, res.output
@@ -134,13 +162,12 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
     hunting and are parametrically excited: two pairs at angle ~ +-176 deg with |mu| = 1.00118
     and 1.00096 (frame 2, frame 1), the same to 1e-7 at rtol 1e-8 ... 1e-11, so a property of
     the model, not of the integration (growth 0.1 % per period: ~160 s to e-fold, beyond a 10 s
-    simulation per speed). The trivial multiplier is only good to ~1e-3 at rtol 1e-8: the
-    variational equations are not in the error norm, and their right-hand side J(x) has a kink at
-    every node of the table's C1 interpolation (one per 1e-5 m: ~2e4 node crossings per period
-    over the eight wheels), so the monodromy is integrated at a lower order than the state.
-    Measured: 1.2e-4 and 9.2e-4 for this cycle on two machines (rounding changes the steps),
-    5e-5 ... 1.0e-3 along the branch down to 87 m/s; with the monodromy in the error norm 1.6e-6,
-    at 15 times the cost, on the 88.8 m/s cycle, whose pitch pairs agree between the two to 1e-6."""
+    simulation per speed). The trivial multiplier is good to ~1e-4 at rtol 1e-8: the variational
+    equations are not in the error norm. Measured on this cycle: 1.3e-4 from the simulation
+    start, 4.7e-5 from the PCHIP cycle as the start, 2.2e-5 at rtol 1e-10; on the PCHIP table
+    (a C1 interpolant: J(x) kinks at each of its nodes, one per 1e-5 m, ~2e4 node crossings per
+    period) 1.2e-4 and 9.2e-4 on two machines (rounding changes the steps), the same amplitude to
+    5e-8 and pitch pairs to 1e-6."""
     from railhopf.continuation import cycle_from_simulation, cycle_problem
     from railhopf.continuation.options import ContinuationOptions
     from railhopf.models.vehicle.builder import CONTINUATION_DEFAULTS
@@ -152,7 +179,7 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
     assert pt.max_abs_y() == pytest.approx(0.005330717484, rel=1.5e-3)
     assert 1 / pt.period() == pytest.approx(5.32, abs=0.02)  # the simulated hunting frequency
     fl = pt.floquet
-    assert fl.trivial_error < 2e-3
+    assert fl.trivial_error < 5e-4
     mu = fl.multipliers[np.argsort(-np.abs(fl.multipliers))]
     assert np.all((np.abs(mu[:4]) > 1.0) & (np.abs(mu[:4]) < 1.002))
     assert np.all(np.abs(np.angle(mu[:4])) > 3.0)  # near -1: parametric resonance of the pitch
@@ -163,7 +190,7 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
         v = np.abs(vecs[:, k] / pr.x_scale)
         assert v[chi].max() == pytest.approx(v.max())
     # the rest: the trivial multiplier, then the car body's sway at 0.990
-    assert abs(mu[4] - 1.0) < 2e-3 and np.abs(mu[5]) < 0.995
+    assert abs(mu[4] - 1.0) < 5e-4 and np.abs(mu[5]) < 0.995
     # the hunting cycle of the symmetric car is spatio-temporally symmetric, x(t + T/2) = S x(t),
     # to its accuracy (measured 3.8e-6 of the scales at rtol 1e-8, above the survey's 1e-6)
     from railhopf.continuation.palc import settings_of

@@ -110,7 +110,8 @@ class VehicleModelBuilder:
                 desc = f"{b.name}: {meaning}"
                 if d == "y" and table is not None:
                     desc += f" (beyond +-{lim * 1e3:.2f} mm, the end of the contact table: derailment)"
-                states.append(State(f"{b.name}.{d}", unit, POSITION, desc, lim, sc))
+                states.append(State(f"{b.name}.{d}", unit, POSITION, desc, lim, sc,
+                                    domain=(d == "y" and table is not None)))
                 vel[j] = len(states)
                 vunit = "m/s" if unit == "m" else "rad/s"
                 states.append(State(f"{b.name}.{d}d", vunit, VELOCITY, f"{b.name}: rate of {meaning}", vlim, vsc))

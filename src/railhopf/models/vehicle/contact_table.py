@@ -14,18 +14,38 @@ Two layers, as elsewhere in railhopf:
   holds the columns and the packed interpolation coefficients, and whose ``evaluate`` raises
   ``ParameterError`` for a derailed wheelset.
 
-Interpolation: C1 piecewise-cubic Hermite, shape preserving (PCHIP, Fritsch-Carlson monotone
-slopes with the Fritsch-Butland harmonic mean, the variant of ``scipy.interpolate.PchipInterpolator``).
-Why not the global cubic spline DYTSI uses: the table has steps (flange contact between y = 8.80
-and 8.85 mm, where the contact angle goes 0.72 -> 1.10 rad, the semi-axis b drops by 36 % and
-c23 rises by 60 % in single 1e-5 m steps) and a global spline overshoots there and rings over
-~2e-4 m (20 cells). Measured on ``RSGEO_1o40`` (``tests/models/vehicle/test_contact_table.py``
-asserts the PCHIP and spline-overshoot numbers):
+Interpolation: two piecewise cubics on the same packed coefficients, chosen per table
+(``interpolation``; the built-in vehicles use ``"spline"``):
+
+* ``"spline"``: the natural cubic spline (second derivative zero at the ends), GSL's ``cspline``,
+  the interpolation DYTSI uses. It is C2, so a vehicle's Jacobian is C1 in y and the
+  variational equations are as smooth as the state's; measured on the Cooperrider car
+  (docs/vehicles.md): its trivial Floquet multiplier is 7-20 times closer to 1 than on the
+  PCHIP table at the same tolerance, its linear critical speed equals DYTSI's eigenvalue
+  analysis (109.006 against 109.01 m/s; PCHIP: 108.793) and its up-sweep DYTSI's to 1e-5
+  relative (PCHIP: 0.13 % on grown cycles, 22 % on decaying ones). Its cost: it overshoots at
+  the table's steps and rings over ~2e-4 m (20 cells) -- the flange contact between y = 8.80
+  and 8.85 mm, where the contact angle goes 0.72 -> 1.10 rad, the semi-axis b drops by 36 %
+  and c23 rises by 60 % in single 1e-5 m steps.
+* ``"pchip"`` (the default of a table read by itself or named in a user's vehicle): C1
+  piecewise-cubic Hermite, shape preserving (Fritsch-Carlson monotone slopes with the
+  Fritsch-Butland harmonic mean, the variant of ``scipy.interpolate.PchipInterpolator``). It
+  never leaves the data range of a cell, so it does not ring at a step; it is local, so a step
+  in one place does not perturb the table 10 cells away. Its artefacts: a node's slope is the harmonic mean of the
+  two adjacent secants (zero at a local extremum of the data), which on the slightly rough
+  tread data differs from the smooth slope -- the rolling radius's slope at y = 0 (the
+  equivalent conicity) is 0.029492 against the spline's 0.029390, +0.34 %, and the car's
+  linear critical speed moves by the 0.2 % that follows -- and its second derivative jumps at
+  every node, so a vehicle's J(x) kinks there (one node per 1e-5 m, ~2e4 node crossings per
+  period of the car's hunting), which the state's error control does not see.
+
+Measured on ``RSGEO_1o40`` (``tests/models/vehicle/test_contact_table.py`` asserts the PCHIP
+and spline-overshoot numbers):
 
 * overshoot beyond the range of the two data points of a cell, y in [8.6, 9.1] mm, relative to
   the largest step of the column there: spline (not-a-knot) a 8.9e-2, b 5.0e-2, c11 4.5e-3,
   contact angle 2.9e-5; Akima a 9.0e-2, b 1.1e-3; modified Akima a 2.6e-2, b 5.2e-4;
-  PCHIP exactly 0 for every column (by construction: it never leaves the data range of a cell);
+  PCHIP exactly 0 for every column;
 * the spline differs from PCHIP in the contact angle by up to 2.5e-3 rad within 2e-5 m of the
   jump, 8e-5 rad 1e-4 m away and 8e-6 rad 2e-4 m away;
 * smooth parts, leave-every-other-point-out (interpolate on the even nodes, compare at the odd
@@ -34,11 +54,7 @@ asserts the PCHIP and spline-overshoot numbers):
   1.3e-5. All four methods agree to within a factor ~3 on smooth parts: the error there is
   set by the table's own rounding and by kinks in the data, not by the method.
 
-PCHIP is C1 (the Jacobian of a vehicle model is continuous in y), exact at the nodes, and its
-derivative is returned with the values (analytic Jacobians). It is local, so a step in one
-place does not perturb the table 10 cells away. Its one artefact: the slope is set to zero at
-every local extremum of the data, so the derivative near a data extremum is flattened (the
-value is not).
+Both are exact at the nodes and return the derivative with the values (analytic Jacobians).
 
 Column conventions (left wheel; ``COLUMNS`` gives the order in the kernels' ``out``):
 
