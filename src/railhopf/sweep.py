@@ -412,6 +412,7 @@ class BifurcationPoint:
     message: str
     start: str
     x_final: tuple
+    lyapunov_per_s: float = float("nan")   # largest exponent where computed (SweepOptions.lyapunov_time_s)
 
     @property
     def speed_kmh(self) -> float:
@@ -423,14 +424,15 @@ class BifurcationPoint:
         return cls(float(r["speed_ms"]), r["direction"], _f(r["max_abs_y_m"]), _f(r["max_abs_psi_rad"]),
                    _f(r["frequency_hz"]), bool(r["converged"]), bool(r["hunting"]), r["motion"],
                    tuple(r.get("poincare_y_m") or ()), float(r["simulated_time_s"]), status, r.get("message", ""),
-                   r.get("start", ""), tuple(r.get("x_final") or ()))
+                   r.get("start", ""), tuple(r.get("x_final") or ()), _f(r.get("lyapunov_per_s")))
 
     def row(self) -> dict:
         return {
             "speed_kmh": self.speed_kmh, "speed_ms": self.speed_ms, "direction": self.direction,
             "max_abs_y_m": self.max_abs_y_m, "max_abs_psi_rad": self.max_abs_psi_rad,
             "frequency_hz": self.frequency_hz, "converged": self.converged, "hunting": self.hunting,
-            "motion": self.motion, "simulated_time_s": self.simulated_time_s, "status": self.status.code,
+            "motion": self.motion, "lyapunov_per_s": self.lyapunov_per_s,
+            "simulated_time_s": self.simulated_time_s, "status": self.status.code,
         }
 
 
@@ -484,7 +486,9 @@ class BifurcationDiagram:
 
     @property
     def delta_m(self) -> float:
-        return float(self.provenance.options.get("flange_clearance_m", float("nan")))
+        # None where the model has no flange (its grazing level is not a number)
+        v = self.provenance.options.get("flange_clearance_m")
+        return float("nan") if v is None else float(v)
 
     def branch(self, direction: str) -> tuple:
         """Points of one sweep ('up' or 'down'), in ascending speed."""

@@ -114,3 +114,31 @@ def test_without_the_option_such_points_stay_non_periodic():
     opts = SweepOptions(window_s=20.0, max_time_s=200.0)
     r = run_point(PointTask(params, 0.2, (1.0, 0.0, 1.0, 0.0), "disturbance", "up", None, None, opts, "k"))
     assert r["motion"] == "non-periodic"
+
+
+def test_diagram_points_and_cli_carry_the_classification_and_exponent():
+    """The exponent computed at a point reaches the diagram's points, its rows (JSON, CSV) and
+    the CLI (``--lyapunov-time``); a bad value is refused naming the option."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from railhopf.cli import app
+    from railhopf.sweep import bifurcation_diagram
+
+    params = rh.load_preset(model=LORENZ_V.name)
+    d = bifurcation_diagram(params, [28.0], "up", disturbance=1.0, options=OPTS, scheduler="serial")
+    (pt,) = d.points
+    assert pt.motion == "chaotic" and abs(pt.lyapunov_per_s - 0.906) < 0.05
+    assert pt.row()["lyapunov_per_s"] == pt.lyapunov_per_s
+    runner = CliRunner()
+    res = runner.invoke(app, ["bifurcation", "--model", LORENZ_V.name, "--speeds", "28", "--unit", "ms",
+                              "--direction", "up", "--disturbance", "1", "--window", "20", "--max-time", "200",
+                              "--lyapunov-time", "200", "--scheduler", "serial", "--json"])
+    assert res.exit_code == 0, res.output
+    (p,) = json.loads(res.stdout)["points"]
+    assert p["motion"] == "chaotic" and abs(p["lyapunov_per_s"] - 0.906) < 0.05
+    for bad in ("-1", "1e9", "nan"):
+        res = runner.invoke(app, ["bifurcation", "--model", LORENZ_V.name, "--speeds", "28", "--unit", "ms",
+                                  "--lyapunov-time", bad])
+        assert res.exit_code == 2 and "--lyapunov-time" in res.output, (bad, res.output)

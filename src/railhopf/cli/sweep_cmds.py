@@ -70,6 +70,7 @@ MaxTimeOpt = typer.Option(None, "--max-time", help="Simulated-time cap per point
 WindowOpt = typer.Option(None, "--window", help="Amplitude window [s] (default 1).")
 RtolOpt = typer.Option(None, "--rtol", help="Relative amplitude change between windows for convergence (default 1e-3).")
 ThresholdOpt = typer.Option(None, "--threshold", help="Steady max|y| [m] above which the motion counts as hunting (default 1e-4).")
+LyapunovOpt = typer.Option(None, "--lyapunov-time", help="Averaging time [s] of the largest Lyapunov exponent at each hunting point whose Poincaré points do not repeat: it is then 'chaotic' (exponent above its spread) or 'quasi-periodic' (default 0: not computed, 'non-periodic').")
 
 
 def _check_sweep_inputs(n_speeds: int, direction: str, n_values: int, max_points, max_time, disturbance) -> None:
@@ -104,9 +105,10 @@ def _warn_diagram(d) -> bool:
     return failed
 
 
-def _options(max_time, window, rtol, threshold) -> sweep.SweepOptions:
+def _options(max_time, window, rtol, threshold, lyapunov_time=None) -> sweep.SweepOptions:
     changes = {k: v for k, v in (("max_time_s", max_time), ("window_s", window), ("rtol", rtol),
-                                 ("hunting_threshold_m", threshold)) if v is not None}
+                                 ("hunting_threshold_m", threshold), ("lyapunov_time_s", lyapunov_time))
+               if v is not None}
     return dataclasses.replace(sweep.SweepOptions(), **changes)
 
 
@@ -140,6 +142,14 @@ def _show_progress(no_progress: bool) -> bool:
     return not no_progress and sys.stderr.isatty()
 
 
+def _motion_counts(d) -> dict:
+    """Points per kind of motion (equilibrium, periodic, period-k, quasi-periodic, chaotic, ...)."""
+    counts: dict = {}
+    for p in d.points:
+        counts[p.motion] = counts.get(p.motion, 0) + 1
+    return counts
+
+
 def _diagram_table(d) -> Table:
     s = d.summary()
     res = s["nonlinear_critical_resolution_kmh"]
@@ -151,6 +161,7 @@ def _diagram_table(d) -> Table:
          fmt(s["nonlinear_critical_speed_kmh"], ".2f", "km/h") + (f"  (resolution {res:.3g} km/h)" if res else "")),
         ("loss of stability", {True: "subcritical (hysteresis)", False: "supercritical", None: "—"}[s["subcritical"]]),
         ("points", f"{s['n_points']} ({s['n_not_converged']} not converged)"),
+        ("motion", ", ".join(f"{k} {n}" for k, n in _motion_counts(d).items()) or "—"),
         ("wall time", fmt(d.stats.get("wall_time_s"), ".2f", "s") + f" on {d.stats.get('workers', 1)} worker(s) ({d.stats.get('runner', '')})"),
     ]
     return kv_table("Bifurcation diagram (brute force)", rows)
@@ -178,6 +189,7 @@ def bifurcation_cmd(
     window: Optional[float] = WindowOpt,
     rtol: Optional[float] = RtolOpt,
     threshold: Optional[float] = ThresholdOpt,
+    lyapunov_time: Optional[float] = LyapunovOpt,
     no_progress: bool = NoProgressOpt,
     force: bool = ForceOpt,
     max_points: Optional[int] = SweepMaxPointsOpt,
@@ -188,6 +200,11 @@ def bifurcation_cmd(
     Exit code 3 when a point failed (diverged, step cap); points that hit --max-time are a warning."""
     v = parse_speeds(speeds, unit, limit=_guard.HARD_CEILING)
     _check_sweep_inputs(v.size, direction, 1, max_points, max_time, disturbance)
+    if lyapunov_time is not None and not (math.isfinite(lyapunov_time) and 0 <= lyapunov_time <= _guard.MAX_DURATION_S):
+        from ..errors import ParameterError
+
+        raise ParameterError(f"--lyapunov-time={lyapunov_time:g} s is not allowed: 0 (off) up to "
+                             f"{_guard.MAX_DURATION_S:g} s of averaging per point")
     _guard.check_scheduler(scheduler, workers)
     again = force or resume or overwrite
     _guard.check_distinct(csv=csv, plot=plot, out=out)
@@ -195,7 +212,7 @@ def bifurcation_cmd(
     _guard.check_figure(plot, force=again)
     _guard.check_output_dir(out, "--out", force=force, owned=(MANIFEST_FILE,))
     params = params_from_options(preset, config, set_, variant)
-    opts = _options(max_time, window, rtol, threshold)
+    opts = _options(max_time, window, rtol, threshold, lyapunov_time)
     store = None
     with _guard.clean_on_failure(out):
         if out is not None:
