@@ -43,8 +43,18 @@ def test_neimark_sacker_test_changes_sign_on_unit_circle():
     outside = floquet_multipliers(_similar([1.0, complex(0.65, 0.8), 0.1]))
     assert FQ.n_complex_pairs(inside) == FQ.n_complex_pairs(outside) == 1
     assert FQ.neimark_sacker_test(inside) < 0 < FQ.neimark_sacker_test(outside)
-    # a real pair is no torus: the test is undefined (nan), so no sign change is reported
-    assert np.isnan(FQ.neimark_sacker_test(floquet_multipliers(_similar([1.0, 0.5, 0.2]))))
+    # the closed form: (|mu|^2 - 1) |0.1 mu - 1|^2 (0.1 is real, so its two cross factors are
+    # conjugates)
+    mu = complex(0.6, 0.7)
+    assert FQ.neimark_sacker_test(inside) == pytest.approx((abs(mu) ** 2 - 1) * abs(0.1 * mu - 1) ** 2, rel=1e-9)
+    # two real multipliers inside the circle meeting and turning complex keep the sign (the
+    # product over complex pairs alone flipped it there, so a torus between two such cycles
+    # went unseen on the Cooperrider bogie)
+    before = FQ.neimark_sacker_test(floquet_multipliers(_similar([1.0, 0.5, 0.45, complex(0.9, 0.3)])))
+    after = FQ.neimark_sacker_test(floquet_multipliers(_similar([1.0, complex(0.47, 0.02), complex(0.9, 0.3)])))
+    assert before * after > 0
+    # (the product over complex pairs: 0.9^2 + 0.3^2 - 1 < 0 before, times 0.47^2 + 0.02^2 - 1 < 0
+    # after: the sign flipped with no multiplier on the circle)
 
 
 def test_trivial_multiplier_found_by_its_eigenvector_near_a_fold():

@@ -4,9 +4,10 @@ Each kind has a test function g(point) that changes sign at the special point:
 
     fold             the parameter component of the unit tangent, dlam/ds
     period_doubling  prod (mu_i + 1) over the nontrivial Floquet multipliers
-    neimark_sacker   prod (|mu|^2 - 1) over the nontrivial complex pairs (only compared between
-                     points with the same number of complex pairs, so that two real multipliers
-                     meeting and turning complex is not mistaken for a torus)
+    neimark_sacker   prod over i < j of (mu_i mu_j - 1) over the nontrivial multipliers
+                     (continuous where two real multipliers meet and turn complex; a sign change
+                     counts only where a complex multiplier crosses the unit circle by more than
+                     the monodromy's accuracy)
     branch_point     prod (mu_i - 1) over the nontrivial Floquet multipliers (a multiplier
                      crossing +1; only where the fold test keeps its sign: the symmetry-breaking
                      pitchfork of cycles of a model with a symmetry)
@@ -60,8 +61,6 @@ def changes_sign(kind: str, a: BranchPoint, b: BranchPoint, problem, bound=float
     ga, gb = test_function(kind, a, problem, bound), test_function(kind, b, problem, bound)
     if not (np.isfinite(ga) and np.isfinite(gb)):
         return False
-    if kind == "neimark_sacker" and FQ.n_complex_pairs(a.floquet) != FQ.n_complex_pairs(b.floquet):
-        return False
     if kind == "neimark_sacker" and ga * gb < 0 and not _ns_beyond_noise(a, b):
         return False
     return ga * gb < 0
@@ -73,17 +72,24 @@ def _ns_beyond_noise(a: BranchPoint, b: BranchPoint) -> bool:
     monodromy's accuracy (ten times the larger trivial-multiplier error, at least 1e-6). An
     undamped mode (the Cooperrider frames' pitch) keeps a pair on the circle, which the
     integration error moves across it by ~1e-6 back and forth: not a torus."""
+    return crossing_multiplier(a, b) is not None
+
+
+def crossing_multiplier(a: BranchPoint, b: BranchPoint):
+    """(mu at a, mu at b) of the complex multiplier (Im > 0) that crosses the unit circle between
+    a and b by more than the noise of ``_ns_beyond_noise`` (the largest such crossing), or None."""
     noise = max(1e-6, 10.0 * max(a.floquet.trivial_error, b.floquet.trivial_error))
     mb = b.floquet.nontrivial
-    mb = mb[np.abs(mb.imag) > 1e-12]
+    mb = mb[mb.imag > 1e-12]
+    best, span = None, 0.0
     for mu in a.floquet.nontrivial:
-        if abs(mu.imag) <= 1e-12 or mb.size == 0:
+        if mu.imag <= 1e-12 or mb.size == 0:
             continue
         nu = mb[int(np.argmin(np.abs(mb - mu)))]
         da, db = abs(mu) - 1.0, abs(nu) - 1.0
-        if da * db < 0 and max(abs(da), abs(db)) > noise:
-            return True
-    return False
+        if da * db < 0 and max(abs(da), abs(db)) > noise and abs(da - db) > span:
+            best, span = (complex(mu), complex(nu)), abs(da - db)
+    return best
 
 
 def _monotone_coordinate(problem, a: BranchPoint, b: BranchPoint) -> int:

@@ -8,7 +8,7 @@ for ~1e-8). The cycle is stable when every *other* multiplier lies inside the un
 Test functions for the special points (Kuznetsov 2004, Sect. 10.3; Seydel 2010, Ch. 7):
     period doubling  : prod over nontrivial multipliers of (mu + 1)   (changes sign when a real
                        multiplier crosses -1; complex pairs contribute |mu + 1|^2 > 0)
-    Neimark-Sacker   : prod over nontrivial complex pairs of (|mu|^2 - 1)
+    Neimark-Sacker   : prod over i < j of (mu_i mu_j - 1) over the nontrivial multipliers
     branch point     : prod over nontrivial multipliers of (mu - 1)   (a real multiplier
                        crossing +1; at a fold it changes sign too, so a crossing is a branch
                        point only where the fold test dlam/ds does not change sign)
@@ -18,6 +18,7 @@ the trivial multiplier is also +1 there.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,8 +75,24 @@ def period_doubling_test(fl: FloquetResult) -> float:
 
 
 def neimark_sacker_test(fl: FloquetResult) -> float:
-    pairs = _complex_pairs(fl.nontrivial)
-    return float(np.prod(np.abs(pairs) ** 2 - 1.0)) if pairs.size else float("nan")
+    """prod over i < j of (mu_i mu_j - 1) over the nontrivial multipliers (the bialternate
+    product's determinant): zero where a complex pair is on the unit circle (mu mu* = |mu|^2 =
+    1), and continuous where two real multipliers meet and turn complex (r1 r2 -> |mu|^2), which
+    the product over complex pairs alone is not (measured: on the Cooperrider bogie a real pair
+    deep inside the circle turned complex between two cycles that bracket a torus, and that
+    torus went unseen). It also vanishes at a neutral saddle (real mu_i mu_j = 1), which
+    ``detection`` rejects: a torus needs a complex multiplier that crosses the circle. The value
+    is real because the multipliers come in conjugate pairs; it is formed from the sum of the
+    factors' logarithms (clipped to e^+-700) so that ~n^2/2 factors cannot overflow."""
+    mu = fl.nontrivial
+    if mu.size < 2:
+        return float("nan")
+    i, j = np.triu_indices(mu.size, 1)
+    f = mu[i] * mu[j] - 1.0
+    if np.any(f == 0):
+        return 0.0
+    sign = np.prod(f / np.abs(f))
+    return float(np.sign(sign.real) * math.exp(min(max(float(np.sum(np.log(np.abs(f)))), -700.0), 700.0)))
 
 
 def branch_point_test(fl: FloquetResult) -> float:
