@@ -233,3 +233,26 @@ def test_curve_equilibrium_found_at_every_speed_and_vc_independent_of_the_range(
         assert np.abs(f).max() < 1e-8, V
     vcs = [critical_speed(p, vmin=lo, vmax=hi).critical_speed_ms for lo, hi in ((15, 60), (20, 40), (5, 150))]
     assert max(vcs) - min(vcs) < 1e-6
+
+
+@pytest.mark.slow
+def test_bogie_torus_before_its_chaos():
+    """The Cooperrider bogie's hunting cycle loses stability to a torus: a complex pair of
+    Floquet multipliers at ~110 deg crosses the unit circle near 136.3 m/s (|mu| 0.976 at
+    135.6 m/s, 1.089 at 139.4 m/s), where brute force finds periodic hunting up to 136 m/s and
+    chaos at 137 m/s (largest Lyapunov exponent 1.6 1/s; docs/vehicles.md). Between the two
+    bracketing cycles a real pair inside the circle turns complex, which made the old test
+    function (the product over complex pairs) miss it; the undamped frame pitch keeps another
+    pair at |mu| ~ 1.001 that must not be reported instead. Measured: 136.2815 m/s, |mu| =
+    1 - 1.7e-6 at 110.0 deg, 1.878 Hz, located in 22 iterations."""
+    from railhopf.continuation import continue_hunting
+
+    p = load_preset("dytsi", model="cooperrider-bogie")
+    br = continue_hunting(p, vmin=129.0, vmax=140.0, start="simulation", start_value=130.0)
+    ns = [sp for sp in br.special_points if sp.kind == "neimark_sacker"]
+    assert len(ns) == 1, br.special_points
+    (sp,) = ns
+    assert sp.status.ok and sp.value == pytest.approx(136.28, abs=0.05)
+    assert abs(abs(sp.multiplier) - 1.0) < 1e-5
+    assert np.degrees(abs(np.angle(sp.multiplier))) == pytest.approx(110.0, abs=2.0)
+    assert sp.torus_frequency_hz == pytest.approx(1.878, abs=0.02)

@@ -347,11 +347,13 @@ CONTINUATION_DEFAULTS = {"rtol": 1e-8, "atol": 1e-10, "newton_tol": 1e-7, "ds": 
                          "target_iterations": 8, "quasi_newton_restarts": 3,
                          # each location iterate costs a vehicle 2-4 variational flows (~10 s
                          # for the car): locate to the cycles' own accuracy, in a bounded count
-                         "locate_tol": 1e-6, "locate_max_iter": 10,
-                         # the monodromy, integrated across the C1 table's nodes without error
-                         # control of its own, limits the trivial multiplier to ~1e-3
-                         # (docs/vehicles.md): more Newton iterations cannot improve it, and the
-                         # Floquet check would spend a variational flow on every cycle
+                         # (the bogie's torus at 136.28 m/s took 22 iterations; 10 left it
+                         # bracketed)
+                         "locate_tol": 1e-6, "locate_max_iter": 30,
+                         # the monodromy, integrated without error control of its own, limits
+                         # the trivial multiplier to ~1e-4 (docs/vehicles.md): more Newton
+                         # iterations cannot improve it, and the Floquet check would spend a
+                         # variational flow on every cycle
                          "trivial_tol": math.inf}
 
 
