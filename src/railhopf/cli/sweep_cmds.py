@@ -14,6 +14,7 @@ import dataclasses
 import math
 import signal
 import sys
+from collections import Counter
 from pathlib import Path
 from typing import List, Optional
 
@@ -142,12 +143,9 @@ def _show_progress(no_progress: bool) -> bool:
     return not no_progress and sys.stderr.isatty()
 
 
-def _motion_counts(d) -> dict:
+def _motion_counts(d) -> Counter:
     """Points per kind of motion (equilibrium, periodic, period-k, quasi-periodic, chaotic, ...)."""
-    counts: dict = {}
-    for p in d.points:
-        counts[p.motion] = counts.get(p.motion, 0) + 1
-    return counts
+    return Counter(p.motion for p in d.points)
 
 
 def _diagram_table(d) -> Table:

@@ -76,14 +76,23 @@ def test_agrees_with_scipy_pchip(table, raw):
     # independent implementation of the same interpolant (scipy's PchipInterpolator, same
     # slope rule); differences are rounding in two different evaluation orders: 1e-11 of the
     # column's scale for values, 1e-11 of the largest slope for derivatives
+    value_err, slope_err = _errors_against(table, raw, PchipInterpolator)
+    assert value_err < 1e-11
+    assert slope_err < 1e-11
+
+
+def _errors_against(table, raw, scipy_interpolant, **kw):
+    """Largest differences of the kernel from scipy's interpolant of the same nodes on 7919
+    points across the table: values relative to each column's scale, derivatives relative to
+    each column's largest slope."""
     x = table.y0 + table.dy * np.arange(table.n)
-    ref = PchipInterpolator(x, raw[:, 1:])
+    ref = scipy_interpolant(x, raw[:, 1:], **kw)
     ys = np.linspace(table.y_min, table.y_max, 7919)
     vals = _eval_many(table, ys)
     scale = np.maximum(np.abs(raw[:, 1:]).max(axis=0), 1e-300)
     dscale = np.maximum(np.abs(ref(ys, 1)).max(axis=0), 1e-300)
-    assert (np.abs(vals[:, 0, :] - ref(ys)) / scale).max() < 1e-11
-    assert (np.abs(vals[:, 1, :] - ref(ys, 1)) / dscale).max() < 1e-11
+    return ((np.abs(vals[:, 0, :] - ref(ys)) / scale).max(),
+            (np.abs(vals[:, 1, :] - ref(ys, 1)) / dscale).max())
 
 
 @pytest.fixture(scope="module")
@@ -95,16 +104,10 @@ def test_spline_agrees_with_scipy_natural_cubic_spline(spline_table, raw):
     # the C2 option is GSL's cspline (DYTSI's): the natural cubic spline, here against scipy's
     # independent implementation (different solve and evaluation order): measured 7e-14 of the
     # column's scale for values, 4e-13 of the largest slope for derivatives
-    t = spline_table
-    assert t.interpolation == "spline"
-    x = t.y0 + t.dy * np.arange(t.n)
-    ref = CubicSpline(x, raw[:, 1:], bc_type="natural")
-    ys = np.linspace(t.y_min, t.y_max, 7919)
-    vals = _eval_many(t, ys)
-    scale = np.maximum(np.abs(raw[:, 1:]).max(axis=0), 1e-300)
-    dscale = np.maximum(np.abs(ref(ys, 1)).max(axis=0), 1e-300)
-    assert (np.abs(vals[:, 0, :] - ref(ys)) / scale).max() < 1e-11
-    assert (np.abs(vals[:, 1, :] - ref(ys, 1)) / dscale).max() < 1e-11
+    assert spline_table.interpolation == "spline"
+    value_err, slope_err = _errors_against(spline_table, raw, CubicSpline, bc_type="natural")
+    assert value_err < 1e-11
+    assert slope_err < 1e-11
 
 
 def test_spline_is_c2_and_pchip_is_not(table, spline_table):

@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ...errors import ConfigError, closest
+from .contact_table import INTERPOLATIONS
 
 #: degrees of freedom of a body, in the names used for states (velocity: name + "d")
 DOFS = ("y", "z", "phi", "chi", "psi", "beta")
@@ -60,8 +61,8 @@ BODY_KINDS = ("rigid", "wheelset")
 LINK_KINDS = ("spring", "damper", "spring_line", "damper_line", "deadband_spring", "damper_poly")
 AXES = ("x", "y", "z")
 CONTACT_KINDS = ("table", "conical")
-#: interpolations of a contact table (contact_table.INTERPOLATIONS)
-TABLE_INTERPOLATIONS = ("pchip", "spline")
+#: interpolations of a contact table
+TABLE_INTERPOLATIONS = tuple(INTERPOLATIONS)
 CREEP_LAWS = ("linear", "she", "vermeulen-johnson", "polach")
 #: the long names of railhopf.models.vehicle.creep.CreepLaw, accepted too
 CREEP_ALIASES = {"linear-kalker": "linear", "shen-hedrick-elkins": "she"}
