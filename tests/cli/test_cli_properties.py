@@ -20,6 +20,7 @@ import faulthandler
 import math
 import os
 import signal
+import tempfile
 import time
 from pathlib import Path
 
@@ -81,16 +82,16 @@ class Hung(BaseException):
 
 
 @contextlib.contextmanager
-def time_box(what):
-    """Interrupt a run after BOX_S (SIGALRM reaches Python code between bytecodes); a hang inside
-    compiled code that never returns to Python is ended by faulthandler after 2 BOX_S, with the
-    stack of every thread, so that CI fails instead of hanging."""
+def time_box(what, limit=BOX_S):
+    """Interrupt a run after ``limit`` s (SIGALRM reaches Python code between bytecodes); a hang
+    inside compiled code that never returns to Python is ended by faulthandler after twice that,
+    with the stack of every thread, so that CI fails instead of hanging."""
     def on_alarm(signum, frame):
-        raise Hung(f"{what}: still running after {BOX_S:g} s")
+        raise Hung(f"{what}: still running after {limit:g} s")
 
     old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, BOX_S)
-    faulthandler.dump_traceback_later(2 * BOX_S, exit=True)
+    signal.setitimer(signal.ITIMER_REAL, limit)
+    faulthandler.dump_traceback_later(2 * limit, exit=True)
     try:
         yield
     finally:
@@ -99,8 +100,31 @@ def time_box(what):
         faulthandler.cancel_dump_traceback_later()
 
 
+_WARM = set()
+#: box of a command's first, untimed run: numba compiles its kernels (or loads them from the cache)
+#: there; measured 34.5 s for amplitude-map on a fresh clone with a third process on the 2 cores
+WARM_BOX_S = 10 * BOX_S
+
+
+def warm(cmd: str):
+    """Run a command's cheap valid form once, outside the timed box, so that ``BOX_S`` measures
+    the run and not numba's first compilation (a fresh clone has no cache)."""
+    if cmd in _WARM or cmd not in CHEAP:
+        return
+    _WARM.add(cmd)
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory() as d:
+        os.chdir(d)
+        try:
+            with time_box(f"warm-up of {cmd}", WARM_BOX_S):
+                runner.invoke(app, CHEAP[cmd][0])
+        finally:
+            os.chdir(here)
+
+
 def check(args, tmp: Path, outputs=()):
     """Run ``railhopf *args`` in ``tmp`` and assert the invariant."""
+    warm(str(args[0]))
     os.chdir(tmp)
     setup_folder(tmp)
     before = snapshot(tmp)

@@ -368,11 +368,15 @@ def test_stiff_flange_kr_1e10_bridged_across_grazing_to_300_kmh(branch):
     assert br.speed_kmh[-1] == pytest.approx(300.0, abs=1e-6)
     assert len(br.grazing) == 1 and br.grazing[0].status.ok
     assert br.grazing[0].value == pytest.approx(branch.grazing[0].value, rel=1e-9)
-    # the fold is bracketed by the two sides of the gap, which starts at grazing (measured
-    # width 1.9e-5 km/h; Kr = 1e9 puts the fold 1e-9 relative from grazing)
+    # the fold lies in the gap between the two sides, which starts at grazing (Kr = 1e9 puts the
+    # fold 1e-9 relative from grazing). The flows there are erratic (above), so where in the gap
+    # the corrector lands depends on the CPU's floating point: bracketed with its lower end at
+    # grazing (gap 1.2e-7 relative) on one machine, located 7.7e-9 relative below grazing in a
+    # 1.3e-8 interval on an AVX-512 one; either way within the widest gap measured
     (fold,) = br.folds
     lo, hi = fold.interval
-    assert lo == pytest.approx(br.grazing[0].value, rel=1e-9) and 0 < hi - lo < 1e-4 / 3.6
+    g = br.grazing[0].value
+    assert fold.value == pytest.approx(g, rel=1.2e-7) and lo <= g * (1 + 1e-9) and 0 < hi - lo < 1e-4 / 3.6
     assert br.nonlinear_critical_speed_kmh == pytest.approx(br.grazing[0].speed_kmh, rel=1e-7)
     # the trivial multiplier is exactly 1 on a periodic orbit; the brief's bound for stiff
     # contacts (measured 1.0e-7: rtol 1e-10 amplified by multipliers up to ~20). It was 1.2e-3 on
