@@ -200,6 +200,45 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
     assert kind == "spatio-temporal"
 
 
+@pytest.mark.slow
+def test_car_hunting_loses_its_symmetry_below_77_ms():
+    """Carried down by a speed ramp from the 100 m/s cycle (the way a down-sweep carries it), the
+    car's hunting at 70 m/s leans to one side: max ws1.y = 8.032 mm, min = -7.565 mm
+    (docs/vehicles.md: symmetric to 77 m/s, asymmetric from ~74 m/s). Two methods: the steady
+    state of a 20 s simulation and the periodic orbit that Newton solves from it (shooting on the
+    variational flow) have the same extremes to 0.05 mm (measured 1.5e-6 m; the simulated
+    extremes still depend on the path by ~5e-6 m: 8.0372 mm after a stepped down-sweep), the
+    simulated frequency (4.8575 Hz), and the orbit is not mapped onto its mirror image by the
+    half-period shift, unlike the 100 m/s cycle above."""
+    from railhopf.continuation import cycle_from_simulation, cycle_problem
+    from railhopf.continuation.options import ContinuationOptions
+    from railhopf.continuation.palc import settings_of
+    from railhopf.continuation.switching import cycle_symmetry
+    from railhopf.models.vehicle.builder import CONTINUATION_DEFAULTS
+    from railhopf.simulate import steady_state
+
+    p = load_preset("dytsi", model="cooperrider-car")
+    names = list(p.model.state_names)
+    x = np.zeros(p.model.dim)
+    for k in (1, 2, 3, 4):
+        x[names.index(f"ws{k}.y")] = 0.008
+    x = steady_state(p, 100.0, x, 20.0).final_state
+    ss = steady_state(p, 100.0, x, 30.0, speed_rate=-1.0)  # to 70 m/s
+    assert ss.status.ok
+    ss = steady_state(p, 70.0, ss.final_state, 20.0, tail_fraction=0.5)
+    assert ss.status.ok
+    assert ss.y_max_m + ss.y_min_m > 3e-4  # symmetric hunting has y_max = -y_min
+    opts = ContinuationOptions(**CONTINUATION_DEFAULTS)
+    pr = cycle_problem(p, "V")
+    pt, why = cycle_from_simulation(pr, 70.0, opts, ss.final_state)
+    assert pt is not None, why
+    assert pt.ev.y_max == pytest.approx(ss.y_max_m, abs=5e-5)
+    assert pt.ev.y_min == pytest.approx(ss.y_min_m, abs=5e-5)
+    assert 1 / pt.period() == pytest.approx(4.857, abs=0.01)  # the simulated frequency
+    kind, _ = cycle_symmetry(pr, pt.z, settings_of(opts))
+    assert kind == "none"
+
+
 def test_curve_critical_speed_reports_the_mode_that_crosses():
     """In the 1600 m curve the frames' undamped pitch modes (7.93 Hz) sit at Re ~ -1e-4 1/s, as
     close to zero as the hunting mode at its crossing: the frequency reported is that of the mode
