@@ -266,6 +266,29 @@ def test_continue_options(tmp_path, opt, value):
 
 
 @settings(max_examples=20, **SETTINGS)
+@given(opt=st.sampled_from(["--ramp-from", "--ramp-rate", "--from-simulation"]), value=anything)
+def test_continue_ramp_options(tmp_path, opt, value):
+    base = {"--vmin": "150", "--vmax": "152", "--from-simulation": "151", "--ramp-from": "160", "--ramp-rate": "10"}
+    base[opt] = value
+    args = ["continue", "--json"]
+    for k, v in base.items():
+        args += [k, v]
+    check(args, tmp_path)
+
+
+def test_continue_ramp_start_reports_the_ramp(tmp_path):
+    import json
+
+    r = check(["continue", "--json", "--vmin", "158", "--vmax", "170", "--from-simulation", "160", "--ramp-from", "200",
+               "--ramp-rate", "10"], tmp_path)
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)  # the warning that no fold lies in the range goes to stderr
+    assert d["message"].startswith("started from the motion carried from 55.5556 to 44.4444 m/s by a ramp at 2.77778")
+    opts = d["provenance"]["options"]
+    assert opts["ramp_from"] == pytest.approx(200 / 3.6) and opts["ramp_rate"] == pytest.approx(10 / 3.6)
+
+
+@settings(max_examples=20, **SETTINGS)
 @given(rng=ranges, param=st.sampled_from(["Kx", "nope", "", "conicity"]), n=st.sampled_from(["2", "1", "0", "-3", "1e9", "x"]))
 def test_stability_map_refusals(tmp_path, rng, param, n):
     # --max-points 1 with at least two values is always refused: the parsing and bounds are under test

@@ -424,3 +424,43 @@ def test_max_folds_stops_just_past_the_fold(branch):
 def test_new_options_reject_bad_values_by_name(field, value):
     with pytest.raises(rh.errors.ParameterError, match=field):
         ContinuationOptions(**{field: value})
+
+
+def test_ramp_start_carries_the_hunting_cycle_down():
+    """start='simulation' with ramp_from: the hunting simulated at 200 km/h and carried to
+    160 km/h by a 10 km/h/s ramp gives the stable cycle there, the same orbit (to Newton's
+    tolerance) as the simulation started at 160 km/h from the flange-touching disturbance; below
+    the fold (150 km/h) the carried motion dies out, a status with the reason, not a cycle."""
+    from railhopf.continuation import ContinuationOptions, cycle_from_simulation, cycle_problem
+
+    p = survey()
+    br = continue_hunting(p, vmin=158 / 3.6, vmax=170 / 3.6, start="simulation", start_value=160 / 3.6,
+                          ramp_from=200 / 3.6, ramp_rate=10 / 3.6)
+    assert br.status.ok and "carried from 55.5556 to 44.4444 m/s" in br.message
+    assert br.provenance.options["ramp_from"] == pytest.approx(200 / 3.6)
+    k = int(np.argmin(np.abs(br.speed_kmh - 160.0)))
+    assert br.speed_kmh[k] == pytest.approx(160.0, abs=1e-9) and br.stable[k]
+    pt, why = cycle_from_simulation(cycle_problem(p), 160 / 3.6, ContinuationOptions())
+    assert pt is not None, why
+    assert br.y_max_m[k] == pytest.approx(pt.ev.y_max, abs=1e-9)
+    assert br.y_min_m[k] == pytest.approx(pt.ev.y_min, abs=1e-9)
+    below = continue_hunting(p, vmin=140 / 3.6, vmax=170 / 3.6, start="simulation", start_value=150 / 3.6,
+                             ramp_from=200 / 3.6, ramp_rate=10 / 3.6)
+    assert below.status is rh.Status.NOT_FOUND
+    assert "after the ramp from 55.5556 m/s: the simulation decayed to the equilibrium" in below.message
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(start="hopf"), "only with start='simulation'"),
+    (dict(ramp_rate=0.0), "ramp_rate=0.0"),
+    (dict(ramp_rate=float("nan")), "ramp_rate=nan"),
+    (dict(ramp_from=-1.0), "ramp_from=-1.0"),
+    (dict(ramp_from=160 / 3.6), "other than start_value"),
+    (dict(ramp_rate=1e-4), "allowed: up to 3600 s"),
+])
+def test_ramp_start_refuses_bad_input(kw, match):
+    args = dict(vmin=158 / 3.6, vmax=170 / 3.6, start="simulation", start_value=160 / 3.6, ramp_from=200 / 3.6,
+                ramp_rate=10 / 3.6)
+    args.update(kw)
+    with pytest.raises(rh.ParameterError, match=match):
+        continue_hunting(survey(), **args)

@@ -11,7 +11,7 @@ from rich.table import Table
 from .. import continuation as C
 from ..errors import ParameterError
 from ..results import Status
-from ..units import from_ms, normalise_unit
+from ..units import from_ms, normalise_unit, to_ms
 from . import _guard
 from ._common import (
     RANGE_HELP,
@@ -156,6 +156,11 @@ def continue_cmd(
                                             "(default: none; 1 with a vehicle's default start)."),
     from_simulation: Optional[float] = typer.Option(None, "--from-simulation",
                                                     help="Start from the cycle simulated at this speed (in --unit)."),
+    ramp_from: Optional[float] = typer.Option(None, "--ramp-from", help="With --from-simulation: simulate the hunting "
+                                              "at this speed (in --unit) and carry it to the start speed by a speed "
+                                              "ramp, as a down-sweep does (for cycles no disturbance at the start "
+                                              "speed reaches)."),
+    ramp_rate: float = typer.Option(1.0, "--ramp-rate", help="Rate of the --ramp-from ramp in --unit per second."),
     vmin: Optional[float] = typer.Option(None, "--vmin", help="Lower end of the range (speed in --unit, or the "
                                          "parameter). Default: 100 km/h for the survey wheelset, 0.6 x the linear "
                                          "critical speed for another model."),
@@ -207,6 +212,17 @@ def continue_cmd(
         raise ParameterError(f"--switch={switch!r}; allowed: {', '.join(SWITCH_KINDS)}")
     if from_ is not None and from_ not in ("hopf", "simulation"):
         raise ParameterError(f"--from={from_!r}; allowed: hopf (or use --from-simulation SPEED)")
+    if ramp_from is not None and from_simulation is None:
+        raise ParameterError("--ramp-from carries the hunting to the start speed: give --from-simulation SPEED too")
+    if not (math.isfinite(ramp_rate) and ramp_rate > 0):
+        raise ParameterError(f"--ramp-rate={ramp_rate!r} must be a rate > 0 ({unit} per second)")
+    if ramp_from is not None and math.isfinite(ramp_from):
+        if ramp_from == from_simulation:
+            raise ParameterError(f"--ramp-from={ramp_from:g} is the start speed itself: give another speed")
+        if abs(ramp_from - from_simulation) / ramp_rate > C.MAX_RAMP_S:
+            raise ParameterError(f"--ramp-from {ramp_from:g} to --from-simulation {from_simulation:g} at --ramp-rate "
+                                 f"{ramp_rate:g} is {abs(ramp_from - from_simulation) / ramp_rate:.3g} s of simulated "
+                                 f"time; allowed: up to {C.MAX_RAMP_S:g} s (raise --ramp-rate)")
     if max_folds is not None and max_folds < 1:
         raise ParameterError(f"--max-folds={max_folds}: must be an integer >= 1")
     auto_start = (from_ is None and from_simulation is None and param == "V"
@@ -243,8 +259,13 @@ def continue_cmd(
     if max_folds is not None:
         options = C.ContinuationOptions(**{**dict(params.model.continuation_defaults), "max_folds": int(max_folds)})
     try:
+        ramp = {}
+        if ramp_from is not None:
+            if param != "V" or not params.model.speed_positive:
+                raise ParameterError("--ramp-from ramps the speed: only with --param V")
+            ramp = dict(ramp_from=speed_arg(ramp_from, unit, "--ramp-from"), ramp_rate=float(to_ms(ramp_rate, unit)))
         br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv,
-                                options=options, progress=shown)
+                                options=options, progress=shown, **ramp)
     finally:
         shown.close()
     if auto_start and start == "simulation" and br.status is Status.NOT_FOUND:

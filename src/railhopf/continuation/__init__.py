@@ -25,7 +25,15 @@ fold_warm_start(params, *, vmin, vmax, options=FOLD_OPTIONS) -> FoldWarmStart
 """
 
 from .branch import CycleBranch, HopfPoint, SpecialPoint
-from .cycles import continue_cycles, continue_hunting, cycle_at, cycle_at_hopf, cycle_from_simulation
+from .cycles import (
+                     MAX_RAMP_S,
+                     carried_state,
+                     continue_cycles,
+                     continue_hunting,
+                     cycle_at,
+                     cycle_at_hopf,
+                     cycle_from_simulation,
+)
 from .equilibria import EquilibriumBranch, equilibrium_branch, find_hopf
 from .floquet import FloquetResult, floquet_multipliers
 from .fold import FOLD_OPTIONS, FoldResult, FoldWarmStart, fold_warm_start, nonlinear_critical_speed
@@ -35,7 +43,7 @@ from .switching import switch_branch
 from .twoparam import StabilityMap, stability_map
 
 __all__ = [
-    "FOLD_OPTIONS", "FoldResult", "FoldWarmStart", "fold_warm_start", "nonlinear_critical_speed",
+    "FOLD_OPTIONS", "MAX_RAMP_S", "carried_state", "FoldResult", "FoldWarmStart", "fold_warm_start", "nonlinear_critical_speed",
     "ContinuationOptions", "CycleBranch", "CycleProblem", "EquilibriumBranch", "FloquetResult", "HopfPoint",
     "SpecialPoint", "StabilityMap", "continue_cycles", "continue_hunting", "cycle_at", "cycle_at_hopf",
     "cycle_from_simulation", "cycle_problem", "equilibrium_branch", "find_hopf", "floquet_multipliers",

@@ -126,39 +126,102 @@ def cycle_from_simulation(problem: CycleProblem, lam: float, options: Continuati
     wheelsets reach the 5.3 mm hunting cycle.)"""
     if x0 is not None:
         return _cycle_from_transient(problem, lam, options, np.asarray(x0, float))
-    try:
-        xe = np.array(problem.equilibrium(lam), float)
-    except (ParameterError, np.linalg.LinAlgError):
-        xe = np.zeros(problem.dim)
-    channels = {problem.lateral_index} | {s.component for s in problem.model.surfaces if s.grazing}
-    # a transient that fails from the default disturbance is tried from smaller ones (measured:
-    # the car at 100.09 m/s from 10 mm stops at 5 s with step_too_small; from 8 mm it does not)
-    for factor in DISTURBANCES:
-        x0 = xe.copy()
-        for c in channels:
-            x0[c] += factor * problem.x_scale[c]
+    for x0 in _default_starts(problem, lam):
         pt, why = _cycle_from_transient(problem, lam, options, x0)
         if pt is not None or "transient simulation failed" not in why:
             return pt, why
     return pt, why
 
 
+#: longest speed ramp of a ramp start [s of simulated time] (an hour: a typo in the rate is refused
+#: instead of simulated)
+MAX_RAMP_S = 3600.0
+
 #: default disturbances of a simulation start, in units of each channel's scale (first first)
 DISTURBANCES = (2.0, 1.6, 1.2)
 
 
-def _cycle_from_transient(problem, lam, options, x0):
-    i = problem.lateral_index
-    settings = settings_of(options)
+def _default_starts(problem, lam):
+    """The equilibrium with the lateral channel and every channel with a grazing surface
+    displaced by each of ``DISTURBANCES`` times its scale. A transient that fails from the first
+    is tried from the smaller ones (measured: the car at 100.09 m/s from 10 mm stops at 5 s with
+    step_too_small; from 8 mm it does not)."""
+    try:
+        xe = np.array(problem.equilibrium(lam), float)
+    except (ParameterError, np.linalg.LinAlgError):
+        xe = np.zeros(problem.dim)
+    channels = {problem.lateral_index} | {s.component for s in problem.model.surfaces if s.grazing}
+    for factor in DISTURBANCES:
+        x0 = xe.copy()
+        for c in channels:
+            x0[c] += factor * problem.x_scale[c]
+        yield x0
+
+
+def carried_state(problem: CycleProblem, v_from: float, v_to: float, rate: float, options: ContinuationOptions):
+    """A state of the motion that a speed ramp carries from ``v_from`` to ``v_to`` [m/s] at
+    ``rate`` [m/s^2]: the hunting simulated at ``v_from`` from the default disturbance (as
+    :func:`cycle_from_simulation`) until its amplitude settles, then the ramp. That is how a
+    down-sweep reaches motion that no disturbance at ``v_to`` leads to: the Cooperrider car's
+    asymmetric hunting below 77 m/s, carried down from its symmetric cycle at 100 m/s.
+    Returns (state, reason): the state is None, with the reason, when the motion at ``v_from``
+    dies out or a simulation fails."""
+    from ..simulate import IntegratorOptions, steady_state
+
+    x, why = None, "no start"
+    for x0 in _default_starts(problem, v_from):
+        x, why = _settle(problem, v_from, options, x0)
+        if x is not None or "transient simulation failed" not in why:
+            break
+    if x is None:
+        return None, f"at the ramp's start ({v_from:g} m/s): {why}"
+    io = IntegratorOptions(rtol=max(options.rtol, 1e-8), atol=max(options.atol, 1e-10), max_steps=10_000_000)
+    ss = steady_state(problem.params, v_from, x, abs(v_to - v_from) / rate,
+                      speed_rate=math.copysign(rate, v_to - v_from), options=io)
+    if not ss.status.ok:
+        return None, f"the ramp from {v_from:g} to {v_to:g} m/s failed at t = {ss.t_end_s:.3g} s: {ss.status.value}"
+    return np.array(ss.final_state, float), ""
+
+
+def _linear_period(problem, lam) -> float:
+    """Period of the least stable oscillatory mode of the equilibrium at lam (the model's period
+    scale where there is none)."""
     try:
         w = np.linalg.eigvals(equilibria.equilibrium_jacobian(problem, lam))
     except (ParameterError, np.linalg.LinAlgError):  # no equilibrium, or none where the model is defined
         w = np.zeros(0)
     w = w[np.abs(w.imag) > 1e-9]
-    T_lin = 2 * math.pi / np.abs(w.imag[np.argmax(w.real)]) if w.size else problem.T_scale
+    return 2 * math.pi / np.abs(w.imag[np.argmax(w.real)]) if w.size else problem.T_scale
+
+
+def _cycle_from_transient(problem, lam, options, x0):
+    x, why = _settle(problem, lam, options, x0)
+    if x is None:
+        return None, why
+    settings = settings_of(options)
+    T_lin = _linear_period(problem, lam)
+    c1 = _section_crossing(problem, x, lam, T_lin / 40, settings, 400)
+    if c1 is None:
+        return None, "the simulated motion does not cross the Poincaré section (not oscillating)"
+    xs, _ = c1
+    # leave the section by a quarter of the linear period first, so that the start is not taken
+    # for the next crossing
+    ok, xq, _, _ = integrate(problem, xs, 0.25 * T_lin, lam, settings)
+    c2 = _section_crossing(problem, xq, lam, T_lin / 40, settings, 400) if ok else None
+    if c2 is None:
+        return None, "the simulated motion does not return to the Poincaré section"
+    period = 0.25 * T_lin + c2[1]
+    return cycle_at(problem, lam, xs, period, options)
+
+
+def _settle(problem, lam, options, x0):
+    """Simulate from x0 at lam for up to ``transient_periods`` linear periods, until the motion
+    has died out or its amplitude settled. Returns (state, '') or (None, reason)."""
+    i = problem.lateral_index
+    T_lin = _linear_period(problem, lam)
     # the transient only has to land near the attractor: moderate tolerances, many steps allowed
-    transient = dataclasses.replace(settings, rtol=max(options.rtol, 1e-8), atol=max(options.atol, 1e-10),
-                                    max_steps=10_000_000)
+    transient = dataclasses.replace(settings_of(options), rtol=max(options.rtol, 1e-8),
+                                    atol=max(options.atol, 1e-10), max_steps=10_000_000)
     # in chunks of 20 periods: stop early once the motion has died out (nothing to continue) or
     # its amplitude has settled (the attractor is reached)
     amin = options.amplitude_floor * problem.x_scale[i]
@@ -179,18 +242,7 @@ def _cycle_from_transient(problem, lam, options, x0):
         return None, (f"the simulation decayed to the equilibrium (max|{problem.model.lateral}| = {amp:.3g} after "
                       f"{elapsed:.3g} s): "
                       "no stable cycle reached from this disturbance")
-    c1 = _section_crossing(problem, x, lam, T_lin / 40, settings, 400)
-    if c1 is None:
-        return None, "the simulated motion does not cross the Poincaré section (not oscillating)"
-    xs, _ = c1
-    # leave the section by a quarter of the linear period first, so that the start is not taken
-    # for the next crossing
-    ok, xq, _, _ = integrate(problem, xs, 0.25 * T_lin, lam, settings)
-    c2 = _section_crossing(problem, xq, lam, T_lin / 40, settings, 400) if ok else None
-    if c2 is None:
-        return None, "the simulated motion does not return to the Poincaré section"
-    period = 0.25 * T_lin + c2[1]
-    return cycle_at(problem, lam, xs, period, options)
+    return x, ""
 
 
 # --- the continuation driver ----------------------------------------------------------------
@@ -283,7 +335,7 @@ def _provenance(problem, options, **extra):
 
 
 def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="hopf", start_value=None, x0=None,
-                    period: float | None = None,
+                    period: float | None = None, ramp_from: float | None = None, ramp_rate: float = 1.0,
                     options: ContinuationOptions = ContinuationOptions(), progress=None) -> CycleBranch:
     """Branch of periodic orbits of ``problem`` for the parameter in [vmin, vmax].
 
@@ -298,6 +350,11 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         'cycle': ``x0`` is a state on (or near) a cycle at ``start_value`` of period about
         ``period`` (default the model's period scale); Newton with the parameter fixed, then
         both ways (no equilibrium or Hopf point is computed).
+    ramp_from, ramp_rate : float, optional
+        With start='simulation' and the speed as parameter: simulate the hunting at ``ramp_from``
+        [m/s] and carry it to ``start_value`` by a speed ramp at ``ramp_rate`` [m/s^2]
+        (:func:`carried_state`); the cycle is then taken from that motion. For cycles that only a
+        down-sweep reaches (hysteresis: no disturbance at ``start_value`` leads there).
     options : ContinuationOptions
     progress : callable or None
         ``progress(n_cycles, lam, max_abs_y)`` after every accepted cycle (a progress display;
@@ -325,6 +382,19 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         raise ParameterError(f"start={start!r}; allowed: 'hopf', 'simulation' or 'cycle'")
     if start != "hopf" and (start_value is None or not (vmin <= float(start_value) <= vmax)):
         raise ParameterError(f"start_value={start_value!r} must lie in [vmin, vmax] = [{vmin:g}, {vmax:g}]")
+    if ramp_from is not None:
+        if start != "simulation" or not problem.is_speed or x0 is not None:
+            raise ParameterError("ramp_from: only with start='simulation', the speed as parameter and no x0 "
+                                 "(the ramp makes the start state)")
+        ramp_from, ramp_rate = float(ramp_from), float(ramp_rate)
+        if not (math.isfinite(ramp_from) and ramp_from > 0 and ramp_from != float(start_value)):
+            raise ParameterError(f"ramp_from={ramp_from!r} m/s must be a speed > 0 other than start_value")
+        if not (math.isfinite(ramp_rate) and ramp_rate > 0):
+            raise ParameterError(f"ramp_rate={ramp_rate!r} m/s^2 must be > 0")
+        if abs(ramp_from - float(start_value)) / ramp_rate > MAX_RAMP_S:
+            raise ParameterError(f"a ramp from {ramp_from:g} to {float(start_value):g} m/s at {ramp_rate:g} m/s^2 "
+                                 f"takes {abs(ramp_from - float(start_value)) / ramp_rate:.3g} s of simulated time; "
+                                 f"allowed: up to {MAX_RAMP_S:g} s (raise ramp_rate)")
     if start == "cycle":
         if x0 is None or np.shape(x0) != (problem.dim,) or not np.all(np.isfinite(np.asarray(x0, float))):
             raise ParameterError(f"start='cycle' needs x0, {problem.dim} finite numbers (a state on the cycle); "
@@ -343,7 +413,8 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
             hopf = equilibria.find_hopf(problem, vmin, vmax)
         except (ParameterError, np.linalg.LinAlgError):
             hopf = None
-    prov = _provenance(problem, options, vmin=vmin, vmax=vmax, start=start, start_value=start_value)
+    ramp = {} if ramp_from is None else {"ramp_from": ramp_from, "ramp_rate": ramp_rate}
+    prov = _provenance(problem, options, vmin=vmin, vmax=vmax, start=start, start_value=start_value, **ramp)
 
     def failed(status, msg, hopf_=hopf):
         return _empty_branch(problem, options, hopf_, start, status, msg, prov, t_start, (vmin, vmax))
@@ -364,7 +435,13 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
             runs, pts, why_end = bridge
     else:
         if start == "simulation":
+            if ramp_from is not None:
+                x0, why = carried_state(problem, ramp_from, float(start_value), ramp_rate, options)
+                if x0 is None:
+                    return failed(Status.NOT_FOUND, why)
             first, why = cycle_from_simulation(problem, float(start_value), options, x0)
+            if first is None and ramp_from is not None:
+                why = f"after the ramp from {ramp_from:g} m/s: {why}"
         else:
             first, why = cycle_at(problem, float(start_value), x0, float(period or problem.T_scale), options)
         if first is None:
@@ -378,6 +455,9 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
             hopf = _classify_hopf(problem, hopf, r1.points[-1])
     msg_head = (f"started at the Hopf point ({hopf.hopf_type}); "
                 if hopf is not None and hopf.status.ok and start == "hopf" else "")
+    if ramp_from is not None:
+        msg_head = (f"started from the motion carried from {ramp_from:g} to {float(start_value):g} m/s by a ramp at "
+                    f"{ramp_rate:g} m/s^2; ")
     return assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, counts0, (vmin, vmax), why_end,
                            msg_head)
 
@@ -585,12 +665,14 @@ def assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, cou
 
 def continue_hunting(params, *, vmin: float, vmax: float, param: str = "V", speed: float | None = None,
                      start: str = "hopf", start_value: float | None = None, x0=None,
+                     ramp_from: float | None = None, ramp_rate: float = 1.0,
                      options: ContinuationOptions | None = None, progress=None) -> CycleBranch:
     """Branch of hunting cycles of the model of ``params`` between vmin and vmax.
 
     ``param='V'``: vmin/vmax are speeds [m/s]; otherwise the range of the named parameter (SI) at
     the fixed ``speed`` [m/s]. ``start='simulation'`` simulates at ``start_value`` (a speed for
-    'V'). See :func:`continue_cycles`. ``options`` default to ``ContinuationOptions()`` with the
+    'V'), or with ``ramp_from`` carries the hunting there from that speed by a ramp at ``ramp_rate``
+    [m/s^2]. See :func:`continue_cycles`. ``options`` default to ``ContinuationOptions()`` with the
     model's ``continuation_defaults`` (a vehicle: integrator tolerances 1e-8 / 1e-10 and longer
     steps, see docs/vehicles.md).
 
@@ -612,9 +694,9 @@ def continue_hunting(params, *, vmin: float, vmax: float, param: str = "V", spee
         options = ContinuationOptions(**dict(model_of(params).continuation_defaults))
     problem = cycle_problem(params, param, speed=speed)
     return continue_cycles(problem, vmin=vmin, vmax=vmax, start=start, start_value=start_value, x0=x0,
-                           options=options, progress=progress)
+                           ramp_from=ramp_from, ramp_rate=ramp_rate, options=options, progress=progress)
 
 
 __all__ = [
-    "cycle_at_hopf", "cycle_at", "cycle_from_simulation", "continue_cycles", "continue_hunting",
+    "cycle_at_hopf", "cycle_at", "cycle_from_simulation", "carried_state", "continue_cycles", "continue_hunting",
 ]

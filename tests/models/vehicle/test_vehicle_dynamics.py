@@ -209,7 +209,10 @@ def test_car_hunting_loses_its_symmetry_below_77_ms():
     variational flow) have the same extremes to 0.05 mm (measured 1.5e-6 m; the simulated
     extremes still depend on the path by ~5e-6 m: 8.0372 mm after a stepped down-sweep), the
     simulated frequency (4.8575 Hz), and the orbit is not mapped onto its mirror image by the
-    half-period shift, unlike the 100 m/s cycle above."""
+    half-period shift, unlike the 100 m/s cycle above. (The start matters: from 10 mm at
+    100 m/s, ``carried_state``'s default, the ramp arrives at non-periodic motion leaning the
+    other way, 7.59 / -8.04 mm with Poincaré maxima spread over 0.055 mm for 80 s: a second
+    attractor, from which Newton finds no orbit.)"""
     from railhopf.continuation import cycle_from_simulation, cycle_problem
     from railhopf.continuation.options import ContinuationOptions
     from railhopf.continuation.palc import settings_of
