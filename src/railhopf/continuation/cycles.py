@@ -141,7 +141,7 @@ MAX_RAMP_S = 3600.0
 DISTURBANCES = (2.0, 1.6, 1.2)
 
 
-def _default_starts(problem, lam):
+def _default_starts(problem, lam, disturbances=DISTURBANCES):
     """The equilibrium with the lateral channel and every channel with a grazing surface
     displaced by each of ``DISTURBANCES`` times its scale. A transient that fails from the first
     is tried from the smaller ones (measured: the car at 100.09 m/s from 10 mm stops at 5 s with
@@ -151,25 +151,27 @@ def _default_starts(problem, lam):
     except (ParameterError, np.linalg.LinAlgError):
         xe = np.zeros(problem.dim)
     channels = {problem.lateral_index} | {s.component for s in problem.model.surfaces if s.grazing}
-    for factor in DISTURBANCES:
+    for factor in disturbances:
         x0 = xe.copy()
         for c in channels:
             x0[c] += factor * problem.x_scale[c]
         yield x0
 
 
-def carried_state(problem: CycleProblem, v_from: float, v_to: float, rate: float, options: ContinuationOptions):
+def carried_state(problem: CycleProblem, v_from: float, v_to: float, rate: float, options: ContinuationOptions,
+                  disturbances=DISTURBANCES):
     """A state of the motion that a speed ramp carries from ``v_from`` to ``v_to`` [m/s] at
     ``rate`` [m/s^2]: the hunting simulated at ``v_from`` from the default disturbance (as
     :func:`cycle_from_simulation`) until its amplitude settles, then the ramp. That is how a
     down-sweep reaches motion that no disturbance at ``v_to`` leads to: the Cooperrider car's
     asymmetric hunting below 77 m/s, carried down from its symmetric cycle at 100 m/s.
     Returns (state, reason): the state is None, with the reason, when the motion at ``v_from``
-    dies out or a simulation fails."""
+    dies out or a simulation fails. ``disturbances``: the default starts tried, in units of the
+    channels' scales (:data:`DISTURBANCES`)."""
     from ..simulate import IntegratorOptions, steady_state
 
     x, why = None, "no start"
-    for x0 in _default_starts(problem, v_from):
+    for x0 in _default_starts(problem, v_from, disturbances):
         x, why = _settle(problem, v_from, options, x0)
         if x is not None or "transient simulation failed" not in why:
             break
@@ -181,6 +183,26 @@ def carried_state(problem: CycleProblem, v_from: float, v_to: float, rate: float
     if not ss.status.ok:
         return None, f"the ramp from {v_from:g} to {v_to:g} m/s failed at t = {ss.t_end_s:.3g} s: {ss.status.value}"
     return np.array(ss.final_state, float), ""
+
+
+def _cycle_from_ramp(problem, v_from, v_to, rate, options):
+    """The cycle at v_to from the motion carried there from v_from, trying the next default
+    disturbance when the carried motion is not near a periodic orbit: which attractor a ramp
+    reaches can depend on the start (the Cooperrider car carried from 100 to 70 m/s: from 10 mm
+    non-periodic motion, from 8 mm the asymmetric cycle). Returns (point, reason)."""
+    why = ""
+    for factor in DISTURBANCES:
+        x0, why = carried_state(problem, v_from, v_to, rate, options, (factor,))
+        if x0 is None:
+            if "transient simulation failed" in why:
+                continue
+            return None, why
+        pt, why = cycle_from_simulation(problem, v_to, options, x0)
+        if pt is not None:
+            return pt, ""
+        if "decayed to the equilibrium" in why:  # nothing is carried there: no other start helps
+            break
+    return None, f"after the ramp from {v_from:g} m/s: {why}"
 
 
 def _linear_period(problem, lam) -> float:
@@ -435,13 +457,12 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
             runs, pts, why_end = bridge
     else:
         if start == "simulation":
-            if ramp_from is not None:
-                x0, why = carried_state(problem, ramp_from, float(start_value), ramp_rate, options)
-                if x0 is None:
+            if ramp_from is None:
+                first, why = cycle_from_simulation(problem, float(start_value), options, x0)
+            else:
+                first, why = _cycle_from_ramp(problem, ramp_from, float(start_value), ramp_rate, options)
+                if first is None:
                     return failed(Status.NOT_FOUND, why)
-            first, why = cycle_from_simulation(problem, float(start_value), options, x0)
-            if first is None and ramp_from is not None:
-                why = f"after the ramp from {ramp_from:g} m/s: {why}"
         else:
             first, why = cycle_at(problem, float(start_value), x0, float(period or problem.T_scale), options)
         if first is None:
