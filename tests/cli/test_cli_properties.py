@@ -283,7 +283,7 @@ def test_continue_ramp_start_reports_the_ramp(tmp_path):
                "--ramp-rate", "10"], tmp_path)
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)  # the warning that no fold lies in the range goes to stderr
-    assert d["message"].startswith("started from the motion carried from 55.5556 to 44.4444 m/s by a ramp at 2.77778")
+    assert d["message"].startswith("started from the motion carried from 200 km/h (55.5556 m/s) to 160 km/h (44.4444 m/s) by a ramp at 2.77778 m/s^2")
     opts = d["provenance"]["options"]
     assert opts["ramp_from"] == pytest.approx(200 / 3.6) and opts["ramp_rate"] == pytest.approx(10 / 3.6)
 

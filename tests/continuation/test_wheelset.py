@@ -436,7 +436,7 @@ def test_ramp_start_carries_the_hunting_cycle_down():
     p = survey()
     br = continue_hunting(p, vmin=158 / 3.6, vmax=170 / 3.6, start="simulation", start_value=160 / 3.6,
                           ramp_from=200 / 3.6, ramp_rate=10 / 3.6)
-    assert br.status.ok and "carried from 55.5556 to 44.4444 m/s" in br.message
+    assert br.status.ok and "carried from 200 km/h (55.5556 m/s) to 160 km/h (44.4444 m/s)" in br.message
     assert br.provenance.options["ramp_from"] == pytest.approx(200 / 3.6)
     k = int(np.argmin(np.abs(br.speed_kmh - 160.0)))
     assert br.speed_kmh[k] == pytest.approx(160.0, abs=1e-9) and br.stable[k]
@@ -447,7 +447,7 @@ def test_ramp_start_carries_the_hunting_cycle_down():
     below = continue_hunting(p, vmin=140 / 3.6, vmax=170 / 3.6, start="simulation", start_value=150 / 3.6,
                              ramp_from=200 / 3.6, ramp_rate=10 / 3.6)
     assert below.status is rh.Status.NOT_FOUND
-    assert "after the ramp from 55.5556 m/s: the simulation decayed to the equilibrium" in below.message
+    assert "after the ramp from 200 km/h (55.5556 m/s): the simulation decayed to the equilibrium" in below.message
 
 
 @pytest.mark.parametrize("kw, match", [

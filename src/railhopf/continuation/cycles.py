@@ -202,7 +202,12 @@ def _cycle_from_ramp(problem, v_from, v_to, rate, options):
             return pt, ""
         if "decayed to the equilibrium" in why:  # nothing is carried there: no other start helps
             break
-    return None, f"after the ramp from {v_from:g} m/s: {why}"
+    return None, f"after the ramp from {_speed_text(v_from)}: {why}"
+
+
+def _speed_text(v: float) -> str:
+    """A speed [m/s] in a message: km/h as the branch reports speeds, and the m/s given."""
+    return f"{v * 3.6:.6g} km/h ({v:.6g} m/s)"
 
 
 def _linear_period(problem, lam) -> float:
@@ -477,8 +482,8 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
     msg_head = (f"started at the Hopf point ({hopf.hopf_type}); "
                 if hopf is not None and hopf.status.ok and start == "hopf" else "")
     if ramp_from is not None:
-        msg_head = (f"started from the motion carried from {ramp_from:g} to {float(start_value):g} m/s by a ramp at "
-                    f"{ramp_rate:g} m/s^2; ")
+        msg_head = (f"started from the motion carried from {_speed_text(ramp_from)} to "
+                    f"{_speed_text(float(start_value))} by a ramp at {ramp_rate:.6g} m/s^2; ")
     return assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, counts0, (vmin, vmax), why_end,
                            msg_head)
 
