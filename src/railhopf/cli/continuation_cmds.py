@@ -254,16 +254,16 @@ def continue_cmd(
         lo, hi, sp = vmin, vmax, speed_arg(speed, unit, "--speed")
         sv = from_simulation
     start = "simulation" if from_simulation is not None else "hopf"
+    ramp = {}
+    if ramp_from is not None:
+        if param != "V" or not params.model.speed_positive:
+            raise ParameterError("--ramp-from ramps the speed: only with --param V")
+        ramp = dict(ramp_from=speed_arg(ramp_from, unit, "--ramp-from"), ramp_rate=float(to_ms(ramp_rate, unit)))
     shown = _BranchProgress(param, unit, param == "V" and params.model.speed_positive)
     options = None
     if max_folds is not None:
         options = C.ContinuationOptions(**{**dict(params.model.continuation_defaults), "max_folds": int(max_folds)})
     try:
-        ramp = {}
-        if ramp_from is not None:
-            if param != "V" or not params.model.speed_positive:
-                raise ParameterError("--ramp-from ramps the speed: only with --param V")
-            ramp = dict(ramp_from=speed_arg(ramp_from, unit, "--ramp-from"), ramp_rate=float(to_ms(ramp_rate, unit)))
         br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv,
                                 options=options, progress=shown, **ramp)
     finally:

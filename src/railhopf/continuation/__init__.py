@@ -26,13 +26,13 @@ fold_warm_start(params, *, vmin, vmax, options=FOLD_OPTIONS) -> FoldWarmStart
 
 from .branch import CycleBranch, HopfPoint, SpecialPoint
 from .cycles import (
-                     MAX_RAMP_S,
-                     carried_state,
-                     continue_cycles,
-                     continue_hunting,
-                     cycle_at,
-                     cycle_at_hopf,
-                     cycle_from_simulation,
+    MAX_RAMP_S,
+    carried_state,
+    continue_cycles,
+    continue_hunting,
+    cycle_at,
+    cycle_at_hopf,
+    cycle_from_simulation,
 )
 from .equilibria import EquilibriumBranch, equilibrium_branch, find_hopf
 from .floquet import FloquetResult, floquet_multipliers

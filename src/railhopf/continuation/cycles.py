@@ -171,8 +171,9 @@ def carried_state(problem: CycleProblem, v_from: float, v_to: float, rate: float
     from ..simulate import IntegratorOptions, steady_state
 
     x, why = None, "no start"
+    T_lin = _linear_period(problem, v_from)
     for x0 in _default_starts(problem, v_from, disturbances):
-        x, why = _settle(problem, v_from, options, x0)
+        x, why = _settle(problem, v_from, options, x0, T_lin)
         if x is not None or "transient simulation failed" not in why:
             break
     if x is None:
@@ -222,11 +223,11 @@ def _linear_period(problem, lam) -> float:
 
 
 def _cycle_from_transient(problem, lam, options, x0):
-    x, why = _settle(problem, lam, options, x0)
+    T_lin = _linear_period(problem, lam)
+    x, why = _settle(problem, lam, options, x0, T_lin)
     if x is None:
         return None, why
     settings = settings_of(options)
-    T_lin = _linear_period(problem, lam)
     c1 = _section_crossing(problem, x, lam, T_lin / 40, settings, 400)
     if c1 is None:
         return None, "the simulated motion does not cross the Poincaré section (not oscillating)"
@@ -241,11 +242,10 @@ def _cycle_from_transient(problem, lam, options, x0):
     return cycle_at(problem, lam, xs, period, options)
 
 
-def _settle(problem, lam, options, x0):
-    """Simulate from x0 at lam for up to ``transient_periods`` linear periods, until the motion
-    has died out or its amplitude settled. Returns (state, '') or (None, reason)."""
+def _settle(problem, lam, options, x0, T_lin):
+    """Simulate from x0 at lam for up to ``transient_periods`` linear periods ``T_lin``, until the
+    motion has died out or its amplitude settled. Returns (state, '') or (None, reason)."""
     i = problem.lateral_index
-    T_lin = _linear_period(problem, lam)
     # the transient only has to land near the attractor: moderate tolerances, many steps allowed
     transient = dataclasses.replace(settings_of(options), rtol=max(options.rtol, 1e-8),
                                     atol=max(options.atol, 1e-10), max_steps=10_000_000)
