@@ -48,6 +48,18 @@ def test_continue_from_simulation_and_bad_input():
     assert bad.exit_code == 2 and "start_value" in bad.output
 
 
+def test_continue_symmetric_follows_the_half_period_equations():
+    """--symmetric: the same branch on the half-period equations (the JSON says which), the fold
+    equal to the full-period one's from the API to 1e-9."""
+    r = run("continue", "--symmetric", "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["stats"]["equations"] == "half-period" and d["provenance"]["options"]["symmetric"] is True
+    br = continue_hunting(rh.load_preset("survey2012"), vmin=100 / 3.6, vmax=260 / 3.6)
+    assert br.stats["equations"] == "full-period"
+    assert d["nonlinear_critical_speed_kmh"] == pytest.approx(br.nonlinear_critical_speed_kmh, rel=1e-9)
+
+
 def test_stability_map_json(tmp_path):
     r = run("stability-map", "--param", "Kx", "--range", "0.8e6:1.2e6", "--n", "2", "--json",
             "--plot", str(tmp_path / "m.png"))

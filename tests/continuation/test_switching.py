@@ -266,3 +266,53 @@ def test_rossler_period_doubling_agrees_with_brute_force_simulation():
     assert nb.values[-1] == pytest.approx(pd.value + 0.05, abs=1e-12) and nb.stable[-1]
     assert nb.y_max_m[-1] == pytest.approx(above.max(), abs=1e-6)
     assert nb.period_s[-1] == pytest.approx(t_above[-1] - t_above[-3], rel=1e-6)
+
+
+def test_symmetric_cycles_followed_on_their_half_period_equations():
+    """ContinuationOptions(symmetric=True): the cycle-pitchfork's symmetric cycles (u = 0, r = 1,
+    T = 2 pi) on S phi(T/2) - x0 = 0. Their half-period map H = S dphi(T/2)/dx0 has the
+    eigenvalues 1 (the phase direction), e^{-T} (radial: r' = (1 - r^2) r decays at rate 2 over
+    T/2, and S undoes the half turn) and -e^{mu T/2} (u' = mu u, with S = -I): the branch goes
+    through mu = 0, where -e^{mu T/2} crosses -1, and the pitchfork is located there by H's own
+    test; the switch from it gives the asymmetric cycles u = +-sqrt(mu)."""
+    from railhopf.continuation.floquet import symmetry_breaking_test
+    from railhopf.continuation.switching import symmetric_newton
+
+    p = rh.load_preset(model="cycle-pitchfork")
+    problem = cycle_problem(p)
+    opts = ContinuationOptions(symmetric=True)
+    br = continue_cycles(problem, vmin=-0.4, vmax=0.2, start="cycle", start_value=-0.3, x0=[1.0, 0.0, 0.0],
+                         options=opts)
+    assert br.status.ok, br.message
+    assert br.stats["equations"] == "half-period"
+    assert br.values.min() == pytest.approx(-0.4, abs=1e-12) and br.values.max() == pytest.approx(0.2, abs=1e-12)
+    np.testing.assert_allclose(br.x0[:, 2], 0.0, atol=1e-10)
+    np.testing.assert_allclose(br.period_s, T0, rtol=1e-9)
+    assert [s.kind for s in br.special_points] == ["branch_point"]
+    bp = br.branch_points[0]
+    assert bp.status.ok and bp.value == pytest.approx(0.0, abs=1e-8) and bp.symmetry == "spatio-temporal"
+    assert abs(bp.multiplier - 1.0) < 1e-8
+
+    c = np.zeros(5)
+    c[-1] = 1.0
+    for mu in (-0.1, 0.1):
+        res = symmetric_newton(problem, [1.0, 0.0, 0.0, T0, mu], c, mu, settings_of(opts))
+        assert res.converged, res.reason
+        eta = np.sort(np.linalg.eigvals(res.half_map).real)
+        np.testing.assert_allclose(eta, np.sort([-math.exp(mu * T0 / 2), math.exp(-T0), 1.0]), rtol=1e-8, atol=1e-12)
+        # prod (eta + 1) = 2 (1 + e^{-T}) (1 - e^{mu T/2}): the sign of -mu
+        assert symmetry_breaking_test(res.half_map) == pytest.approx(
+            2 * (1 + math.exp(-T0)) * (1 - math.exp(mu * T0 / 2)), rel=1e-7)
+
+    nb = switch_branch(br, bp)
+    assert nb.status.ok, nb.message
+    np.testing.assert_allclose(np.abs(nb.x0[:, 2]), np.sqrt(nb.values), atol=1e-8)
+
+
+def test_symmetric_option_on_a_model_without_symmetry_says_so():
+    p = rh.load_preset(model="cycle-torus").replace(beta=0.3)
+    br = continue_cycles(cycle_problem(p), vmin=-0.4, vmax=0.3, start="cycle", start_value=-0.3, x0=[1.0, 0.0, 0.0],
+                         options=ContinuationOptions(symmetric=True))
+    assert br.status.ok and br.stats["equations"] == "full-period"
+    assert "declares no symmetry: followed on the full-period equations" in br.message
+    assert [s.kind for s in br.special_points] == ["neimark_sacker"]

@@ -353,6 +353,44 @@ def test_stiff_flange_kr_1e9_symmetry_breaking_pitchfork_and_the_asymmetric_cycl
     assert ymin[j] + s * (ymin[j + 1] - ymin[j]) == pytest.approx(ss.y_min_m, abs=2e-6)
 
 
+def test_half_period_equations_give_the_same_branch_and_the_pitchforks_a_long_step_skips(branch):
+    """ContinuationOptions(symmetric=True) follows the symmetric cycles on their half-period
+    equations (a second discretisation of the same cycles): survey2012's fold and grazing point
+    equal the full-period branch's to 1e-9. With Kr = 1e9 it finds the two pitchforks of the
+    full-period branch at the same speeds, and two more, 194.9 and 198.6 km/h, between which the
+    symmetric cycle is unstable (a real multiplier 1.18 at 197.6 km/h): the full-period run steps
+    from 189 to 203 km/h over both (an even number of sign changes). Independent check: brute
+    force settles on an asymmetric cycle at 196.7 km/h (y_max + y_min = -6.1e-6 m after 30 s) and a
+    symmetric one at 190 km/h."""
+    from railhopf.simulate import steady_state
+
+    sym = ContinuationOptions(symmetric=True)
+    half = continue_hunting(survey(), vmin=VMIN, vmax=VMAX, options=sym)
+    assert half.status.ok and half.stats["equations"] == "half-period", half.message
+    assert {s.kind for s in half.special_points} == {"fold", "grazing"}
+    assert half.folds[0].value == pytest.approx(branch.folds[0].value, rel=1e-9)
+    assert half.grazing[0].value == pytest.approx(branch.grazing[0].value, rel=1e-9)
+    assert half.trivial_error.max() < 1e-8
+
+    p = survey().replace(Kr=1e9)
+    full = continue_hunting(p, vmin=60 / 3.6, vmax=300 / 3.6)
+    br = continue_hunting(p, vmin=60 / 3.6, vmax=300 / 3.6, options=sym)
+    assert br.status.ok and br.speed_kmh[-1] == pytest.approx(300.0, abs=1e-6), br.message
+    assert br.folds[0].value == pytest.approx(full.folds[0].value, rel=1e-9)
+    bps = br.branch_points
+    assert len(bps) == 4 and len(full.branch_points) == 2
+    assert all(s.status.ok and s.symmetry == "spatio-temporal" and abs(s.multiplier - 1.0) < 1e-6 for s in bps)
+    for a, b in zip(bps[:2], full.branch_points):
+        assert a.value == pytest.approx(b.value, rel=1e-8)
+    assert 194.0 < bps[2].speed_kmh < 196.7 < bps[3].speed_kmh < 199.0
+    inside = (br.speed_kmh > bps[2].speed_kmh) & (br.speed_kmh < bps[3].speed_kmh)
+    assert inside.any() and np.all(br.floquet_multipliers[inside, 1].real > 1.0)
+    for v_kmh, leans in ((196.7, True), (190.0, False)):
+        ss = steady_state(p, rh.kmh_to_ms(v_kmh), (2 * 0.0091, 0, 0, 0), 30.0)
+        assert ss.status.ok
+        assert (abs(ss.y_max_m + ss.y_min_m) > 3e-6) is leans, (v_kmh, ss.y_max_m, ss.y_min_m)
+
+
 def test_stiff_flange_kr_1e10_bridged_across_grazing_to_300_kmh(branch):
     """Kr = 1e10 N/m: the branch from the Hopf point stops at the grazing point (its turn there
     lies within the integrator's projection window); the continuation bridges it from a cycle
@@ -420,7 +458,8 @@ def test_max_folds_stops_just_past_the_fold(branch):
 
 
 @pytest.mark.parametrize("field,value", [("max_folds", 0), ("max_folds", 1.5), ("quasi_newton_restarts", -1),
-                                         ("bridge_grazing", "yes"), ("trivial_tol", 0.0)])
+                                         ("bridge_grazing", "yes"), ("trivial_tol", 0.0),
+                                         ("symmetric", "yes"), ("symmetric", 1)])
 def test_new_options_reject_bad_values_by_name(field, value):
     with pytest.raises(rh.errors.ParameterError, match=field):
         ContinuationOptions(**{field: value})

@@ -175,6 +175,10 @@ def continue_cmd(
     brute_force: Optional[str] = typer.Option(
         None, "--brute-force", help=f"Speeds (in --unit; {RANGE_HELP}) to simulate from a "
         "flange-touching disturbance (y = 2 delta, 10 s; the last quarter is measured) and overlay on --plot."),
+    symmetric: bool = typer.Option(False, "--symmetric", help="Follow symmetric hunting cycles (y(t + T/2) = "
+                                   "-y(t), straight track) on their half-period equations, where a "
+                                   "symmetry-breaking branch point is a regular point (found and located; on the "
+                                   "full-period equations the branch can reverse there). Slower per cycle."),
     switch: Optional[str] = typer.Option(
         None, "--switch", help="Switch at the first located 'pitchfork' (branch point of cycles) or "
         "'period-doubling' of the branch and report the new branch (asymmetric / doubled cycles) instead."),
@@ -261,8 +265,10 @@ def continue_cmd(
         ramp = dict(ramp_from=speed_arg(ramp_from, unit, "--ramp-from"), ramp_rate=float(to_ms(ramp_rate, unit)))
     shown = _BranchProgress(param, unit, param == "V" and params.model.speed_positive)
     options = None
-    if max_folds is not None:
-        options = C.ContinuationOptions(**{**dict(params.model.continuation_defaults), "max_folds": int(max_folds)})
+    overrides = {**({"max_folds": int(max_folds)} if max_folds is not None else {}),
+                 **({"symmetric": True} if symmetric else {})}
+    if overrides:
+        options = C.ContinuationOptions(**{**dict(params.model.continuation_defaults), **overrides})
     try:
         br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv,
                                 options=options, progress=shown, **ramp)
@@ -272,7 +278,10 @@ def continue_cmd(
         warn(f"{br.message}; continuing from the Hopf point instead")
         shown = _BranchProgress(param, unit, True)
         try:
-            br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start="hopf", progress=shown)
+            hopf_options = (C.ContinuationOptions(**{**dict(params.model.continuation_defaults), "symmetric": True})
+                            if symmetric else None)
+            br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start="hopf",
+                                    options=hopf_options, progress=shown)
         finally:
             shown.close()
     switched_from = None

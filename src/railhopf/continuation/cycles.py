@@ -338,9 +338,16 @@ def _clip_end(problem, pts, why, options, lmin, lmax):
     c = np.zeros(a.z.size)
     c[-1] = 1.0
     near = a if frac < 0.5 else b
-    res = newton_reuse(problem, a.z + frac * (b.z - a.z), c, bound, settings_of(options), near.ev.jacobian,
-                       tol=options.newton_tol, max_iter=options.newton_max_iter,
-                       restarts=options.quasi_newton_restarts)
+    guess = a.z + frac * (b.z - a.z)
+    if a.half_map is not None:  # a branch of symmetric cycles stays on their half-period equations
+        from .switching import symmetric_newton
+
+        res = symmetric_newton(problem, guess, c, bound, settings_of(options), tol=options.newton_tol,
+                               max_iter=max(options.newton_max_iter, 12))
+    else:
+        res = newton_reuse(problem, guess, c, bound, settings_of(options), near.ev.jacobian,
+                           tol=options.newton_tol, max_iter=options.newton_max_iter,
+                           restarts=options.quasi_newton_restarts)
     if res.converged:
         return pts[:-1] + [make_point(problem, res, a.t)]
     return pts[:-1]
@@ -454,6 +461,7 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         if first is None:
             return failed(Status.NEWTON_FAILED, why)
         hopf = _classify_hopf(problem, hopf, first)
+        first, note = _on_half_period(problem, first, options)
         runs.append(_trim(run(problem, first, options, _bounds_stop(problem, options, vmin, vmax, first, progress))))
         pts = runs[0].points
         why_end = runs[0].reason
@@ -472,6 +480,7 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
             first, why = cycle_at(problem, float(start_value), x0, float(period or problem.T_scale), options)
         if first is None:
             return failed(Status.NOT_FOUND if start == "simulation" else Status.NEWTON_FAILED, why)
+        first, note = _on_half_period(problem, first, options)
         r1, r2 = _both_ways(problem, first, options, vmin, vmax, progress)
         runs = [r1, r2]
         r1_pts = _clip_end(problem, r1.points, r1.reason, options, vmin, vmax)
@@ -485,7 +494,30 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         msg_head = (f"started from the motion carried from {_speed_text(ramp_from)} to "
                     f"{_speed_text(float(start_value))} by a ramp at {ramp_rate:.6g} m/s^2; ")
     return assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, counts0, (vmin, vmax), why_end,
-                           msg_head)
+                           msg_head + note)
+
+
+def _on_half_period(problem, first: BranchPoint, options):
+    """With ``options.symmetric``: the start cycle corrected on the half-period equations (the
+    branch from it then stays on them), and '' — or the start unchanged and the reason it is
+    followed on the full-period equations."""
+    if not options.symmetric:
+        return first, ""
+    from .switching import cycle_symmetry, symmetric_newton
+
+    full = "followed on the full-period equations; "
+    if problem.symmetry is None:
+        return first, f"model {problem.model.name!r} declares no symmetry: " + full
+    settings = settings_of(options)
+    kind, _ = cycle_symmetry(problem, first.z, settings)
+    if kind != "spatio-temporal":
+        return first, f"the start cycle is not spatio-temporally symmetric ({kind}): " + full
+    c = first.t / problem.z_scale
+    res = symmetric_newton(problem, first.z, c, float(c @ first.z), settings, tol=options.newton_tol,
+                           max_iter=max(options.newton_max_iter, 12))
+    if not res.converged:
+        return first, f"the start cycle does not converge on the half-period equations ({res.reason}): " + full
+    return make_point(problem, res, first.t), ""
 
 
 def _both_ways(problem, first: BranchPoint, options, vmin, vmax, progress):
@@ -592,7 +624,9 @@ def special_points(problem, pts, options) -> list:
         for kind in kinds:
             if kind == "grazing" and not has_grazing:
                 continue
-            if kind == "branch_point" and (not symmetric or _fold_changes(problem, pts, k)):
+            # on the full-period equations a multiplier through +1 next to a fold is the fold's;
+            # on the half-period ones (half_map) the symmetry-breaking test is the map's own
+            if kind == "branch_point" and (not symmetric or (a.half_map is None and _fold_changes(problem, pts, k))):
                 continue
             if changes_sign(kind, a, b, problem):
                 corrector = None
@@ -602,7 +636,7 @@ def special_points(problem, pts, options) -> list:
                     # on a branch of symmetric cycles, locate on the half-period equations: the
                     # pitchfork is regular there, while the full-period corrector near it can
                     # land on the asymmetric cycles
-                    if cycle_symmetry(problem, a.z, settings_of(options))[0] == "spatio-temporal":
+                    if a.half_map is not None or cycle_symmetry(problem, a.z, settings_of(options))[0] == "spatio-temporal":
                         corrector = symmetric_corrector
                 pt, status, iters, gabs = locate(kind, problem, a, b, options,
                                                  after=grazed if kind == "fold" else None, corrector=corrector)
@@ -669,6 +703,9 @@ def assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, cou
         "shooting": "single" if not sum(r.n_multiple for r in runs) else "single+multiple",
         "n_cycles_multiple_shooting": sum(r.n_multiple for r in runs),
         "max_segments": max(r.max_segments for r in runs),
+        # the symmetric cycles on their half-period equations (ContinuationOptions.symmetric)
+        "equations": ("half-period" if pts and all(p.half_map is not None for p in pts)
+                      else "full-period" if not any(p.half_map is not None for p in pts) else "half- and full-period"),
         "n_flows_plain": flow_counts()[0] - counts0[0],
         "n_flows_variational": flow_counts()[1] - counts0[1],
         "end": why_end,

@@ -10,7 +10,9 @@ Each kind has a test function g(point) that changes sign at the special point:
                      the monodromy's accuracy)
     branch_point     prod (mu_i - 1) over the nontrivial Floquet multipliers (a multiplier
                      crossing +1; only where the fold test keeps its sign: the symmetry-breaking
-                     pitchfork of cycles of a model with a symmetry)
+                     pitchfork of cycles of a model with a symmetry); on symmetric cycles
+                     followed on their half-period equations prod (nu_i + 1) over the
+                     eigenvalues of the half-period map (a nu crossing -1), fold or not
     grazing          the largest overlap of the cycle with a grazing surface of the model (for
                      the survey wheelset max|y| - delta: the cycle first touches the flange). The
                      Jacobian of the vector field jumps there (Kr switches on), so the branch has
@@ -26,6 +28,7 @@ or g vanishes to rounding, BRACKETED otherwise (it is never reported as located 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -45,6 +48,8 @@ def test_function(kind: str, pt: BranchPoint, problem, bound: float = float("nan
     if kind == "neimark_sacker":
         return FQ.neimark_sacker_test(pt.floquet)
     if kind == "branch_point":
+        if pt.half_map is not None:
+            return FQ.symmetry_breaking_test(pt.half_map)
         return FQ.branch_point_test(pt.floquet)
     if kind == "grazing":
         return problem.grazing_test(pt.ev.tail)
@@ -58,6 +63,8 @@ test_function.__test__ = False
 
 
 def changes_sign(kind: str, a: BranchPoint, b: BranchPoint, problem, bound=float("nan")) -> bool:
+    if kind == "branch_point" and (a.half_map is None) != (b.half_map is None):
+        return False  # two different test functions
     ga, gb = test_function(kind, a, problem, bound), test_function(kind, b, problem, bound)
     if not (np.isfinite(ga) and np.isfinite(gb)):
         return False
@@ -221,6 +228,9 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
             g = problem.grazing_test(res.ev.tail)
         else:
             pt = make_point(problem, res, a.t)
+            if a.half_map is None and pt.half_map is not None:
+                # the symmetric corrector on a full-period branch: keep the branch's test function
+                pt = dataclasses.replace(pt, half_map=None)
             g = test_function(kind, pt, problem, bound)
         if abs(g) < abs(best_g):
             best, best_g = pt, g

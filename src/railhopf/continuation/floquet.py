@@ -12,6 +12,8 @@ Test functions for the special points (Kuznetsov 2004, Sect. 10.3; Seydel 2010, 
     branch point     : prod over nontrivial multipliers of (mu - 1)   (a real multiplier
                        crossing +1; at a fold it changes sign too, so a crossing is a branch
                        point only where the fold test dlam/ds does not change sign)
+    symmetry breaking: prod (nu + 1) over the eigenvalues of the half-period map of a symmetric
+                       cycle followed on its half-period equations (no fold confounds it)
 Folds are detected from the tangent (detection.py), not from a multiplier crossing +1, because
 the trivial multiplier is also +1 there.
 """
@@ -99,6 +101,20 @@ def branch_point_test(fl: FloquetResult) -> float:
     return float(np.prod((fl.nontrivial - 1.0)).real)
 
 
+def symmetry_breaking_test(half_map: np.ndarray) -> float:
+    """prod (nu + 1) over the eigenvalues nu of the half-period map H = S dphi(T/2)/dx0 of a
+    spatio-temporally symmetric cycle: it changes sign where a real nu crosses -1, a multiplier +1
+    of the monodromy H^2 that breaks the symmetry (the pitchfork). A fold of the symmetric cycles
+    is a nu crossing +1 and leaves it alone; H's own trivial eigenvalue +1 (H f(x0) = f(x0)) and
+    complex pairs (|nu + 1|^2) contribute positive factors. Formed from the factors' logarithms
+    (clipped to e^+-700) like the torus test."""
+    f = np.linalg.eigvals(np.asarray(half_map, float)) + 1.0
+    if np.any(f == 0):
+        return 0.0
+    sign = np.prod(f / np.abs(f))
+    return float(np.sign(sign.real) * math.exp(min(max(float(np.sum(np.log(np.abs(f)))), -700.0), 700.0)))
+
+
 def n_complex_pairs(fl: FloquetResult) -> int:
     return int(_complex_pairs(fl.nontrivial).size)
 
@@ -129,5 +145,5 @@ def torus_frequency(multiplier: complex, period_s: float) -> float:
 
 __all__ = [
     "FloquetResult", "floquet_multipliers", "period_doubling_test", "neimark_sacker_test", "branch_point_test",
-    "n_complex_pairs", "critical_multiplier", "torus_frequency",
+    "symmetry_breaking_test", "n_complex_pairs", "critical_multiplier", "torus_frequency",
 ]

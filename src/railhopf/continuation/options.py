@@ -56,6 +56,14 @@ class ContinuationOptions:
     locate_tol : arclength tolerance of special-point location (1e-10)
     locate_max_iter : iterations of the Illinois/secant location (40)
     detect : kinds of special points to detect and locate
+    symmetric : follow a spatio-temporally symmetric start cycle (x(t + T/2) = S x(t), the hunting
+        of a vehicle on straight track) on the half-period equations S phi(T/2) - x0 = 0
+        (``switching.symmetric_newton``), whose solutions are the symmetric cycles only (False).
+        A symmetry-breaking pitchfork is then a regular point: the branch goes through it, and
+        the point is detected where a multiplier of the half-period map H = S dphi(T/2)/dx0
+        crosses -1 (on the full-period equations, where the Jacobian is singular there, the
+        branch can reverse on itself and the pitchfork be reported as a fold). Each corrector
+        iteration is then an exact Newton step with a variational flow over T/2.
     transient_periods : simulated periods before the cycle is taken from a simulation start (300)
     """
 
@@ -84,6 +92,7 @@ class ContinuationOptions:
     locate_max_iter: int = 40
     detect: tuple = DETECT_ALL
     transient_periods: float = 300.0
+    symmetric: bool = False
 
     def __post_init__(self):
         for name in ("ds", "ds_min", "ds_max", "rtol", "atol", "start_amplitude", "max_amplitude", "newton_tol",
@@ -100,6 +109,8 @@ class ContinuationOptions:
         if not (isinstance(self.quasi_newton_restarts, int) and self.quasi_newton_restarts >= 0):
             raise ParameterError(f"ContinuationOptions.quasi_newton_restarts={self.quasi_newton_restarts!r} must be "
                                  "an integer >= 0")
+        if not isinstance(self.symmetric, bool):
+            raise ParameterError(f"ContinuationOptions.symmetric={self.symmetric!r} must be True or False")
         if not isinstance(self.bridge_grazing, bool):
             raise ParameterError(f"ContinuationOptions.bridge_grazing={self.bridge_grazing!r} must be True or False")
         if self.max_folds is not None and not (isinstance(self.max_folds, int) and self.max_folds >= 1):

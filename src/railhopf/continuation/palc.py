@@ -37,6 +37,9 @@ class BranchPoint:
     ev: ShootingEval
     floquet: FloquetResult
     iterations: int
+    # H = S dphi(T/2)/dx0 when the cycle was corrected on the half-period equations of a
+    # symmetric cycle (ContinuationOptions.symmetric); the branch then stays on those equations
+    half_map: np.ndarray | None = None
 
     def lam(self) -> float:
         return float(self.z[-1])
@@ -52,10 +55,17 @@ def settings_of(options) -> IntegratorSettings:
     return IntegratorSettings(rtol=options.rtol, atol=options.atol)
 
 
+def jacobian_of(res: NewtonResult) -> np.ndarray:
+    """The Jacobian whose null space is the branch's tangent: the half-period equations' for a
+    symmetric cycle corrected on them, else the shooting Jacobian."""
+    J = getattr(res, "half_jacobian", None)
+    return res.ev.jacobian if J is None else J
+
+
 def make_point(problem, res: NewtonResult, t_prev: np.ndarray | None, t: np.ndarray | None = None) -> BranchPoint:
     if t is None:
         try:
-            t = tangent(problem, res.ev.jacobian, t_prev)
+            t = tangent(problem, jacobian_of(res), t_prev)
         except np.linalg.LinAlgError:
             if t_prev is None:
                 raise
@@ -64,7 +74,8 @@ def make_point(problem, res: NewtonResult, t_prev: np.ndarray | None, t: np.ndar
             t = np.asarray(t_prev, float).copy()
     d = res.ev.monodromy.shape[0]
     f_end = res.ev.jacobian[:d, d]  # f(phi(T)) = f(x0) on the cycle: the trivial eigenvector
-    return BranchPoint(res.z.copy(), t, res.ev, floquet_multipliers(res.ev.monodromy, f_end), res.iterations)
+    return BranchPoint(res.z.copy(), t, res.ev, floquet_multipliers(res.ev.monodromy, f_end), res.iterations,
+                       getattr(res, "half_map", None))
 
 
 def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess=None, prev: BranchPoint | None = None,
@@ -93,6 +104,11 @@ def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess
         # instead of O(ds), so the quasi-Newton iterations start closer
         J0 = J0 + (ds / s_prev) * (J0 - prev.ev.jacobian)
     c = base.t / S
+    if base.half_map is not None:
+        from .switching import symmetric_newton
+
+        return symmetric_newton(problem, z_pred, c, float(c @ base.z + ds), settings, tol=options.newton_tol,
+                                max_iter=max(options.newton_max_iter, 12))
     if (options.shooting == "auto" and problem.is_speed
             and base.floquet.max_modulus > options.multiple_shooting_above):
         return correct_multiple(problem, z_pred, c, float(c @ base.z + ds), base.floquet.max_modulus, options,
@@ -203,7 +219,7 @@ def run(problem, first: BranchPoint, options, stop) -> PalcRun:
         ok = res.converged
         if ok:
             try:
-                t_new = tangent(problem, res.ev.jacobian, base.t)
+                t_new = tangent(problem, jacobian_of(res), base.t)
             except np.linalg.LinAlgError:
                 ok = False
             else:
@@ -260,5 +276,5 @@ def run(problem, first: BranchPoint, options, stop) -> PalcRun:
 
 
 __all__ = [
-    "BranchPoint", "settings_of", "make_point", "correct", "PalcRun", "run",
+    "BranchPoint", "settings_of", "jacobian_of", "make_point", "correct", "PalcRun", "run",
 ]

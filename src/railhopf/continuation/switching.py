@@ -82,14 +82,21 @@ def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, m
 
     whose solutions are the symmetric cycles only: a symmetry-breaking pitchfork is a regular
     point of these equations (it is one of the full-period shooting equations, where the plane
-    through a neighbour also cuts the asymmetric branch). The result carries the full-period
-    evaluation (monodromy, multipliers) of the converged cycle."""
+    through a neighbour also cuts the asymmetric branch). Converged when the scaled update is
+    below ``tol``, or at the integrator's noise floor as in :func:`newton.newton` (the car's
+    half-period map at rtol 1e-8 is reproducible to ~2e-7 of the scales, so its updates stall
+    at ~1e-5 instead of shrinking below 1e-7). The result carries the full-period evaluation
+    (monodromy, multipliers) of the converged cycle, and as ``half_jacobian`` the Jacobian of the
+    half-period equations (d+1 rows, the shape of the shooting Jacobian: its tangent is the
+    symmetric branch's, regular at the pitchfork) and as ``half_map`` H = S dphi(T/2)/dx0 at the
+    last iterate."""
     d, k = problem.dim, problem.phase_index
     Sm = np.asarray(problem.symmetry, float)
     Sz, Sr = problem.z_scale, problem.residual_scale
     z = np.array(z0, float)
     c = np.asarray(c, float)
     n_rhs = 0
+    prev_step = np.inf
     for it in range(max_iter):
         x0, T, lam = z[:d], float(z[d]), float(z[d + 1])
         if not T > 0:
@@ -99,8 +106,9 @@ def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, m
         if int(out[0]) != 0:
             return NewtonResult(z, False, it, None, n_rhs, "integration failed on the half period")
         xh = np.asarray(out[1])
+        H = Sm[:, None] * np.asarray(out[2])
         J = np.zeros((d + 1, d + 2))
-        J[:d, :d] = Sm[:, None] * np.asarray(out[2]) - np.eye(d)
+        J[:d, :d] = H - np.eye(d)
         J[:d, d] = 0.5 * Sm * problem.vector_field(xh, lam)
         if problem.is_speed:
             J[:d, d + 1] = Sm * np.asarray(out[3])
@@ -120,12 +128,16 @@ def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, m
         if not np.isfinite(step) or step > max_update:
             return NewtonResult(z, False, it, None, n_rhs, f"half-period Newton update {step:.3g} (scaled) too large")
         z = z + dw * Sz
-        if step < tol:
+        noise_floor = it >= 2 and step < 1e3 * tol and step > 0.25 * prev_step
+        prev_step = step
+        if step < tol or noise_floor:
             ev = evaluate(problem, z, settings, jacobian=True)
             n_rhs += ev.n_rhs
             if not ev.ok:
                 return NewtonResult(z, False, it + 1, ev, n_rhs, "integration failed on the full period")
-            return NewtonResult(z, True, it + 1, ev, n_rhs)
+            res = NewtonResult(z, True, it + 1, ev, n_rhs)
+            res.half_jacobian, res.half_map = J, H
+            return res
     return NewtonResult(z, False, max_iter, None, n_rhs, f"no convergence in {max_iter} half-period iterations")
 
 
