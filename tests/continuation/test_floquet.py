@@ -87,3 +87,29 @@ def test_a_neutral_pair_wandering_across_the_circle_is_not_a_torus():
     assert not _ns_beyond_noise(pt(0.9999993, 1.5e-4), pt(1.0000007, 1.5e-4))
     assert _ns_beyond_noise(pt(0.99, 1.5e-4), pt(1.01, 1.5e-4))
     assert _ns_beyond_noise(pt(0.9999, 1e-9), pt(1.0001, 1e-9))  # accurate flows: small is enough
+
+
+def test_a_torus_is_located_on_the_pair_that_crosses_not_on_a_neutral_one():
+    """Two pairs: a neutral one kept on the circle (|mu| = 1 - 1e-9 at a, 1 + 1e-9 at b: noise)
+    and one that crosses (0.9 -> 1.1). The bialternate product vanishes at both; the location's
+    test follows the crossing pair: |mu| - 1 of that pair at every iterate, whichever pair is
+    nearer the circle."""
+    from types import SimpleNamespace
+
+    from railhopf.continuation.detection import _tracked_test, tracked_multiplier
+    from railhopf.continuation.floquet import FloquetResult
+
+    def pt(neutral, crossing, angle=2.0):
+        mu = np.array([1.0, crossing * np.exp(1j * angle), crossing * np.exp(-1j * angle),
+                       neutral * np.exp(3.0j), neutral * np.exp(-3.0j)])
+        return SimpleNamespace(floquet=FloquetResult(mu, 1e-10, False, max(neutral, crossing), 0))
+
+    a, b = pt(1 - 1e-9, 0.9, 2.0), pt(1 + 1e-9, 1.1, 2.1)
+    g = _tracked_test("neimark_sacker", a, b)
+    assert g(a) == pytest.approx(-0.1, abs=1e-12) and g(b) == pytest.approx(0.1, abs=1e-12)
+    mid = pt(1.0, 0.95, 2.05)  # the neutral pair exactly on the circle: the product is 0 here
+    assert FQ.neimark_sacker_test(mid.floquet) == pytest.approx(0.0, abs=1e-12)
+    assert g(mid) == pytest.approx(-0.05, abs=1e-12)
+    assert tracked_multiplier(mid, (complex(0.9 * np.exp(2.0j)), complex(1.1 * np.exp(2.1j)))) == pytest.approx(
+        0.95 * np.exp(2.05j), abs=1e-12)
+    assert _tracked_test("period_doubling", a, b) is None

@@ -649,15 +649,16 @@ def special_points(problem, pts, options) -> list:
                 extra = {}
                 if kind in ("branch_point", "period_doubling", "neimark_sacker"):
                     mu = FQ.critical_multiplier(kind, ref.floquet)
-                    if kind == "neimark_sacker" and not status.ok:
-                        # not located: the pair nearest the circle can be another one that stays
-                        # on it (an undamped mode); report the pair that crosses, at the end of
-                        # the bracket nearer the circle
-                        from .detection import crossing_multiplier
+                    if kind == "neimark_sacker":
+                        # the pair nearest the circle can be another one that stays on it (an
+                        # undamped mode): report the pair that crosses, followed to the located
+                        # point (or, not located, at the end of the bracket nearer the circle)
+                        from .detection import crossing_multiplier, tracked_multiplier
 
                         pair = crossing_multiplier(a, b)
                         if pair is not None:
-                            mu = min(pair, key=lambda m: abs(abs(m) - 1.0))
+                            mu = (tracked_multiplier(ref, pair) if status.ok
+                                  else min(pair, key=lambda m: abs(abs(m) - 1.0)))
                     extra["multiplier"] = mu
                     if kind == "neimark_sacker":
                         extra["torus_frequency_hz"] = FQ.torus_frequency(mu, ref.period())

@@ -99,6 +99,30 @@ def crossing_multiplier(a: BranchPoint, b: BranchPoint):
     return best
 
 
+def tracked_multiplier(pt: BranchPoint, pair) -> complex:
+    """The complex multiplier (Im > 0) of ``pt`` nearest either end of a crossing ``pair`` (from
+    :func:`crossing_multiplier`): the pair that crosses, followed between the bracketing cycles."""
+    mu = pt.floquet.nontrivial
+    mu = mu[mu.imag > 1e-12]
+    if mu.size == 0:
+        return complex("nan")
+    dist = np.minimum(np.abs(mu - pair[0]), np.abs(mu - pair[1]))
+    return complex(mu[int(np.argmin(dist))])
+
+
+def _tracked_test(kind: str, a: BranchPoint, b: BranchPoint):
+    """For a torus: the test |mu| - 1 of the pair that crosses between a and b, or None. The
+    bialternate product also vanishes where another pair is on the circle (the Cooperrider frames'
+    undamped pitch, moved across it by ~1e-6 by the integration error), so locating on it can
+    converge onto that pair instead of the crossing one."""
+    if kind != "neimark_sacker":
+        return None
+    pair = crossing_multiplier(a, b)
+    if pair is None:
+        return None
+    return lambda pt: abs(tracked_multiplier(pt, pair)) - 1.0
+
+
 def _monotone_coordinate(problem, a: BranchPoint, b: BranchPoint) -> int:
     """A state/period component that is monotone between a and b (same tangent sign, |t_j| >= 0.1
     at both): a fold in the parameter is a regular point in it. -1 if there is none."""
@@ -172,14 +196,15 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
     """
     S = problem.z_scale
     j = _monotone_coordinate(problem, a, b) if kind == "fold" else -1
-    glo, ghi = test_function(kind, a, problem, bound), test_function(kind, b, problem, bound)
+    g_of = _tracked_test(kind, a, b) or (lambda pt: test_function(kind, pt, problem, bound))
+    glo, ghi = g_of(a), g_of(b)
     best, best_g = (a, glo) if abs(glo) < abs(ghi) else (b, ghi)
     root_origin = None
     start = a
     if j >= 0:
         lo, hi = float(a.z[j]), float(b.z[j])
         if after is not None and min(lo, hi) < after.z[j] < max(lo, hi):
-            g_after = test_function(kind, after, problem, bound)
+            g_after = g_of(after)
             if np.isfinite(g_after) and g_after * glo > 0:
                 root_origin = (float(after.z[j]), float(np.sign(hi - after.z[j])))
                 lo, glo, start = 0.0, g_after, after
@@ -231,7 +256,7 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
             if a.half_map is None and pt.half_map is not None:
                 # the symmetric corrector on a full-period branch: keep the branch's test function
                 pt = dataclasses.replace(pt, half_map=None)
-            g = test_function(kind, pt, problem, bound)
+            g = g_of(pt)
         if abs(g) < abs(best_g):
             best, best_g = pt, g
         if g == 0.0:
@@ -255,5 +280,5 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
 
 
 __all__ = [
-    "test_function", "changes_sign", "locate",
+    "test_function", "changes_sign", "crossing_multiplier", "tracked_multiplier", "locate",
 ]
