@@ -192,6 +192,17 @@ def _graph_step(problem, t_a: np.ndarray, t_b: np.ndarray, least: float = 0.5) -
     return False
 
 
+def _jumped(problem, base: BranchPoint, z_new: np.ndarray, t_new: np.ndarray, ds: float) -> bool:
+    """True when the corrector landed much farther from ``base`` than the step ``ds``: on the
+    plane t . (w - w_base) = ds the chord to a cycle of the same branch is about ds / cos(a), a
+    the angle between the tangents, so a chord beyond 3 ds / max(cos a, 0.1) is another part of
+    the solution set met by the plane (measured on the Cooperrider car near its 78.72 m/s fold: a
+    corrector from 78.73 m/s converged onto the branch at 79 m/s, with a tangent parallel to
+    the base's, and the detection took the two for the ends of a fold)."""
+    chord = float(np.linalg.norm((z_new - base.z) / problem.z_scale))
+    return chord > 3.0 * abs(ds) / max(float(t_new @ base.t), 0.1)
+
+
 def run(problem, first: BranchPoint, options, stop) -> PalcRun:
     """Follow the branch from ``first`` along ``first.t`` until ``stop(point) -> str | None``
     returns a reason, the step falls below ``ds_min`` or ``max_points`` cycles are on the branch."""
@@ -225,6 +236,7 @@ def run(problem, first: BranchPoint, options, stop) -> PalcRun:
             else:
                 ok = bool(np.all(np.isfinite(t_new))) and (float(t_new @ base.t) >= cos_max
                                                             or _graph_step(problem, base.t, t_new))
+                ok = ok and not _jumped(problem, base, res.z, t_new, ds)
                 # a corrector that collapses onto the equilibrium (x0 = 0 solves the shooting
                 # equations for every period) has jumped off the branch: the guard above lets
                 # the amplitude at most halve per step
