@@ -370,7 +370,9 @@ def test_half_period_equations_give_the_same_branch_and_the_pitchforks_a_long_st
     assert {s.kind for s in half.special_points} == {"fold", "grazing"}
     assert half.folds[0].value == pytest.approx(branch.folds[0].value, rel=1e-9)
     assert half.grazing[0].value == pytest.approx(branch.grazing[0].value, rel=1e-9)
-    assert half.trivial_error.max() < 1e-8
+    # the monodromy is H^2 at the last iterate, whose exact update (< newton_tol) is not applied:
+    # the trivial multiplier is off by up to 2.4e-8 (full-period branch: 1.5e-9)
+    assert half.trivial_error.max() < 1e-7
 
     p = survey().replace(Kr=1e9)
     full = continue_hunting(p, vmin=60 / 3.6, vmax=300 / 3.6)
@@ -389,6 +391,32 @@ def test_half_period_equations_give_the_same_branch_and_the_pitchforks_a_long_st
         ss = steady_state(p, rh.kmh_to_ms(v_kmh), (2 * 0.0091, 0, 0, 0), 30.0)
         assert ss.status.ok
         assert (abs(ss.y_max_m + ss.y_min_m) > 3e-6) is leans, (v_kmh, ss.y_max_m, ss.y_min_m)
+
+
+def test_full_period_view_of_a_symmetric_cycle_equals_the_full_flow(branch):
+    """The half-period corrector's full-period evaluation (monodromy H^2, d x(T)/dV and the
+    extremes by the symmetry) against one variational flow over the whole period, on a
+    flange-contact cycle of the branch (the flange's tracked extremes count there)."""
+    from railhopf.continuation.palc import settings_of
+    from railhopf.continuation.shooting import evaluate
+    from railhopf.continuation.switching import _half_flow, full_period_eval
+
+    problem, options = branch.context
+    settings = settings_of(options)
+    k = int(np.argmax(branch.max_abs_y_m))
+    z = np.concatenate([branch.x0[k], [branch.period_s[k], branch.values[k]]])
+    assert branch.max_abs_y_m[k] > 0.0091
+    ev = evaluate(problem, z, settings, jacobian=True)
+    half = full_period_eval(problem, z, _half_flow(problem, z, settings, True))
+    assert half.ok and ev.ok
+    # both integrate the variational equations to the state's tolerance (rtol 1e-10)
+    np.testing.assert_allclose(half.monodromy, ev.monodromy, atol=1e-8 * np.abs(ev.monodromy).max())
+    np.testing.assert_allclose(half.jacobian, ev.jacobian, atol=1e-8 * np.abs(ev.jacobian).max())
+    assert np.abs((half.xT - ev.xT) / problem.x_scale).max() < 1e-8  # measured 4e-10 m/s on yd
+    # the extremes of the second half are the first half's mirror images to the cycle's own
+    # symmetry (measured 1.9e-12 m of 22 mm)
+    assert half.y_max == pytest.approx(ev.y_max, rel=1e-9) and half.y_min == pytest.approx(ev.y_min, rel=1e-9)
+    np.testing.assert_allclose(half.tail, ev.tail, rtol=1e-9)
 
 
 def test_stiff_flange_kr_1e10_bridged_across_grazing_to_300_kmh(branch):

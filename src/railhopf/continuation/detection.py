@@ -255,7 +255,7 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
             pt = make_point(problem, res, a.t)
             if a.half_map is None and pt.half_map is not None:
                 # the symmetric corrector on a full-period branch: keep the branch's test function
-                pt = dataclasses.replace(pt, half_map=None)
+                pt = dataclasses.replace(pt, half_map=None, half_jacobian=None)
             g = g_of(pt)
         if abs(g) < abs(best_g):
             best, best_g = pt, g

@@ -40,6 +40,7 @@ class BranchPoint:
     # H = S dphi(T/2)/dx0 when the cycle was corrected on the half-period equations of a
     # symmetric cycle (ContinuationOptions.symmetric); the branch then stays on those equations
     half_map: np.ndarray | None = None
+    half_jacobian: np.ndarray | None = None  # of the half-period equations (the corrector's next start)
 
     def lam(self) -> float:
         return float(self.z[-1])
@@ -75,7 +76,7 @@ def make_point(problem, res: NewtonResult, t_prev: np.ndarray | None, t: np.ndar
     d = res.ev.monodromy.shape[0]
     f_end = res.ev.jacobian[:d, d]  # f(phi(T)) = f(x0) on the cycle: the trivial eigenvector
     return BranchPoint(res.z.copy(), t, res.ev, floquet_multipliers(res.ev.monodromy, f_end), res.iterations,
-                       getattr(res, "half_map", None))
+                       getattr(res, "half_map", None), getattr(res, "half_jacobian", None))
 
 
 def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess=None, prev: BranchPoint | None = None,
@@ -108,7 +109,8 @@ def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess
         from .switching import symmetric_newton
 
         return symmetric_newton(problem, z_pred, c, float(c @ base.z + ds), settings, tol=options.newton_tol,
-                                max_iter=max(options.newton_max_iter, 12))
+                                max_iter=max(options.newton_max_iter, 12),
+                                J0=base.half_jacobian if reuse else None)
     if (options.shooting == "auto" and problem.is_speed
             and base.floquet.max_modulus > options.multiple_shooting_above):
         return correct_multiple(problem, z_pred, c, float(c @ base.z + ds), base.floquet.max_modulus, options,

@@ -40,7 +40,7 @@ from ..errors import ParameterError
 from ..results import Provenance, Status
 from .newton import NewtonResult, newton, tangent
 from .palc import make_point, run, settings_of
-from .shooting import _flow, evaluate, flow_counts
+from .shooting import ShootingEval, _flow, evaluate, flow_counts
 
 #: relative mismatch below which a cycle counts as symmetric (the integrator's rtol is 1e-10)
 SYMMETRY_TOL = 1e-6
@@ -74,71 +74,167 @@ def cycle_symmetry(problem, z, settings, variational: bool = False):
     return "none", None
 
 
+def _half_flow(problem, z, settings, variational: bool):
+    """One flow over T/2 from x0 and the half-period residual [S phi(T/2) - x0, x0[k]] (and with
+    ``variational`` its Jacobian, (d+1, d+2), and H = S dphi(T/2)/dx0). Returns (flow tuple,
+    residual, J, H) or None when the period is not positive or the integration fails."""
+    d, k = problem.dim, problem.phase_index
+    Sm = np.asarray(problem.symmetry, float)
+    x0, T, lam = np.asarray(z[:d], float), float(z[d]), float(z[d + 1])
+    if not T > 0:
+        return None
+    out = _flow(problem, x0, 0.5 * T, lam, settings, variational)
+    if int(out[0]) != 0:
+        return None
+    xh = np.asarray(out[1])
+    r = np.concatenate([Sm * xh - x0, [x0[k]]])
+    if not np.all(np.isfinite(r)):
+        return None
+    if not variational:
+        return out, r, None, None
+    H = Sm[:, None] * np.asarray(out[2])
+    J = np.zeros((d + 1, d + 2))
+    J[:d, :d] = H - np.eye(d)
+    J[:d, d] = 0.5 * Sm * problem.vector_field(xh, lam)
+    if problem.is_speed:
+        J[:d, d + 1] = Sm * np.asarray(out[3])
+    else:
+        h = 1e-6 * max(abs(lam), 1e-12)
+        xp = np.asarray(_flow(problem, x0, 0.5 * T, lam + h, settings, False)[1])
+        xm = np.asarray(_flow(problem, x0, 0.5 * T, lam - h, settings, False)[1])
+        J[:d, d + 1] = Sm * (xp - xm) / (2 * h)
+    J[d, k] = 1.0
+    return out, r, J, H
+
+
+def full_period_eval(problem, z, half) -> ShootingEval:
+    """The full-period shooting evaluation of a symmetric cycle from its half-period flow
+    ``half`` (from :func:`_half_flow` with the variational equations), by the symmetry: the
+    flow from x(T/2) = S x0 + e is S phi(T/2) S applied to it, so
+
+        monodromy = H H,   d x(T)/d lam = S Phi S v + S v  (v = d x(T/2)/d lam),
+        x(T) = S x(T/2) + S Phi S e  (to first order in the half-period residual e),
+
+    and the extremes over the period are those of the first half and their mirror images
+    (S = -1 swaps a component's max and -min). Equal to a full-period variational flow to the
+    integrator's accuracy (test), at half its cost."""
+    out, r, J, H = half
+    d = problem.dim
+    Sm = np.asarray(problem.symmetry, float)
+    x0, lam = np.asarray(z[:d], float), float(z[d + 1])
+    xh, Phi, dxdV = np.asarray(out[1]), np.asarray(out[2]), np.asarray(out[3])
+    SPS = Sm[:, None] * Phi * Sm[None, :]
+    e = xh - Sm * x0
+    xT = Sm * xh + SPS @ e
+    M = H @ H
+    Jf = np.zeros((d + 1, d + 2))
+    Jf[:d, :d] = M - np.eye(d)
+    Jf[:d, d] = problem.vector_field(xT, lam)
+    if problem.is_speed:
+        Jf[:d, d + 1] = SPS @ dxdV + Sm * dxdV
+    else:  # the half-period column is S v; the full one S Phi S v + S v = (S Phi + I) S v
+        Sv = J[:d, d + 1]
+        Jf[:d, d + 1] = Sm * (Phi @ Sv) + Sv
+    Jf[d, problem.phase_index] = 1.0
+    i = problem.lateral_index
+    ymax, ymin = float(out[4]), float(out[5])
+    if Sm[i] < 0:
+        ymax, ymin = max(ymax, -ymin), min(ymin, -ymax)
+    tail = np.array(out[10], float)
+    St = Sm[np.asarray(problem.model.tracked, int)] if tail.size else np.zeros(0)
+    for j in range(tail.shape[0]):
+        if St[j] < 0:
+            tail[j] = (max(tail[j, 0], -tail[j, 1]), min(tail[j, 1], -tail[j, 0]))
+    res = np.concatenate([xT - x0, [x0[problem.phase_index]]])
+    ok = bool(np.all(np.isfinite(Jf)) and np.all(np.isfinite(res)))
+    return ShootingEval(ok, int(out[0]), res, Jf, M, xT, ymax, ymin, int(out[8]), int(out[6]) + int(out[7]),
+                        int(out[9]), tail)
+
+
 def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: int = 12,
-                     max_update: float = 2.0) -> NewtonResult:
+                     max_update: float = 2.0, J0: np.ndarray | None = None) -> NewtonResult:
     """Newton on the half-period equations of a spatio-temporally symmetric cycle,
 
         S phi(T/2; x0, lam) - x0 = 0,   x0[k] = 0,   c . z = b,
 
     whose solutions are the symmetric cycles only: a symmetry-breaking pitchfork is a regular
     point of these equations (it is one of the full-period shooting equations, where the plane
-    through a neighbour also cuts the asymmetric branch). Converged when the scaled update is
-    below ``tol``, or at the integrator's noise floor as in :func:`newton.newton` (the car's
-    half-period map at rtol 1e-8 is reproducible to ~2e-7 of the scales, so its updates stall
-    at ~1e-5 instead of shrinking below 1e-7). The result carries the full-period evaluation
-    (monodromy, multipliers) of the converged cycle, and as ``half_jacobian`` the Jacobian of the
-    half-period equations (d+1 rows, the shape of the shooting Jacobian: its tangent is the
-    symmetric branch's, regular at the pitchfork) and as ``half_map`` H = S dphi(T/2)/dx0 at the
-    last iterate."""
-    d, k = problem.dim, problem.phase_index
-    Sm = np.asarray(problem.symmetry, float)
+    through a neighbour also cuts the asymmetric branch).
+
+    With ``J0`` (the half-period Jacobian of a nearby cycle, e.g. the previous one on the
+    branch) the iterations start as quasi-Newton ones: one plain flow over T/2 each, Broyden
+    updates of the bordered matrix, as :func:`newton.newton_reuse` on the full period (a
+    vehicle's variational flow costs ~40 plain ones). Then exact Newton steps, each a
+    variational flow over T/2, whose first one checks the quasi-Newton result. Converged when
+    the exact update is below ``tol``, or at the integrator's noise floor (the car's half-period
+    map at rtol 1e-8 is reproducible to ~2e-7 of the scales, so its updates stall at ~1e-5
+    instead of shrinking below 1e-7). The accepted cycle's full-period evaluation (monodromy,
+    multipliers, extremes) comes from its half-period flow (:func:`full_period_eval`); the result
+    carries as ``half_jacobian`` the Jacobian of the half-period equations there (d+1 rows, the
+    shape of the shooting Jacobian: its tangent is the symmetric branch's, regular at the
+    pitchfork) and as ``half_map`` H = S dphi(T/2)/dx0."""
     Sz, Sr = problem.z_scale, problem.residual_scale
     z = np.array(z0, float)
     c = np.asarray(c, float)
     n_rhs = 0
+    it = 0
+    if J0 is not None:
+        m = Sr.size
+        B = np.vstack([(np.asarray(J0, float) / Sr[:, None]) * Sz[None, :], (c * Sz)[None, :]])
+        R_prev = dw = None
+        prev_step = np.inf
+        while it < max_iter:
+            it += 1
+            half = _half_flow(problem, z, settings, False)
+            if half is None:
+                break
+            n_rhs += int(half[0][8])
+            R = half[1] / Sr
+            if R_prev is not None:  # Broyden ("good") update of the equations' rows
+                y = R - R_prev - B[:m] @ dw
+                B[:m] += np.outer(y, dw) / (dw @ dw)
+            try:
+                dw_new = np.linalg.solve(B, -np.concatenate([R, [c @ z - b]]))
+            except np.linalg.LinAlgError:
+                break
+            step = float(np.max(np.abs(dw_new)))
+            if not np.isfinite(step) or step > max_update:
+                break
+            z = z + dw_new * Sz
+            R_prev, dw = R, dw_new
+            ratio = step / prev_step if np.isfinite(prev_step) else 1.0
+            prev_step = step
+            if step < tol or step * min(ratio, 1.0) < tol or (it >= 3 and step < 1e2 * tol and ratio > 0.5):
+                break
     prev_step = np.inf
-    for it in range(max_iter):
-        x0, T, lam = z[:d], float(z[d]), float(z[d + 1])
-        if not T > 0:
-            return NewtonResult(z, False, it, None, n_rhs, "non-positive period")
-        out = _flow(problem, x0, 0.5 * T, lam, settings, True)
-        n_rhs += int(out[8])
-        if int(out[0]) != 0:
-            return NewtonResult(z, False, it, None, n_rhs, "integration failed on the half period")
-        xh = np.asarray(out[1])
-        H = Sm[:, None] * np.asarray(out[2])
-        J = np.zeros((d + 1, d + 2))
-        J[:d, :d] = H - np.eye(d)
-        J[:d, d] = 0.5 * Sm * problem.vector_field(xh, lam)
-        if problem.is_speed:
-            J[:d, d + 1] = Sm * np.asarray(out[3])
-        else:
-            h = 1e-6 * max(abs(lam), 1e-12)
-            xp = np.asarray(_flow(problem, x0, 0.5 * T, lam + h, settings, False)[1])
-            xm = np.asarray(_flow(problem, x0, 0.5 * T, lam - h, settings, False)[1])
-            J[:d, d + 1] = Sm * (xp - xm) / (2 * h)
-        J[d, k] = 1.0
-        r = np.concatenate([Sm * xh - x0, [x0[k]]])
+    for k in range(max_iter + 1):
+        half = _half_flow(problem, z, settings, True)
+        if half is None:
+            return NewtonResult(z, False, it + k, None, n_rhs, "integration failed on the half period")
+        n_rhs += int(half[0][8])
+        _, r, J, H = half
         M = np.vstack([(J / Sr[:, None]) * Sz[None, :], (c * Sz)[None, :]])
         try:
             dw = np.linalg.solve(M, -np.concatenate([r / Sr, [c @ z - b]]))
         except np.linalg.LinAlgError:
-            return NewtonResult(z, False, it, None, n_rhs, "singular half-period Jacobian")
+            return NewtonResult(z, False, it + k, None, n_rhs, "singular half-period Jacobian")
         step = float(np.max(np.abs(dw)))
-        if not np.isfinite(step) or step > max_update:
-            return NewtonResult(z, False, it, None, n_rhs, f"half-period Newton update {step:.3g} (scaled) too large")
-        z = z + dw * Sz
-        noise_floor = it >= 2 and step < 1e3 * tol and step > 0.25 * prev_step
-        prev_step = step
-        if step < tol or noise_floor:
-            ev = evaluate(problem, z, settings, jacobian=True)
-            n_rhs += ev.n_rhs
+        if not np.isfinite(step):
+            return NewtonResult(z, False, it + k, None, n_rhs, "non-finite half-period Newton update")
+        if step < tol or (k >= 2 and step < 1e3 * tol and step > 0.25 * prev_step):
+            ev = full_period_eval(problem, z, half)
             if not ev.ok:
-                return NewtonResult(z, False, it + 1, ev, n_rhs, "integration failed on the full period")
-            res = NewtonResult(z, True, it + 1, ev, n_rhs)
+                return NewtonResult(z, False, it + k, ev, n_rhs, "non-finite full-period evaluation")
+            res = NewtonResult(z, True, it + k + 1, ev, n_rhs)
             res.half_jacobian, res.half_map = J, H
             return res
-    return NewtonResult(z, False, max_iter, None, n_rhs, f"no convergence in {max_iter} half-period iterations")
+        if step > max_update:
+            return NewtonResult(z, False, it + k, None, n_rhs, f"half-period Newton update {step:.3g} (scaled) too large")
+        if k == max_iter:
+            break
+        z = z + dw * Sz
+        prev_step = step
+    return NewtonResult(z, False, it + max_iter, None, n_rhs, f"no convergence in {max_iter} half-period iterations")
 
 
 def symmetric_corrector(problem, a, s: float, guess, options) -> NewtonResult:
@@ -146,7 +242,7 @@ def symmetric_corrector(problem, a, s: float, guess, options) -> NewtonResult:
     branch of spatio-temporally symmetric cycles)."""
     c = a.t / problem.z_scale
     return symmetric_newton(problem, guess, c, float(c @ a.z + s), settings_of(options), tol=options.newton_tol,
-                            max_iter=max(12, options.newton_max_iter))
+                            max_iter=max(12, options.newton_max_iter), J0=getattr(a, "half_jacobian", None))
 
 
 def asymmetry(problem, z, kind: str, settings) -> np.ndarray:
@@ -356,5 +452,5 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
     return out
 
 
-__all__ = ["SYMMETRY_TOL", "cycle_symmetry", "asymmetry", "symmetric_newton", "symmetric_corrector", "pitchfork_direction",
+__all__ = ["SYMMETRY_TOL", "cycle_symmetry", "asymmetry", "full_period_eval", "symmetric_newton", "symmetric_corrector", "pitchfork_direction",
            "doubling_direction", "switch_branch"]
