@@ -61,9 +61,9 @@ class ContinuationOptions:
         (``switching.symmetric_newton``), whose solutions are the symmetric cycles only (False).
         A symmetry-breaking pitchfork is then a regular point: the branch goes through it, and
         the point is detected where a multiplier of the half-period map H = S dphi(T/2)/dx0
-        crosses -1 (on the full-period equations, where the Jacobian is singular there, the
-        branch can reverse on itself and the pitchfork be reported as a fold). Each corrector
-        iteration is then an exact Newton step with a variational flow over T/2.
+        crosses -1 (on the full-period equations the Jacobian is singular there, and the
+        corrector can jump off the branch). The corrector is quasi-Newton on plain flows
+        over T/2, checked by one variational flow over T/2 (the monodromy is H^2).
     transient_periods : simulated periods before the cycle is taken from a simulation start (300)
     """
 
