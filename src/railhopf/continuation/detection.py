@@ -23,7 +23,8 @@ Each kind has a test function g(point) that changes sign at the special point:
 Location: the Illinois variant of regula falsi on the arclength s of the plane
 t_k . (w - w_k) = s between the bracketing cycles k and k+1 (for a fold: on a component of z
 that is monotone across it, usually the amplitude), each evaluation a full Newton correction. A point is SUCCESS when the arclength bracket is below ``locate_tol``
-or g vanishes to rounding, BRACKETED otherwise (it is never reported as located then).
+and |g| there is below 1 % of its value at the bracketing cycles, or g vanishes to rounding;
+BRACKETED otherwise (never reported as located then: a bracket can close on a jump of g).
 """
 
 from __future__ import annotations
@@ -199,6 +200,7 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
     g_of = _tracked_test(kind, a, b) or (lambda pt: test_function(kind, pt, problem, bound))
     glo, ghi = g_of(a), g_of(b)
     best, best_g = (a, glo) if abs(glo) < abs(ghi) else (b, ghi)
+    g_scale = max(abs(glo), abs(ghi))
     root_origin = None
     start = a
     if j >= 0:
@@ -274,6 +276,10 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
         width = abs(coordinate(hi) - coordinate(lo))
         step = abs(coordinate(s) - coordinate(s_prev)) if s_prev is not None else np.inf
         if width < tol or step < tol:
+            # a bracket that closes on a jump of the test function, not on its zero (a tracked
+            # multiplier that changes identity, a corrector that changes sheets) is no location
+            if abs(best_g) > 1e-2 * g_scale:
+                return _done(best), Status.BRACKETED, it, abs(best_g)
             return _done(best), Status.SUCCESS, it, abs(best_g)
         s_prev = s
     return _done(best), Status.BRACKETED, it, abs(best_g)
