@@ -343,7 +343,7 @@ def _clip_end(problem, pts, why, options, lmin, lmax):
         from .switching import symmetric_newton
 
         res = symmetric_newton(problem, guess, c, bound, settings_of(options), tol=options.newton_tol,
-                               max_iter=max(options.newton_max_iter, 12))
+                               max_iter=max(options.newton_max_iter, 12), J0=near.half_jacobian)
     else:
         res = newton_reuse(problem, guess, c, bound, settings_of(options), near.ev.jacobian,
                            tol=options.newton_tol, max_iter=options.newton_max_iter,
