@@ -58,6 +58,8 @@ def test_continue_symmetric_follows_the_half_period_equations():
     br = continue_hunting(rh.load_preset("survey2012"), vmin=100 / 3.6, vmax=260 / 3.6)
     assert br.stats["equations"] == "full-period"
     assert d["nonlinear_critical_speed_kmh"] == pytest.approx(br.nonlinear_critical_speed_kmh, rel=1e-9)
+    shown = run("continue", "--symmetric")
+    assert shown.exit_code == 0 and "(half-period equations)" in shown.output, shown.output
 
 
 def test_stability_map_json(tmp_path):

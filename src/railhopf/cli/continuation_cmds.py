@@ -345,7 +345,8 @@ def continue_cmd(
              if br.hopf is not None and br.hopf.status.ok else "—"),
             ("nonlinear critical speed" if param == "V" else f"lowest {param} on the branch",
              sv_(br.nonlinear_critical_value)),
-            ("cycles on the branch", str(br.values.size)),
+            ("cycles on the branch", f"{br.values.size} ({br.stats.get('equations', 'full-period')} equations)"
+             if br.values.size else "0"),
             ("max |trivial multiplier - 1|", fmt(float(br.trivial_error.max()) if br.values.size else None, ".1e")),
             ("time", fmt(br.stats.get("time_s"), ".3f", "s"))]
     console.print(kv_table(f"Continuation of hunting cycles in {param}", rows))
