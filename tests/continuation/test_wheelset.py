@@ -381,7 +381,10 @@ def test_half_period_equations_give_the_same_branch_and_the_pitchforks_a_long_st
     assert br.folds[0].value == pytest.approx(full.folds[0].value, rel=1e-9)
     bps = br.branch_points
     assert len(bps) == 4 and len(full.branch_points) == 2
-    assert all(s.status.ok and s.symmetry == "spatio-temporal" and abs(s.multiplier - 1.0) < 1e-6 for s in bps)
+    assert all(s.status.ok and s.symmetry == "spatio-temporal" for s in bps)
+    # the multiplier through +1 as nu^2 of the half-period map's eigenvalue at -1 (measured
+    # within 1e-9 of 1; the full monodromy's multiplier nearest +1 there was off by 2.2e-7)
+    assert all(abs(s.multiplier - 1.0) < 1e-8 for s in bps)
     for a, b in zip(bps[:2], full.branch_points):
         assert a.value == pytest.approx(b.value, rel=1e-8)
     assert 194.0 < bps[2].speed_kmh < 196.7 < bps[3].speed_kmh < 199.0

@@ -32,8 +32,9 @@ class SpecialPoint:
     ``status`` SUCCESS (located by the secant/Illinois iteration in arclength to ``tolerance``)
     or BRACKETED.
 
-    ``multiplier`` is the critical Floquet multiplier (nearest +1 for a branch point or fold,
-    nearest -1 for a period doubling, the complex one nearest the unit circle for a
+    ``multiplier`` is the critical Floquet multiplier (nearest +1 for a branch point or fold —
+    on the half-period equations nu^2 of the half-period map's eigenvalue nu nearest -1 —,
+    nearest -1 for a period doubling, the complex one that crosses the unit circle for a
     Neimark-Sacker point), ``torus_frequency_hz`` its argument / (2 pi T) at a Neimark-Sacker
     point, ``symmetry`` the symmetry of the cycle at a branch point: 'spatio-temporal'
     (x(t + T/2) = S x(t)), 'pointwise' (x(t) = S x(t)) or 'none'.

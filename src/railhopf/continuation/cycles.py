@@ -649,6 +649,12 @@ def special_points(problem, pts, options) -> list:
                 extra = {}
                 if kind in ("branch_point", "period_doubling", "neimark_sacker"):
                     mu = FQ.critical_multiplier(kind, ref.floquet)
+                    if kind == "branch_point" and ref.half_map is not None:
+                        # nu^2 of H's eigenvalue nearest -1: on a cycle whose monodromy is only
+                        # accurate to ~1e-3 (the car) the trivial and the critical multiplier, both
+                        # near +1, can merge into a complex pair; H keeps them apart (+1 and -1)
+                        nu = np.linalg.eigvals(ref.half_map)
+                        mu = complex(nu[int(np.argmin(np.abs(nu + 1.0)))] ** 2)
                     if kind == "neimark_sacker":
                         # the pair nearest the circle can be another one that stays on it (an
                         # undamped mode): report the pair that crosses, followed to the located
