@@ -298,3 +298,41 @@ def test_bogie_torus_before_its_chaos():
     assert abs(abs(sp.multiplier) - 1.0) < 1e-5
     assert np.degrees(abs(np.angle(sp.multiplier))) == pytest.approx(110.0, abs=2.0)
     assert sp.torus_frequency_hz == pytest.approx(1.878, abs=0.02)
+
+
+@pytest.mark.slow
+def test_car_symmetric_hunting_breaks_its_symmetry_in_a_pitchfork_near_76_97_ms():
+    """From the symmetric cycle carried to 77.5 m/s by a ramp from the 100 m/s cycle, the branch
+    followed down (full-period equations) has one branch point of symmetric cycles, located at
+    76.968 m/s (measured 76.96825; on the half-period equations 76.96823, docs/vehicles.md).
+    Independent check by brute force from the branch's own symmetric cycles: below the point
+    (76.93 m/s) a simulation leaves the symmetry (y_max + y_min of ws1.y grows from ~0.01 um to
+    ~15 um within 5 s: the multiplier there is ~5.5 per period), above it (77.23 m/s) it stays
+    below 0.2 um for 6 s."""
+    from railhopf.continuation import ContinuationOptions, continue_hunting
+    from railhopf.models.vehicle.builder import CONTINUATION_DEFAULTS
+
+    p = load_preset("dytsi", model="cooperrider-car")
+    opts = ContinuationOptions(**{**CONTINUATION_DEFAULTS, "max_angle_rad": 0.6})
+    br = continue_hunting(p, vmin=76.85, vmax=77.6, start="simulation", start_value=77.5, ramp_from=100.0,
+                          options=opts)
+    assert br.status.ok, br.message
+    bps = br.branch_points
+    assert len(bps) == 1 and bps[0].status.ok and bps[0].symmetry == "spatio-temporal"
+    v_bp = bps[0].value
+    assert v_bp == pytest.approx(76.968, abs=0.02)
+
+    i = list(p.model.state_names).index("ws1.y")
+
+    def lean(t_from, t_to, traj):
+        t, y = traj.t_s, traj.states[:, i]
+        m = (t >= t_from) & (t < t_to)
+        return float(y[m].max() + y[m].min())
+
+    below = int(np.argmin(np.abs(br.values - 76.93)))
+    above = int(np.argmin(np.abs(br.values - 77.23)))
+    assert br.values[below] < v_bp - 0.02 and br.values[above] > v_bp + 0.2
+    tr = simulate(p, float(br.values[below]), br.x0[below], 6.0)
+    assert abs(lean(0.0, 1.0, tr)) < 1e-7 and abs(lean(5.0, 6.0, tr)) > 5e-6
+    tr = simulate(p, float(br.values[above]), br.x0[above], 6.0)
+    assert abs(lean(0.0, 6.0, tr)) < 2e-7
