@@ -340,10 +340,9 @@ def _clip_end(problem, pts, why, options, lmin, lmax):
     near = a if frac < 0.5 else b
     guess = a.z + frac * (b.z - a.z)
     if a.half_map is not None:  # a branch of symmetric cycles stays on their half-period equations
-        from .switching import symmetric_newton
+        from .switching import symmetric_solve
 
-        res = symmetric_newton(problem, guess, c, bound, settings_of(options), tol=options.newton_tol,
-                               max_iter=max(options.newton_max_iter, 12), J0=near.half_jacobian)
+        res = symmetric_solve(problem, guess, c, bound, options, J0=near.half_jacobian)
     else:
         res = newton_reuse(problem, guess, c, bound, settings_of(options), near.ev.jacobian,
                            tol=options.newton_tol, max_iter=options.newton_max_iter,
@@ -503,7 +502,7 @@ def _on_half_period(problem, first: BranchPoint, options):
     followed on the full-period equations."""
     if not options.symmetric:
         return first, ""
-    from .switching import cycle_symmetry, symmetric_newton
+    from .switching import cycle_symmetry, symmetric_solve
 
     full = "followed on the full-period equations; "
     if problem.symmetry is None:
@@ -513,8 +512,7 @@ def _on_half_period(problem, first: BranchPoint, options):
     if kind != "spatio-temporal":
         return first, f"the start cycle is not spatio-temporally symmetric ({kind}): " + full
     c = first.t / problem.z_scale
-    res = symmetric_newton(problem, first.z, c, float(c @ first.z), settings, tol=options.newton_tol,
-                           max_iter=max(options.newton_max_iter, 12))
+    res = symmetric_solve(problem, first.z, c, float(c @ first.z), options, settings=settings)
     if not res.converged:
         return first, f"the start cycle does not converge on the half-period equations ({res.reason}): " + full
     return make_point(problem, res, first.t), ""

@@ -90,7 +90,12 @@ def neimark_sacker_test(fl: FloquetResult) -> float:
     if mu.size < 2:
         return float("nan")
     i, j = np.triu_indices(mu.size, 1)
-    f = mu[i] * mu[j] - 1.0
+    return _real_product(mu[i] * mu[j] - 1.0)
+
+
+def _real_product(f: np.ndarray) -> float:
+    """The product of factors that come in conjugate pairs (so it is real), from the sum of their
+    logarithms clipped to e^+-700: many factors cannot overflow."""
     if np.any(f == 0):
         return 0.0
     sign = np.prod(f / np.abs(f))
@@ -106,13 +111,8 @@ def symmetry_breaking_test(half_map: np.ndarray) -> float:
     spatio-temporally symmetric cycle: it changes sign where a real nu crosses -1, a multiplier +1
     of the monodromy H^2 that breaks the symmetry (the pitchfork). A fold of the symmetric cycles
     is a nu crossing +1 and leaves it alone; H's own trivial eigenvalue +1 (H f(x0) = f(x0)) and
-    complex pairs (|nu + 1|^2) contribute positive factors. Formed from the factors' logarithms
-    (clipped to e^+-700) like the torus test."""
-    f = np.linalg.eigvals(np.asarray(half_map, float)) + 1.0
-    if np.any(f == 0):
-        return 0.0
-    sign = np.prod(f / np.abs(f))
-    return float(np.sign(sign.real) * math.exp(min(max(float(np.sum(np.log(np.abs(f)))), -700.0), 700.0)))
+    complex pairs (|nu + 1|^2) contribute positive factors."""
+    return _real_product(np.linalg.eigvals(np.asarray(half_map, float)) + 1.0)
 
 
 def n_complex_pairs(fl: FloquetResult) -> int:

@@ -57,15 +57,53 @@ def scaled_jacobian(problem, J: np.ndarray) -> np.ndarray:
     return (J / problem.residual_scale[:, None]) * problem.z_scale[None, :]
 
 
-def _exact_update(problem, ev: ShootingEval, z, c, b: float):
-    """The scaled bordered matrix of a variational evaluation ``ev`` at z and the exact Newton
-    update there: (M, dw), dw None when M is singular."""
-    M = np.vstack([scaled_jacobian(problem, ev.jacobian), (c * problem.z_scale)[None, :]])
-    rhs = -np.concatenate([ev.residual / problem.residual_scale, [c @ z - b]])
+def bordered_matrix(problem, J: np.ndarray, c) -> np.ndarray:
+    """[J_w; c_w]: the scaled Jacobian of the equations (``J`` unscaled, (d+1, d+2): the shooting
+    equations or the half-period ones) bordered by the scaled extra equation c . z = b."""
+    return np.vstack([scaled_jacobian(problem, J), (np.asarray(c, float) * problem.z_scale)[None, :]])
+
+
+def bordered_update(problem, J: np.ndarray, r: np.ndarray, z, c, b: float):
+    """The bordered matrix of the equations with Jacobian ``J`` and residual ``r`` (unscaled) at
+    z and the Newton update there: (M, dw), dw None when M is singular."""
+    M = bordered_matrix(problem, J, c)
     try:
-        return M, _solve(M, rhs)
+        return M, quasi_update(M, r / problem.residual_scale, c, z, b)
     except np.linalg.LinAlgError:
         return M, None
+
+
+def _exact_update(problem, ev: ShootingEval, z, c, b: float):
+    """:func:`bordered_update` of a variational evaluation ``ev`` at z."""
+    return bordered_update(problem, ev.jacobian, ev.residual, z, c, b)
+
+
+def quasi_update(M: np.ndarray, R: np.ndarray, c, z, b: float) -> np.ndarray:
+    """The (scaled) update from the bordered matrix M and the scaled residual R at z
+    (LinAlgError when M is singular)."""
+    return _solve(M, -np.concatenate([R, [c @ z - b]]))
+
+
+def broyden_update(M: np.ndarray, R: np.ndarray, R_prev: np.ndarray, dw: np.ndarray) -> None:
+    """Broyden's ("good") rank-one update, in place, of the equations' rows of the bordered
+    matrix M (the border row c is exact) after the step dw changed the scaled residual from
+    R_prev to R: afterwards M_rows dw = R - R_prev."""
+    m = R.size
+    y = R - R_prev - M[:m] @ dw
+    M[:m] += np.outer(y, dw) / (dw @ dw)
+
+
+def at_noise_floor(step: float, prev_step: float, tol: float) -> bool:
+    """An exact Newton update that has stopped shrinking quadratically while already small: the
+    integrator's noise, which the iterations cannot get below (unstable cycles with large
+    multipliers amplify the integration error)."""
+    return step < 1e3 * tol and step > 0.25 * prev_step
+
+
+def quasi_stalled(step: float, ratio: float, tol: float, it: int) -> bool:
+    """Quasi-Newton updates that contract by less than half while already small: a stall at the
+    noise floor (taken only when a variational check follows)."""
+    return it >= 3 and step < 1e2 * tol and ratio > 0.5
 
 
 def trivial_error(ev: ShootingEval) -> float:
@@ -165,7 +203,7 @@ def _newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: 
         # converged: below tol, or at the integrator's noise floor (the update has stopped
         # shrinking quadratically while already small; unstable cycles with large multipliers
         # amplify the integration error and cannot reach tol)
-        noise_floor = it >= 2 and step < 1e3 * tol and step > 0.25 * prev_step
+        noise_floor = it >= 2 and at_noise_floor(step, prev_step, tol)
         prev_step = step
         if step < tol or noise_floor:
             ev = evaluate(problem, z, settings, jacobian=True)
@@ -216,8 +254,7 @@ def _newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: fl
     Sr = residual_scale(problem)
     z = np.array(z0, float)
     c = np.asarray(c, float)
-    m = Sr.size
-    M = np.vstack([scaled_jacobian(problem, J0), (c * S)[None, :]])
+    M = bordered_matrix(problem, J0, c)
     n_rhs = 0
     R_prev = None
     dw = None
@@ -235,12 +272,10 @@ def _newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: fl
             if not ev.ok:
                 break
             R = ev.residual / Sr
-            if R_prev is not None:  # Broyden update of the shooting rows: M_new dw = R - R_prev
-                y = R - R_prev - M[:m] @ dw
-                M[:m] += np.outer(y, dw) / (dw @ dw)
-            rhs = -np.concatenate([R, [c @ z - b]])
+            if R_prev is not None:
+                broyden_update(M, R, R_prev, dw)
             try:
-                dw_new = _solve(M, rhs)
+                dw_new = quasi_update(M, R, c, z, b)
             except np.linalg.LinAlgError:
                 break
             step = float(np.max(np.abs(dw_new)))
@@ -250,7 +285,7 @@ def _newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: fl
             R_prev, dw = R, dw_new
             ratio = step / prev_step if np.isfinite(prev_step) else 1.0
             # (a stall is only taken for the noise floor when the variational check follows)
-            noise_floor = check and it >= 3 and step < 1e2 * tol and ratio > 0.5
+            noise_floor = check and quasi_stalled(step, ratio, tol, it)
             prev_step = step
             # the update to come is about ratio * step (superlinear convergence): stop when that is
             # below tol; the variational evaluation below checks it
@@ -293,7 +328,7 @@ def _newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: fl
         if dw_x is None:
             break
         step = float(np.max(np.abs(dw_x)))
-        if step < tol or (floor and step < 1e3 * tol and step > 0.25 * prev_step):
+        if step < tol or (floor and at_noise_floor(step, prev_step, tol)):
             return NewtonResult(z, True, it, ev, n_rhs)
         if not np.isfinite(step) or step > max_update:
             break
@@ -314,7 +349,7 @@ def _newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: fl
         step = float(np.max(np.abs(dw)))
         if not np.isfinite(step):
             return NewtonResult(z, False, it + k, ev, n_rhs, "non-finite Newton update")
-        if step < tol or ((floor or k >= 2) and step < 1e3 * tol and step > 0.25 * prev_step):
+        if step < tol or ((floor or k >= 2) and at_noise_floor(step, prev_step, tol)):
             return NewtonResult(z, True, it + k, ev, n_rhs)
         if step > max_update:
             return NewtonResult(z, False, it + k, ev, n_rhs, f"Newton update {step:.3g} (scaled) too large")
@@ -352,6 +387,7 @@ def _flow_message(code: int) -> str:
 
 
 __all__ = [
-    "NewtonResult", "residual_scale", "scaled_jacobian", "trivial_error", "refine", "newton", "newton_reuse", "tangent",
+    "NewtonResult", "residual_scale", "scaled_jacobian", "bordered_matrix", "bordered_update", "quasi_update",
+    "broyden_update", "at_noise_floor", "quasi_stalled", "trivial_error", "refine", "newton", "newton_reuse", "tangent",
     "null_tangent",
 ]

@@ -106,11 +106,10 @@ def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess
         J0 = J0 + (ds / s_prev) * (J0 - prev.ev.jacobian)
     c = base.t / S
     if base.half_map is not None:
-        from .switching import symmetric_newton
+        from .switching import symmetric_solve
 
-        return symmetric_newton(problem, z_pred, c, float(c @ base.z + ds), settings, tol=options.newton_tol,
-                                max_iter=max(options.newton_max_iter, 12),
-                                J0=base.half_jacobian if reuse else None)
+        return symmetric_solve(problem, z_pred, c, float(c @ base.z + ds), options, settings=settings,
+                               J0=base.half_jacobian if reuse else None)
     if (options.shooting == "auto" and problem.is_speed
             and base.floquet.max_modulus > options.multiple_shooting_above):
         return correct_multiple(problem, z_pred, c, float(c @ base.z + ds), base.floquet.max_modulus, options,

@@ -38,7 +38,17 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import Provenance, Status
-from .newton import NewtonResult, newton, tangent
+from .newton import (
+    NewtonResult,
+    at_noise_floor,
+    bordered_matrix,
+    bordered_update,
+    broyden_update,
+    newton,
+    quasi_stalled,
+    quasi_update,
+    tangent,
+)
 from .palc import make_point, run, settings_of
 from .shooting import ShootingEval, _flow, evaluate, flow_counts
 
@@ -179,8 +189,7 @@ def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, m
     n_rhs = 0
     it = 0
     if J0 is not None:
-        m = Sr.size
-        B = np.vstack([(np.asarray(J0, float) / Sr[:, None]) * Sz[None, :], (c * Sz)[None, :]])
+        B = bordered_matrix(problem, J0, c)
         R_prev = dw = None
         prev_step = np.inf
         while it < max_iter:
@@ -190,11 +199,10 @@ def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, m
                 break
             n_rhs += int(half[0][8])
             R = half[1] / Sr
-            if R_prev is not None:  # Broyden ("good") update of the equations' rows
-                y = R - R_prev - B[:m] @ dw
-                B[:m] += np.outer(y, dw) / (dw @ dw)
+            if R_prev is not None:
+                broyden_update(B, R, R_prev, dw)
             try:
-                dw_new = np.linalg.solve(B, -np.concatenate([R, [c @ z - b]]))
+                dw_new = quasi_update(B, R, c, z, b)
             except np.linalg.LinAlgError:
                 break
             step = float(np.max(np.abs(dw_new)))
@@ -204,7 +212,7 @@ def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, m
             R_prev, dw = R, dw_new
             ratio = step / prev_step if np.isfinite(prev_step) else 1.0
             prev_step = step
-            if step < tol or step * min(ratio, 1.0) < tol or (it >= 3 and step < 1e2 * tol and ratio > 0.5):
+            if step < tol or step * min(ratio, 1.0) < tol or quasi_stalled(step, ratio, tol, it):
                 break
     prev_step = np.inf
     for k in range(max_iter + 1):
@@ -213,15 +221,13 @@ def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, m
             return NewtonResult(z, False, it + k, None, n_rhs, "integration failed on the half period")
         n_rhs += int(half[0][8])
         _, r, J, H = half
-        M = np.vstack([(J / Sr[:, None]) * Sz[None, :], (c * Sz)[None, :]])
-        try:
-            dw = np.linalg.solve(M, -np.concatenate([r / Sr, [c @ z - b]]))
-        except np.linalg.LinAlgError:
+        _, dw = bordered_update(problem, J, r, z, c, b)
+        if dw is None:
             return NewtonResult(z, False, it + k, None, n_rhs, "singular half-period Jacobian")
         step = float(np.max(np.abs(dw)))
         if not np.isfinite(step):
             return NewtonResult(z, False, it + k, None, n_rhs, "non-finite half-period Newton update")
-        if step < tol or (k >= 2 and step < 1e3 * tol and step > 0.25 * prev_step):
+        if step < tol or (k >= 2 and at_noise_floor(step, prev_step, tol)):
             ev = full_period_eval(problem, z, half)
             if not ev.ok:
                 return NewtonResult(z, False, it + k, ev, n_rhs, "non-finite full-period evaluation")
@@ -237,12 +243,18 @@ def symmetric_newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, m
     return NewtonResult(z, False, it + max_iter, None, n_rhs, f"no convergence in {max_iter} half-period iterations")
 
 
+def symmetric_solve(problem, guess, c, b: float, options, *, J0=None, settings=None) -> NewtonResult:
+    """:func:`symmetric_newton` with the continuation options' integrator tolerances, Newton
+    tolerance and at least 12 iterations (``settings`` overrides the options' tolerances)."""
+    return symmetric_newton(problem, guess, c, b, settings or settings_of(options), tol=options.newton_tol,
+                            max_iter=max(12, options.newton_max_iter), J0=J0)
+
+
 def symmetric_corrector(problem, a, s: float, guess, options) -> NewtonResult:
     """The symmetric cycle on the plane t_a . (w - w_a) = s (for locating a branch point on a
     branch of spatio-temporally symmetric cycles)."""
     c = a.t / problem.z_scale
-    return symmetric_newton(problem, guess, c, float(c @ a.z + s), settings_of(options), tol=options.newton_tol,
-                            max_iter=max(12, options.newton_max_iter), J0=getattr(a, "half_jacobian", None))
+    return symmetric_solve(problem, guess, c, float(c @ a.z + s), options, J0=getattr(a, "half_jacobian", None))
 
 
 def asymmetry(problem, z, kind: str, settings) -> np.ndarray:
@@ -452,5 +464,5 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
     return out
 
 
-__all__ = ["SYMMETRY_TOL", "cycle_symmetry", "asymmetry", "full_period_eval", "symmetric_newton", "symmetric_corrector", "pitchfork_direction",
+__all__ = ["SYMMETRY_TOL", "cycle_symmetry", "asymmetry", "full_period_eval", "symmetric_newton", "symmetric_solve", "symmetric_corrector", "pitchfork_direction",
            "doubling_direction", "switch_branch"]
