@@ -1,0 +1,342 @@
+"""``nonlinear_critical_speed``: find hunting attractors at a speed above the linear critical
+speed, carry each down in speed as a down-sweep does, and refine where it dies.
+
+Stages (each runs its independent pieces in parallel on a runner of
+``railhopf.execution.runners``):
+
+1. *starts* -- every :class:`~railhopf.attractors.options.Start` is simulated at the top speed;
+   starts that reach the same attractor (envelope and lean within 1 %, same kind of motion)
+   share one chain;
+2. *down-sweep* -- each chain steps down by ``step_fraction`` times the linear critical speed,
+   every speed continuing from the previous speed's final state, until the hunting dies
+   (:func:`~railhopf.attractors.persistence.run_speed`);
+3. *refinement* -- the bracket [dies, persists] is cut into k + 1 parts (k = the runner's
+   workers shared among the chains: bisection on one worker), every test starting from the
+   motion at the lowest speed where hunting persists; a death seen after a jump of more than
+   the resolution is tested again from the neighbouring persisting speed, and if the hunting
+   then persists the sweep goes on below it (a long jump can leave the basin of an attractor
+   that a short one keeps: the Cooperrider car dies at 56 m/s after a jump from 58 m/s and
+   hunts there after one from 57 m/s).
+
+References: Seydel, *Practical Bifurcation and Stability Analysis* (2010), Ch. 2 and 7 (brute
+force, attractor following, ghosts of folds); Kuznetsov, *Elements of Applied Bifurcation
+Theory* (2004), Ch. 5 (saddle-node of cycles); the survey (2012), Sect. 4; DYTSI's down-sweep
+protocol (benchmarks/dytsi_reference.json).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..models.interface import POSITION
+from ..models.params import model_of
+from ..results import Provenance, Status
+from .options import DEFAULT_STARTS, AttractorOptions, Start
+from .persistence import PERSISTS, SpeedTask, run_speed
+from .result import NonlinearCriticalSpeedResult, row_of
+
+#: starts whose attractors at the top speed agree to this fraction of the envelope share a chain
+SAME_ATTRACTOR_RTOL = 0.01
+
+
+@dataclass(frozen=True)
+class ChainTask:
+    """The down-sweep of one chain (picklable)."""
+
+    params: object
+    chain: str
+    speeds_ms: tuple
+    x0: tuple
+    options: AttractorOptions
+
+
+def follow_chain(task: ChainTask) -> dict:
+    """Step down through ``task.speeds_ms`` from ``task.x0`` until the hunting dies.
+
+    Returns {'records': [...], 'hi': lowest persisting speed, 'x_hi', 'lo': the speed where it died
+    (None: it persisted at every speed), 'lo_src': the speed whose motion that test started from}.
+    """
+    x = task.x0
+    hi, recs = None, []
+    for v in task.speeds_ms:
+        rec = run_speed(SpeedTask(task.params, float(v), tuple(x), False, "sweep", task.options, task.chain))
+        recs.append(rec)
+        if rec["verdict"] != PERSISTS:
+            return {"records": recs, "hi": hi, "x_hi": x, "lo": float(v), "lo_src": hi}
+        hi, x = float(v), rec["x_final"]
+    return {"records": recs, "hi": hi, "x_hi": x, "lo": None, "lo_src": None}
+
+
+def _map(runner, fn, tasks):
+    """fn over tasks on the runner, results in input order."""
+    futures = [runner.submit(fn, t) for t in tasks]
+    pending = list(futures)
+    try:
+        while pending:
+            _, pending = runner.wait_first(pending)
+        return [f.result() for f in futures]
+    except BaseException:
+        for f in futures:
+            f.cancel()
+        raise
+
+
+def _check_inputs(params, vmin, vmax, resolution_ms, starts, options):
+    model = model_of(params)
+    st = model.states[model.lateral_index]
+    if st.kind != POSITION:
+        raise ParameterError(f"model {model.name!r} has no lateral channel: its lateral state {st.name!r} is a "
+                             f"{st.kind!r} state, not a displacement; the attractor search measures hunting as "
+                             "max|y - y_eq| of a lateral position (give the model a 'lateral' position state)")
+    if not isinstance(options, AttractorOptions):
+        raise ParameterError(f"options={options!r} must be an AttractorOptions")
+    if isinstance(resolution_ms, bool) or not isinstance(resolution_ms, (int, float)) or not (
+            math.isfinite(resolution_ms) and resolution_ms > 0):
+        raise ParameterError(f"resolution_ms={resolution_ms!r} is not allowed: the bracket width is a finite number "
+                             "> 0 m/s (e.g. 0.1)")
+    for name, v in (("vmin", vmin), ("vmax", vmax)):
+        if v is not None:
+            model.check_speed(v, name)
+    if vmin is not None and vmax is not None and not vmin < vmax:
+        raise ParameterError(f"vmin={vmin!r} m/s must be below vmax={vmax!r} m/s")
+    if isinstance(starts, (str, Start)):
+        starts = (starts,)
+    starts = tuple(Start.parse(s) for s in starts)
+    if not starts:
+        raise ParameterError("starts is empty; give at least one, e.g. ('flange',)")
+    labels = [s.label for s in starts]
+    if len(set(labels)) != len(labels):
+        raise ParameterError(f"starts repeat: {labels}; give each asymmetric start its own seed")
+    return model, starts
+
+
+def _same(a: dict, b: dict) -> bool:
+    amp = max(a["amplitude_m"], b["amplitude_m"])
+    kind = lambda r: "periodic" if r["motion"] in ("periodic",) else r["motion"]  # noqa: E731
+    lean_a, lean_b = a.get("lean_m"), b.get("lean_m")
+    lean_ok = (lean_a is None or lean_b is None or not (np.isfinite(lean_a) and np.isfinite(lean_b))
+               or abs(lean_a - lean_b) <= SAME_ATTRACTOR_RTOL * amp)
+    return abs(a["amplitude_m"] - b["amplitude_m"]) <= SAME_ATTRACTOR_RTOL * amp and lean_ok and kind(a) == kind(b)
+
+
+def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float | None = None,
+                             resolution_ms: float = 0.1, starts=DEFAULT_STARTS, runner=None,
+                             options: AttractorOptions = AttractorOptions()) -> NonlinearCriticalSpeedResult:
+    """The nonlinear critical speed by following hunting attractors down in speed: the lowest
+    speed at which hunting, once started, persists -- periodic, quasi-periodic or chaotic.
+
+    Parameters
+    ----------
+    params : parameter set of any model with a lateral position channel
+    vmin, vmax : float or None
+        Speed range [m/s]. ``vmax`` is where the starts are simulated (default
+        ``options.vmax_factor`` = 1.05 times the linear critical speed); the down-sweep ends at
+        ``vmin`` (default 0.2 times it).
+    resolution_ms : float
+        Width of the final bracket [m/s] (> 0; default 0.1).
+    starts : sequence of Start or str
+        The disturbances ('small', 'flange', 'asymmetric' or 'asymmetric:SEED'; default small,
+        flange and asymmetric with seed 1). See :class:`~railhopf.attractors.options.Start`.
+    runner : None, 'threads', 'processes', 'serial', a Dask address or client, or a runner
+        Where the starts, chains and refinement tests run (default: a thread pool over the
+        cores; ``railhopf.execution.runners``).
+    options : AttractorOptions
+
+    Returns
+    -------
+    NonlinearCriticalSpeedResult
+        ``nonlinear_critical_speed_ms`` (the middle of the bracket), ``bracket_ms``, the attractor
+        table, the fold by continuation where cheap (``fold_check``), ``cost``, ``status``. No
+        hunting at the top speed, or hunting down to ``vmin``, is a NOT_FOUND status with nan --
+        never a number that was not bracketed.
+
+    Raises
+    ------
+    ParameterError
+        A model whose lateral channel is not a position, resolution_ms <= 0, a speed range
+        that is not 0 < vmin < vmax, unknown starts or options.
+
+    Limitations
+    -----------
+    Brute force sees attractors only, and only those the starts reach. Just below a fold of
+    cycles the ghost of the lost cycle keeps the motion near it for a time ~ 1/sqrt(V_fold - V);
+    a test that is shorter reads it as persisting, so the bracket can sit below the fold by the
+    speed whose ghost outlasts the observation (``observe_windows`` x ``window_s``; measured on
+    survey2012 and the Cooperrider car: less than the default resolution, and doubling the
+    windows moves the result by less than the resolution).
+
+    Example
+    -------
+    >>> import railhopf as rh
+    >>> from railhopf.attractors import nonlinear_critical_speed
+    >>> r = nonlinear_critical_speed(rh.load_preset("survey2012"), resolution_ms=0.01)  # doctest: +SKIP
+    >>> round(r.nonlinear_critical_speed_kmh, 1)  # doctest: +SKIP
+    156.5
+    """
+    from ..execution.runners import managed_runner
+    from ..linear import critical_speed
+
+    wall0, cpu0 = time.perf_counter(), time.thread_time()
+    model, starts = _check_inputs(params, vmin, vmax, resolution_ms, starts, options)
+    lin = critical_speed(params)
+    vc = lin.critical_speed_ms if lin.status.ok else float("nan")
+    nan = float("nan")
+    prov = Provenance.of(params, options, vmin_ms=vmin, vmax_ms=vmax, resolution_ms=resolution_ms,
+                         starts=[s.to_dict() for s in starts])
+
+    def result(status, message, v=nan, bracket=(nan, nan), rows=(), start_rows=(), fold=None, sim=0.0, cpu=0.0,
+               n=0, lo_v=None, hi_v=None, describe=None):
+        cost = {"wall_s": time.perf_counter() - wall0, "cpu_s": cpu + time.thread_time() - cpu0, "simulated_s": sim,
+                "n_tests": n, "runner": describe}
+        return NonlinearCriticalSpeedResult(v, tuple(bracket), "attractors", float(resolution_ms), vc,
+                                            lo_v if lo_v is not None else nan, hi_v if hi_v is not None else nan,
+                                            tuple(rows), tuple(start_rows), fold, cost, status, message, prov)
+
+    if vmax is None and not math.isfinite(vc):
+        return result(Status.NOT_FOUND, f"no linear critical speed in {lin.search_range_ms[0]:g}..."
+                      f"{lin.search_range_ms[1]:g} m/s ({lin.message}) to place the top speed at: give vmax")
+    top = float(vmax) if vmax is not None else options.vmax_factor * vc
+    bottom = float(vmin) if vmin is not None else options.vmin_factor * (vc if math.isfinite(vc) else top)
+    if not bottom < top:
+        raise ParameterError(f"vmin={bottom:g} m/s must be below vmax={top:g} m/s")
+    step = options.step_fraction * (vc if math.isfinite(vc) else top)
+    n_steps = max(1, int(math.ceil((top - bottom) / step - 1e-9)))
+    sweep_speeds = tuple(max(bottom, top - k * step) for k in range(1, n_steps + 1))
+
+    records_all: list[tuple[str, dict]] = []
+    with managed_runner(runner, n_tasks=max(len(starts), 2)) as run:
+        describe = run.describe() if hasattr(run, "describe") else {"runner": type(run).__name__}
+        workers = max(1, int(getattr(run, "workers", 1)))
+        # 1. the starts at the top speed
+        start_recs = _map(run, run_speed, [SpeedTask(params, top, tuple(s.displacement(model, params)), True,
+                                                     "start", options, s.label) for s in starts])
+        chains: list[dict] = []
+        start_rows = []
+        for s, rec in zip(starts, start_recs):
+            records_all.append((s.label, rec))
+            hunting = rec["verdict"] == PERSISTS and rec["amplitude_m"] > options.hunting_threshold_m
+            chain = None
+            if hunting:
+                chain = next((c for c in chains if _same(c["rep"], rec)), None)
+                if chain is None:
+                    chain = {"name": s.label, "rep": rec, "starts": []}
+                    chains.append(chain)
+                chain["starts"].append(s.label)
+            start_rows.append({**s.to_dict(), "hunting": hunting, "chain": chain["name"] if chain else None,
+                               **{k: rec[k] for k in ("amplitude_m", "motion", "lean_m", "frequency_hz", "reason")}})
+        sim = sum(r["simulated_s"] for _, r in records_all)
+        cpu = sum(r["cpu_s"] for _, r in records_all)
+
+        def done(status, message, **kw):
+            rows = [row_of(r, c) for c, r in records_all]
+            return result(status, message, rows=rows, start_rows=start_rows, sim=sim, cpu=cpu, n=len(records_all),
+                          lo_v=bottom, hi_v=top, describe=describe, **kw)
+
+        if not chains:
+            why = "; ".join(f"{s.label}: {r['reason']}" for s, r in zip(starts, start_recs))
+            return done(Status.NOT_FOUND, f"no hunting at vmax={top:g} m/s from any start ({why}): the range "
+                        "holds no hunting to follow (a higher vmax?)")
+        # 2. the down-sweep of every chain
+        outs = _map(run, follow_chain, [ChainTask(params, c["name"], sweep_speeds, tuple(c["rep"]["x_final"]),
+                                                  options) for c in chains])
+        for c, out in zip(chains, outs):
+            for r in out["records"]:
+                records_all.append((c["name"], r))
+            hi = out["hi"] if out["hi"] is not None else top
+            c.update(hi=hi, x_hi=out["x_hi"] if out["hi"] is not None else c["rep"]["x_final"], lo=out["lo"],
+                     lo_src=out["lo_src"] if out["hi"] is not None else top, finished=out["lo"] is None)
+        # 3. refinement, every active chain's tests of one round in one parallel batch
+        fine = max(resolution_ms, 0.25 * step)
+        for _ in range(200):
+            active = [c for c in chains if not c["finished"]]
+            if not active:
+                break
+            k = max(1, workers // len(active))
+            batch = []
+            for c in active:
+                if c["lo"] is None:
+                    speeds = [c["hi"] - j * fine for j in range(1, k + 1) if c["hi"] - j * fine >= bottom - 1e-12]
+                    if not speeds:
+                        c["finished"] = True
+                        continue
+                elif c["hi"] - c["lo"] <= resolution_ms * (1 + 1e-9):
+                    if c["lo_src"] == c["hi"]:
+                        c["finished"] = True
+                        continue
+                    speeds = [c["lo"]]
+                else:
+                    speeds = [c["hi"] - (c["hi"] - c["lo"]) * j / (k + 1) for j in range(1, k + 1)]
+                for v in speeds:
+                    batch.append((c, SpeedTask(params, float(v), tuple(c["x_hi"]), False, "refine", options,
+                                               c["name"])))
+            if not batch:
+                continue
+            recs = _map(run, run_speed, [t for _, t in batch])
+            for c in active:
+                mine = sorted([r for (cc, _), r in zip(batch, recs) if cc is c], key=lambda r: -r["speed_ms"])
+                if not mine:
+                    continue
+                src = c["hi"]
+                for r in mine:
+                    records_all.append((c["name"], r))
+                for r in mine:
+                    if r["verdict"] == PERSISTS:
+                        c["hi"], c["x_hi"] = r["speed_ms"], r["x_final"]
+                        if c["lo"] is not None and r["speed_ms"] <= c["lo"]:
+                            c["lo"] = None  # a retest of the old death persists: the sweep goes on
+                    else:
+                        c["lo"], c["lo_src"] = r["speed_ms"], src
+                        break
+                if c["lo"] is None and c["hi"] - fine < bottom - 1e-12:
+                    c["finished"] = True
+        sim = sum(r["simulated_s"] for _, r in records_all)
+        cpu = sum(r["cpu_s"] for _, r in records_all)
+
+        bracketed = [c for c in chains if c["lo"] is not None]
+        open_ = [c for c in chains if c["lo"] is None]
+        if open_:
+            low = min(open_, key=lambda c: c["hi"])
+            return done(Status.NOT_FOUND, f"hunting persists down to vmin={bottom:g} m/s (chain {low['name']}, "
+                        f"lowest test {low['hi']:.6g} m/s): the nonlinear critical speed is below the range; give a "
+                        "lower vmin", bracket=(nan, low["hi"]))
+        best = min(bracketed, key=lambda c: c["hi"])
+        lo, hi = best["lo"], best["hi"]
+        v_nl = 0.5 * (lo + hi)
+        fold = _fold_check(params, records_all, best, lo, hi, resolution_ms, top, vc, options, model)
+        msg = (f"hunting persists at {hi:.6g} m/s and dies at {lo:.6g} m/s (chain {best['name']}, "
+               f"{len(chains)} distinct attractor{'s' if len(chains) > 1 else ''} at {top:.6g} m/s)")
+        if fold is not None:
+            msg += (f"; fold of cycles by continuation {fold['speed_ms']:.6g} m/s "
+                    f"({'agrees' if fold['agrees'] else 'does not agree'})" if fold["status"] in ("success",)
+                    else f"; fold by continuation: {fold['status']}")
+        return done(Status.SUCCESS, msg, v=v_nl, bracket=(lo, hi), fold=fold)
+
+
+def _fold_check(params, records_all, chain, lo, hi, resolution_ms, top, vc, options, model):
+    """The fold of cycles by continuation where the lowest attractor is periodic and cheap."""
+    if options.fold_check is False:
+        return None
+    rows = [r for c, r in records_all if c == chain["name"] and r["verdict"] == PERSISTS and r["speed_ms"] == hi]
+    periodic = bool(rows) and rows[-1]["motion"] == "periodic"
+    if options.fold_check == "auto" and not (periodic and model.dim <= options.lyapunov_max_states
+                                             and math.isfinite(vc)):
+        return None
+    from ..continuation import nonlinear_critical_speed as fold_speed
+
+    try:
+        fr = fold_speed(params, vmin=0.5 * lo, vmax=max(top, 1.05 * vc) if math.isfinite(vc) else top)
+    except ParameterError as exc:
+        return {"status": "not_found", "reason": str(exc), "speed_ms": float("nan"), "agrees": False}
+    v = float(fr.speed_ms)
+    ok = fr.status.ok and math.isfinite(v)
+    return {"status": fr.status.code, "reason": fr.reason, "kind": fr.kind, "speed_ms": v, "speed_kmh": v * 3.6,
+            "difference_ms": 0.5 * (lo + hi) - v if ok else float("nan"),
+            "agrees": bool(ok and lo - resolution_ms <= v <= hi + resolution_ms)}
+
+
+__all__ = ["nonlinear_critical_speed", "follow_chain", "ChainTask", "SAME_ATTRACTOR_RTOL"]
