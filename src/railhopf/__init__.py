@@ -48,6 +48,8 @@ _LAZY = {
     "bifurcation_diagram": "sweep", "ramp": "sweep", "SweepOptions": "sweep",
     "parameter_study": "studies", "amplitude_map": "studies",
     "continue_hunting": "continuation", "ContinuationOptions": "continuation", "stability_map": "continuation",
+    # the fold-based nonlinear_critical_speed stays in railhopf.continuation: this one follows attractors
+    "nonlinear_critical_speed_by_attractors": "attractors", "AttractorOptions": "attractors",
     "limit_cycles": "averaging", "amplitude_curve": "averaging", "hopf_criteria": "averaging",
     "AveragingOptions": "averaging", "compare_with_simulation": "averaging",
     "reproduce": "report", "ReproduceOptions": "report",

@@ -56,9 +56,12 @@ def envelope_verdict(amplitudes, death_level: float, rtol: float = 1e-3) -> tupl
     k = A.size // 3
     parts = (A[A.size - 3 * k:A.size - 2 * k], A[A.size - 2 * k:A.size - k], A[A.size - k:])
     a1, a2, a3 = (float(np.mean(p)) for p in parts)
-    # the scatter of the window maxima of non-periodic motion; three standard errors of a mean
-    noise = 3.0 * max(float(np.std(p)) for p in parts) / math.sqrt(k)
-    tol = max(noise, rtol * a3)
+    # the scatter of the window maxima of non-periodic motion, from the second differences (a
+    # smooth trend has almost none: the scatter about a block's mean would count the trend as
+    # noise); three standard errors of the difference of two block means
+    d2nd = np.abs(np.diff(A, 2))
+    sigma = 1.4826 * float(np.median(d2nd)) / math.sqrt(6.0) if d2nd.size else 0.0
+    tol = max(3.0 * sigma * math.sqrt(2.0 / k), rtol * a3)
     d1, d2 = a1 - a2, a2 - a3
     if d1 <= tol and d2 <= tol:
         return PERSISTS, f"steady or growing envelope ({a1:.4g}, {a2:.4g}, {a3:.4g} m)"
