@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import List, Optional
 
@@ -51,9 +52,24 @@ def critical_speed_cmd(
     vmin: float = typer.Option(5.0, help="Lowest speed searched (in --unit: km/h or m/s)."),
     vmax: float = typer.Option(720.0, help="Highest speed searched (in --unit: km/h or m/s)."),
     unit: str = UnitOpt,
+    nonlinear: bool = typer.Option(False, "--nonlinear", help="Also the nonlinear critical speed: hunting started "
+                                   "from several disturbances above the linear critical speed and followed down "
+                                   "until it dies (any attractor; railhopf.attractors). --json is then that result."),
+    resolution: float = typer.Option(0.1, "--resolution", help="With --nonlinear: width of the bracket of the "
+                                     "nonlinear critical speed, in m/s (default 0.1)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="With --nonlinear: 'threads' (default: local "
+                                            "pool over all cores), 'processes', 'serial' or a Dask tcp://host:port."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="With --nonlinear: local workers (default: all "
+                                          "cores)."),
     json_: bool = JsonOpt,
 ):
-    """Linear critical speed (Hopf point of the centred run), hunting frequency and wavelength."""
+    """Linear critical speed (Hopf point of the centred run), hunting frequency and wavelength;
+    with --nonlinear also the nonlinear critical speed (the lowest speed at which hunting persists)."""
+    if nonlinear:
+        _guard.check_scheduler(scheduler, workers)
+        if not (math.isfinite(resolution) and resolution > 0):
+            raise ParameterError(f"--resolution={resolution!r} m/s is not allowed: the bracket width is a finite "
+                                 "number > 0 m/s (e.g. 0.1)")
     params = params_from_options(preset, config, set_, variant)
     lo, hi = speed_arg(vmin, unit, "--vmin"), speed_arg(vmax, unit, "--vmax")
     if not hi > lo:
@@ -61,6 +77,8 @@ def critical_speed_cmd(
     res = linear.critical_speed(params, vmin=lo, vmax=hi)
     if not res.status.ok:
         warn(f"no critical speed found: {res.message}")
+    if nonlinear:
+        return _nonlinear(params, res, lo, hi, resolution, scheduler, workers, json_)
     if json_:
         print_json(res)
         return
@@ -80,6 +98,50 @@ def critical_speed_cmd(
         rows.insert(0, ("variant", params.variant))
     console.print(kv_table(f"Linear critical speed — {params.model.name}, {params.source or 'custom parameters'}",
                            rows))
+
+
+def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_):
+    """The nonlinear critical speed of --nonlinear: the search runs between 0.2 and 1.05 times the
+    linear critical speed (within --vmin/--vmax), or over --vmin/--vmax without one."""
+    from ..attractors import nonlinear_critical_speed
+    from ..execution.runners import managed_runner
+
+    vc = lin.critical_speed_ms if lin.status.ok else float("nan")
+    top = min(hi, 1.05 * vc) if math.isfinite(vc) else hi
+    bottom = max(lo, 0.2 * vc) if math.isfinite(vc) else lo
+    if not bottom < top:
+        raise ParameterError(f"--nonlinear: the speed range {bottom:g}..{top:g} m/s is empty (the search runs from "
+                             "1.05 times the linear critical speed down to 0.2 times it, within --vmin/--vmax)")
+    with managed_runner(scheduler, workers) as runner:
+        r = nonlinear_critical_speed(params, vmin=bottom, vmax=top, resolution_ms=resolution, runner=runner)
+    if not r.status.ok:
+        warn(f"no nonlinear critical speed: {r.message} (exit code {_guard.EXIT_FAILED})")
+    if json_:
+        print_json(r)
+    else:
+        low = r.lowest_attractor or {}
+        b = r.bracket_ms
+        fc = r.fold_check
+        rows = [
+            ("linear critical speed", f"{fmt(lin.critical_speed_kmh, '.4f', 'km/h')}  "
+                                      f"({fmt(lin.critical_speed_ms, '.5f', 'm/s')}), {fmt(lin.frequency_hz, '.4f', 'Hz')}"),
+            ("nonlinear critical speed", f"{fmt(r.nonlinear_critical_speed_kmh, '.4f', 'km/h')}  "
+                                         f"({fmt(r.nonlinear_critical_speed_ms, '.4f', 'm/s')})"),
+            ("bracket", f"[{fmt(b[0], '.4f')}, {fmt(b[1], '.4f')}] m/s: hunting dies at the first, persists at the "
+                        "second"),
+            ("lowest attractor", (f"{low.get('motion')}, amplitude {fmt(low.get('amplitude_m'), '.4g', 'm')}, "
+                                  f"{fmt(low.get('frequency_hz'), '.3f', 'Hz')}, flange clearance "
+                                  f"{fmt(low.get('flange_clearance_m'), '.3g', 'm')}") if low else "—"),
+            ("fold by continuation", "not computed" if fc is None else
+             (f"{fmt(fc.get('speed_kmh'), '.4f', 'km/h')} ({'agrees' if fc.get('agrees') else 'does not agree'})"
+              if fc.get("status") == "success" else fc.get("status", ""))),
+            ("status", r.message),
+            ("cost", f"{r.cost['wall_s']:.1f} s wall, {r.cost['cpu_s']:.1f} s CPU, {r.cost['simulated_s']:.0f} s "
+                     f"simulated, {r.cost['n_tests']} tests"),
+        ]
+        console.print(kv_table(f"Critical speeds — {params.model.name}, {params.source or 'custom parameters'}", rows))
+    if not r.status.ok:
+        raise typer.Exit(code=_guard.EXIT_FAILED)
 
 
 @handle_errors
