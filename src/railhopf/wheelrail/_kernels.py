@@ -32,6 +32,7 @@ from numba import njit
 OK = 0
 NO_OVERLAP = 1
 NOT_CONVERGED = 2
+AT_EDGE = 3
 
 # per-side outputs, columns of ``out[side, i, :]``
 O_S, O_U, O_Y, O_Z, O_R, O_SLOPE, O_FW1, O_FW2, O_ZR2, O_S2, O_U2, O_GAP2, O_SLOPE2, O_R2, O_FW2_2, O_ZR2_2 = range(16)
@@ -141,10 +142,11 @@ def contact_search(ys, wheel_par, rail_par, s0, hs, F, F1, F2, u0, hu, Z, Z1, Z2
     Parameters
     ----------
     ys : (n,) lateral displacements [m].
-    wheel_par : (2, 2) per side (0 right, 1 left): (a, r0) -- tape circle's lateral distance from
-        the wheelset centre and nominal radius [m].
-    rail_par : (2, 2) per side: (Yr, ztop) -- rail origin's lateral distance from the track
-        centre [m], height of the rail profile's top in its own coordinates [m].
+    wheel_par : (2, 3) per side (0 right, 1 left): (a, r0, n) -- tape circle's lateral distance
+        from the wheelset centre and nominal radius [m], number of valid wheel samples.
+    rail_par : (2, 3) per side: (Yr, ztop, n) -- rail origin's lateral distance from the track
+        centre [m], height of the rail profile's top in its own coordinates [m], number of valid
+        rail samples.
     s0, hs : (2,) wheel grids' origins and steps; F, F1, F2 : (2, nw) radius increase and its
         derivatives on them.
     u0, hu : (2,) rail grids; Z, Z1, Z2 : (2, nr) rail heights and derivatives.
@@ -197,11 +199,19 @@ def contact_search(ys, wheel_par, rail_par, s0, hs, F, F1, F2, u0, hu, Z, Z1, Z2
             continue
         # final evaluation at the converged roll: gap arrays, contact points, secondary minima
         zc = 0.0
+        edge = False
         for sd in range(2):
             sg = sgs[sd]
             k = _gaps(sg, y, 0.0, phi, wheel_par[sd, 0], wheel_par[sd, 1], rail_par[sd, 0], rail_par[sd, 1],
                       s0[sd], hs[sd], F[sd], u0[sd], hu[sd], Z[sd], Z1[sd], gap[sd], dgap[sd])
             t, g = _refine(gap[sd], k)
+            # a contact on the first or last sample of a profile is where the data end, not a
+            # contact of the real surfaces
+            nvalid = int(wheel_par[sd, 2])
+            uc = sg * (y + math.cos(phi) * sg * (wheel_par[sd, 0] + s0[sd] + k * hs[sd])
+                       + math.sin(phi) * (wheel_par[sd, 1] + F[sd, k])) - rail_par[sd, 0]
+            if k <= 0 or k >= nvalid - 1 or uc <= u0[sd] + hu[sd] or uc >= u0[sd] + hu[sd] * (rail_par[sd, 2] - 2):
+                edge = True
             if sd == 0:
                 zc = -g
             _fill(out, sd, i, sg, y, phi, wheel_par[sd, 0], wheel_par[sd, 1], rail_par[sd, 0], rail_par[sd, 1],
@@ -217,7 +227,7 @@ def contact_search(ys, wheel_par, rail_par, s0, hs, F, F1, F2, u0, hu, Z, Z1, Z2
                     out[sd, i, j] = np.nan
         phi_out[i] = phi
         zc_out[i] = zc
-        status[i] = OK if converged else NOT_CONVERGED
+        status[i] = (AT_EDGE if edge else OK) if converged else NOT_CONVERGED
 
 
 @njit(cache=True, error_model="numpy")

@@ -323,9 +323,11 @@ class ContactJump:
                 "status": self.status.code}
 
 
-_STATUS = {K.OK: Status.SUCCESS, K.NO_OVERLAP: Status.DIVERGED, K.NOT_CONVERGED: Status.NOT_CONVERGED}
+_STATUS = {K.OK: Status.SUCCESS, K.NO_OVERLAP: Status.DIVERGED, K.NOT_CONVERGED: Status.NOT_CONVERGED,
+           K.AT_EDGE: Status.NOT_FOUND}
 _REASON = {K.OK: "", K.NO_OVERLAP: "a wheel is not above its rail (derailed)",
-           K.NOT_CONVERGED: "the roll iteration did not converge"}
+           K.NOT_CONVERGED: "the roll iteration did not converge",
+           K.AT_EDGE: "the contact lies at the end of a profile's data: extend the wheel or rail profile"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -350,7 +352,9 @@ class ContactGeometry:
         where delta_r = 0).
     right, left : WheelContact
     jumps : tuple of ContactJump
-    status : tuple of Status per y (SUCCESS, DIVERGED = derailed, NOT_CONVERGED)
+    status : tuple of Status per y (SUCCESS; DIVERGED = derailed; NOT_CONVERGED; NOT_FOUND = the
+        contact lies on the first or last point of a profile, where its data end: the values are
+        given but describe the data's end, not the real surface)
     reasons : tuple of str
     wheelset, track, options : the inputs
     rail_offset_m : (right, left) lateral position of each rail's origin from the track centre [m]
@@ -499,8 +503,8 @@ def _pack(wheelset: Wheelset, track: Track, options: GeometryOptions):
     yr = 0.5 * track.gauge - ug
     a = np.array([wheelset.tape_circle_offset("right"), wheelset.tape_circle_offset("left")])
     r0 = np.array([float(wheelset.rolling_radius), wheelset.r0_left])
-    wheel_par = np.column_stack([a, r0])
-    rail_par = np.column_stack([yr, ztop])
+    wheel_par = np.column_stack([a, r0, [float(w[2].size) for w in ws]])
+    rail_par = np.column_stack([yr, ztop, [float(r[2].size) for r in rs]])
     return dict(wheel_par=wheel_par, rail_par=rail_par, s0=s0, hs=hs, F=F, F1=F1, F2=F2, u0=u0, hu=hu, Z=Z, Z1=Z1,
                 Z2=Z2)
 

@@ -305,7 +305,7 @@ def _looks_numeric(s: str) -> bool:
 
 
 def read_profile(path, kind: str | None = None, *, units: str | None = None, smoothing: float | None = None,
-                 name: str | None = None) -> Profile:
+                 flip_z: bool = False, name: str | None = None) -> Profile:
     """Read a wheel or rail profile file.
 
     Parameters
@@ -319,6 +319,9 @@ def read_profile(path, kind: str | None = None, *, units: str | None = None, smo
     smoothing : float, optional
         Measuring noise sigma [m] of a measured profile, > 0: fit a cubic smoothing spline
         (module docstring) and return it on the file's points. Default: no smoothing.
+    flip_z : bool
+        Negate z after reading: for a plain file whose z axis points the other way (e.g. a wheel
+        drawn with z up, the flange at negative z, as the EN 15302 reference files are).
     name : str, optional
         Default: the file's stem.
 
@@ -363,6 +366,9 @@ def read_profile(path, kind: str | None = None, *, units: str | None = None, smo
     if units is not None and suffix in (".prw", ".prr", ".ban", ".whl"):
         raise ConfigError(f"profile {p}: units={units!r} is only for plain-text files; a {suffix} file states its own")
     source = str(p)
+    if flip_z:
+        z = -z
+        source += " (z negated)"
     if smoothing is not None:
         z = smooth_heights(y, z, smoothing)
         source += f" (smoothing spline, sigma={smoothing:g} m)"
