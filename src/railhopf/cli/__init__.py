@@ -45,6 +45,7 @@ COMMAND_MODULES = (
     "models_cmd",         # models
     "sensitivity_cmd",    # sensitivity
     "uq_cmd",             # uq
+    "profiles_cmd",       # conicity, contact-table
 )
 
 for _name in COMMAND_MODULES:

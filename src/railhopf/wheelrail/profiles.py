@@ -552,23 +552,24 @@ def _check_inclination(inclination) -> float:
 BUILTIN_PROFILES = {"S1002": "wheel", "60E1": "rail"}
 
 
-def profile_by_name(name: str, *, inclination: float = 1.0 / 40.0) -> Profile:
-    """A generated profile (``BUILTIN_PROFILES``) or, for any other string, the file it names.
+def profile_by_name(name: str, kind: str, *, units: str | None = None) -> Profile:
+    """A generated profile by name (``BUILTIN_PROFILES``; 60E1 upright: a track inclines it) or,
+    for any other string, the file it names (``read_profile`` with ``kind``).
 
     Raises
     ------
     ConfigError
-        Neither a built-in name nor a readable profile file.
+        Neither a built-in name of that kind nor a readable profile file.
     """
-    if name == "S1002":
-        return s1002()
-    if name in ("60E1", "UIC60"):
-        return rail_60e1(inclination)
+    if BUILTIN_PROFILES.get(name) == kind:
+        return s1002() if name == "S1002" else rail_60e1(0.0)
     p = Path(name)
     if not p.exists():
-        raise ConfigError(f"profile {name!r} is neither a built-in profile ({', '.join(BUILTIN_PROFILES)}) nor an "
-                          f"existing file{closest(str(name), tuple(BUILTIN_PROFILES))}")
-    return read_profile(p)
+        names = tuple(k for k, v in BUILTIN_PROFILES.items() if v == kind)
+        raise ConfigError(f"{kind} profile {name!r} is neither a built-in {kind} profile ({', '.join(names)}) nor an "
+                          f"existing file{closest(str(name), names)}")
+    plain = p.suffix.lower() not in (".prw", ".prr", ".ban", ".whl")
+    return read_profile(p, kind, units=units if plain else None)
 
 
 __all__ = ["KINDS", "UNITS", "MIN_POINTS", "Profile", "read_profile", "smooth_heights", "s1002_height", "s1002",
