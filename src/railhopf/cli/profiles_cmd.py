@@ -144,3 +144,6 @@ def contact_table_cmd(
                     "contact_jumps": [j.to_dict() for j in geom.jumps], "setup": geom.to_dict()["setup"]})
         return
     written("contact table", out)
+
+
+__all__ = ["register", "conicity_cmd", "contact_table_cmd"]
