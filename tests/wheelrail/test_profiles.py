@@ -117,6 +117,17 @@ def test_plain_file_defects_name_file_and_line(tmp_path, body, match):
     assert "\n" not in str(exc.value)
 
 
+def test_simpack_defect_names_the_line(tmp_path):
+    src = shared_file("mbench", "MBench_UIC60_v3.prr").read_text().splitlines()
+    # line 50 of the file is a point (points run from line 43 to 537): make it NaN
+    assert not src[49].lstrip().startswith("!")
+    src[49] = "nan\t3.8E+01"
+    p = tmp_path / "bad.prr"
+    p.write_text("\n".join(src) + "\n")
+    with pytest.raises(ConfigError, match=r"bad\.prr, line 50: .*not finite"):
+        read_profile(p)
+
+
 def test_reader_rejects_missing_kind_and_bad_options(tmp_path):
     p = tmp_path / "w.txt"
     p.write_text("0 0\n1 1\n2 2\n3 3\n4 4\n")

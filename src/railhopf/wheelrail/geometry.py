@@ -71,6 +71,13 @@ from .hertz import hertz_ellipse
 from .kalker import kalker_coefficients
 from .profiles import Profile
 
+
+def _version() -> str:
+    from .. import __version__
+
+    return __version__
+
+
 # --- inputs ----------------------------------------------------------------------------------
 
 
@@ -347,9 +354,10 @@ class ContactGeometry:
     delta_tan_gamma : ndarray
         tan(contact angle right) - tan(contact angle left) [-].
     roll_angle_parameter : ndarray
-        e0 phi / delta_r (e0 half the distance between the tape circles): the linear theory's
-        ratio of roll angle to rolling-radius difference (Wickens' sigma-like parameter; NaN
-        where delta_r = 0).
+        e0 phi / delta_r (e0 half the distance between the tape circles; NaN where delta_r = 0):
+        the roll angle per rolling-radius difference, normalised so that it is 1/2 for a wheelset
+        whose roll only follows its radii (phi = delta_r / (2 e0)). This normalisation is ours;
+        EN 15302:2021's roll angle parameter was not available to check it against.
     right, left : WheelContact
     jumps : tuple of ContactJump
     status : tuple of Status per y (SUCCESS; DIVERGED = derailed; NOT_CONVERGED; NOT_FOUND = the
@@ -411,6 +419,7 @@ class ContactGeometry:
                 "gauge_depth_m": self.track.gauge_depth, "inclination": self.track.inclination,
                 "rail_offset_m": list(self.rail_offset_m), "tape_circle_offset_m": list(self.tape_circle_offset_m),
             },
+            "railhopf_version": _version(),
             "options": dataclasses.asdict(self.options),
         }
 
