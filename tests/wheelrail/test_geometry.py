@@ -212,10 +212,9 @@ def test_hertz_against_closed_forms():
     a_ref = (3 * N * R / (4 * estar)) ** (1 / 3)
     assert a[0] == pytest.approx(a_ref, rel=1e-12) and b[0] == pytest.approx(a_ref, rel=1e-12)
     assert q[0] == pytest.approx(a_ref**2 / R, rel=1e-12)
-    # ellipse: the curvature ratio equation is solved (bisection to 1e-18 in m = e^2) and the
-    # load is what the pressure integrates to: N = 2/3 pi a b p0 by construction; check instead
-    # the approach against the energy identity dN/dq = 2 E* sqrt(ab) * K-factor through a finite
-    # difference: q(N) ~ N^(2/3) exactly for Hertz
+    # ellipse: Hertz's scaling with the load, exact for any eccentricity: a, b ~ N^(1/3),
+    # approach ~ N^(2/3) (the eccentricity depends on the curvatures only); bisection to 1e-18 in
+    # e^2 leaves rounding
     a1, b1, q1, _ = hertz_ellipse(1.1, 4.0, 1e5, E, nu)
     a2, b2, q2, _ = hertz_ellipse(1.1, 4.0, 2e5, E, nu)
     assert q2[0] / q1[0] == pytest.approx(2 ** (2 / 3), rel=1e-10)
@@ -225,6 +224,21 @@ def test_hertz_against_closed_forms():
     a3, b3, q3, _ = hertz_ellipse(4.0, 1.1, 1e5, E, nu)
     assert (a3[0], b3[0], q3[0]) == pytest.approx((b1[0], a1[0], q1[0]), rel=1e-12)
     assert np.isnan(hertz_ellipse(-1.0, 1.0, 1e5)[0][0])
+
+
+@pytest.mark.parametrize("theta_deg, m, n", [(30, 2.731, 0.493), (40, 2.136, 0.567), (50, 1.754, 0.641),
+                                             (60, 1.486, 0.717), (80, 1.128, 0.893)])
+def test_hertz_against_timoshenkos_table(theta_deg, m, n):
+    # Timoshenko & Goodier's coefficients: a = m c, b = n c, c = (3 N / (4 E* (A + B)))^(1/3), with
+    # cos(theta) = (B - A) / (A + B); the table's 3 decimals: 1e-3
+    E, nu, N = 2.1e11, 0.3, 1e5
+    estar = E / (2 * (1 - nu**2))
+    c = math.cos(math.radians(theta_deg))
+    A, B = 1.0, (1 + c) / (1 - c)
+    a, b, _, _ = hertz_ellipse(A, B, N, E, nu)
+    scale = (3 * N / (4 * estar * (A + B))) ** (1 / 3)
+    assert a[0] / scale == pytest.approx(m, abs=1e-3)
+    assert b[0] / scale == pytest.approx(n, abs=1e-3)
 
 
 def test_kalker_against_dytsi_table():
