@@ -270,3 +270,46 @@ def test_bad_input_raises():
         contact_geometry(ws, Track(tr.rail_right), [0.0])
     with pytest.raises(ParameterError, match="wheel_step_m"):
         GeometryOptions(wheel_step_m=0.1)
+
+
+def test_two_point_contact_of_a_wheel_with_two_equal_bumps():
+    # a wheel with two equal bumps 10 mm either side of its tape circle on a circular rail head
+    # centred under the tape circle: at y = 0 both bumps touch (a two-point contact with a zero
+    # secondary gap), off centre the bump nearer the crown carries the contact, and the contact
+    # jumps from one bump to the other at y = 0. The gap difference of the bumps grows like
+    # 2 * 10 mm * y / R (R = 0.3 m): y / 15, so it exceeds the 0.1 mm threshold beyond |y| = 1.5 mm
+    s = np.linspace(-0.030, 0.030, 1201)
+    bumps = 0.5e-3 * (np.exp(-(((s - 0.01) / 0.003) ** 2)) + np.exp(-(((s + 0.01) / 0.003) ** 2)))
+    wheel = Profile("wheel", s, bumps, name="two bumps")
+    u = np.linspace(-0.040, 0.040, 321)
+    rail = Profile("rail", u, np.sqrt(R_RAIL**2 - u**2) - R_RAIL, name="circle")
+    ug = math.sqrt(R_RAIL**2 - (R_RAIL - DEPTH) ** 2)
+    track = Track(rail, gauge=2 * (A_TAPE - ug), gauge_depth=DEPTH)  # the crown under the tape circle
+    ws = Wheelset(wheel, rolling_radius=R0, flange_back_spacing=1.360, flange_back_y=-0.070)
+    ys = np.linspace(-0.004, 0.004, 81)
+    g = contact_geometry(ws, track, ys)
+    i0 = 40
+    assert g.y_m[i0] == 0.0
+
+    def slope_balance(v):
+        dF = 0.5e-3 * sum(-2 * (v - c) / 0.003**2 * math.exp(-(((v - c) / 0.003) ** 2)) for c in (0.01, -0.01))
+        return dF - v / math.sqrt(R_RAIL**2 - v * v)
+
+    tip = brentq(slope_balance, 0.009, 0.0105, xtol=1e-14)
+    for w in (g.right, g.left):
+        assert w.two_point[i0]
+        # both tips touch: the gap of the second is rounding (the parabolic refinement: 1e-12 m)
+        assert w.secondary_gap_m[i0] < 1e-10
+        # each tip's contact is where the wheel's slope meets the crown's: F'(s) = s / sqrt(R^2 - s^2)
+        # (the crown is under the tape circle and the roll is zero), 0.29 mm inside the bump's top;
+        # sampling and refinement: 1e-6 m
+        pair = sorted([w.contact_y_wheel_m[i0], w.secondary_y_wheel_m[i0]])
+        assert pair == pytest.approx([-tip, tip], abs=1e-6)
+        assert not np.any(w.two_point[np.abs(g.y_m) >= 0.002])
+        assert np.all(w.two_point[np.abs(g.y_m) <= 0.001])
+    jumps = [j for j in g.jumps if j.side == "right"]
+    assert len(jumps) == 1
+    lo, hi = jumps[0].y_interval_m
+    assert lo <= 0.0 <= hi and hi - lo <= g.options.jump_resolution_m
+    # from one tip to the other (the jump's bracket is 0.1 um wide: its points are the tips at y = 0)
+    assert abs(jumps[0].to_y_wheel_m - jumps[0].from_y_wheel_m) == pytest.approx(2 * tip, abs=1e-5)
