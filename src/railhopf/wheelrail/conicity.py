@@ -207,7 +207,7 @@ def equivalent_conicity(y, delta_r, amplitudes, *, options: ConicityOptions = Co
     -------
     >>> y = np.linspace(-0.01, 0.01, 201)
     >>> res = equivalent_conicity(y, 2 * 0.15 * y, [0.003])  # a cone of conicity 0.15
-    >>> round(res.tan_gamma_e[0], 6)
+    >>> round(float(res.tan_gamma_e[0]), 6)
     0.15
     """
     y, d = _check_delta_r(y, delta_r)
