@@ -153,8 +153,10 @@ class AttractorOptions:
         The motion has collapsed when its envelope falls below this fraction of the envelope it
         started the test with (0.1) or below ``hunting_threshold_m``.
     step_fraction : float
-        Speed step of the down-sweep as a fraction of the linear critical speed (0.02: 2.2 m/s
-        on the Cooperrider car, DYTSI's 2 m/s).
+        Speed step of the down-sweep as a fraction of the linear critical speed (0.04: 4.4 m/s
+        on the Cooperrider car, 1.8 m/s on survey2012). A quarter of it is the longest jump
+        after which a death is taken as it is (longer ones are tested again, see
+        ``railhopf.attractors.search``).
     vmax_factor, vmin_factor : float
         Default top and bottom speeds as multiples of the linear critical speed (1.05, 0.2).
     poincare_rtol : float
@@ -181,7 +183,7 @@ class AttractorOptions:
     rtol: float = 1e-3
     hunting_threshold_m: float = 1e-4
     death_fraction: float = 0.1
-    step_fraction: float = 0.02
+    step_fraction: float = 0.04
     vmax_factor: float = 1.05
     vmin_factor: float = 0.2
     poincare_rtol: float = 1e-3

@@ -61,6 +61,10 @@ class NonlinearCriticalSpeedResult:
         bottom of the range, or no linear critical speed to place the range at).
     message : str
     provenance : Provenance
+    chains : tuple of dict
+        One per distinct attractor at the top speed: its starts, the lowest speed where it
+        hunted, where it died, and whether its bracket was refined (only the chains within one
+        sweep step of the lowest are).
     """
 
     nonlinear_critical_speed_ms: float
@@ -77,6 +81,7 @@ class NonlinearCriticalSpeedResult:
     status: Status
     message: str
     provenance: Provenance = field(repr=False, default=None)
+    chains: tuple = ()
 
     @property
     def nonlinear_critical_speed_kmh(self) -> float:
@@ -98,7 +103,7 @@ class NonlinearCriticalSpeedResult:
             "linear_critical_speed_kmh": ms_to_kmh(self.linear_critical_speed_ms),
             "vmin_ms": self.vmin_ms, "vmax_ms": self.vmax_ms,
             "lowest_attractor": self.lowest_attractor, "fold_check": self.fold_check,
-            "starts": list(self.starts), "attractors": list(self.attractors), "cost": self.cost,
+            "starts": list(self.starts), "chains": list(self.chains), "attractors": list(self.attractors), "cost": self.cost,
             "provenance": self.provenance,
         })
 

@@ -10,13 +10,15 @@ Stages (each runs its independent pieces in parallel on a runner of
 2. *down-sweep* -- each chain steps down by ``step_fraction`` times the linear critical speed,
    every speed continuing from the previous speed's final state, until the hunting dies
    (:func:`~railhopf.attractors.persistence.run_speed`);
-3. *refinement* -- the bracket [dies, persists] is cut into k + 1 parts (k = the runner's
-   workers shared among the chains: bisection on one worker), every test starting from the
-   motion at the lowest speed where hunting persists; a death seen after a jump of more than
-   the resolution is tested again from the neighbouring persisting speed, and if the hunting
-   then persists the sweep goes on below it (a long jump can leave the basin of an attractor
-   that a short one keeps: the Cooperrider car dies at 56 m/s after a jump from 58 m/s and
-   hunts there after one from 57 m/s).
+3. *refinement* -- the lowest hunting of the sweep is carried down a slow ramp (one sweep step
+   per sweep observation, :mod:`railhopf.attractors.carry`) until its envelope collapses; then
+   constant-speed persistence tests, each started from the ramp's state at its own speed (no
+   jump in speed: a long jump can leave the basin of an attractor that a short one keeps -- the
+   Cooperrider car dies at 56 m/s after a jump from 58 m/s and hunts there after one from
+   57 m/s), cut the bracket [collapse, lowest hunting] into k + 1 parts per round (k = the
+   runner's workers shared among the chains: bisection on one worker) down to the resolution.
+   Where the hunting persists at the ramp's collapse speed (the ramp fell off early) it is
+   carried down again from there.
 
 References: Seydel, *Practical Bifurcation and Stability Analysis* (2010), Ch. 2 and 7 (brute
 force, attractor following, ghosts of folds); Kuznetsov, *Elements of Applied Bifurcation
@@ -36,6 +38,7 @@ from ..errors import ParameterError
 from ..models.interface import POSITION
 from ..models.params import model_of
 from ..results import Provenance, Status
+from .carry import RampTask, carried_state, carry
 from .options import DEFAULT_STARTS, AttractorOptions, Start
 from .persistence import PERSISTS, SpeedTask, run_speed
 from .result import NonlinearCriticalSpeedResult, row_of
@@ -59,7 +62,7 @@ def follow_chain(task: ChainTask) -> dict:
     """Step down through ``task.speeds_ms`` from ``task.x0`` until the hunting dies.
 
     Returns {'records': [...], 'hi': lowest persisting speed, 'x_hi', 'lo': the speed where it died
-    (None: it persisted at every speed), 'lo_src': the speed whose motion that test started from}.
+    (None: it persisted at every speed)}.
     """
     x = task.x0
     hi, recs = None, []
@@ -67,9 +70,9 @@ def follow_chain(task: ChainTask) -> dict:
         rec = run_speed(SpeedTask(task.params, float(v), tuple(x), False, "sweep", task.options, task.chain))
         recs.append(rec)
         if rec["verdict"] != PERSISTS:
-            return {"records": recs, "hi": hi, "x_hi": x, "lo": float(v), "lo_src": hi}
+            return {"records": recs, "hi": hi, "x_hi": x, "lo": float(v)}
         hi, x = float(v), rec["x_final"]
-    return {"records": recs, "hi": hi, "x_hi": x, "lo": None, "lo_src": None}
+    return {"records": recs, "hi": hi, "x_hi": x, "lo": None}
 
 
 def _map(runner, fn, tasks):
@@ -190,12 +193,13 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                          starts=[s.to_dict() for s in starts])
 
     def result(status, message, v=nan, bracket=(nan, nan), rows=(), start_rows=(), fold=None, sim=0.0, cpu=0.0,
-               n=0, lo_v=None, hi_v=None, describe=None):
+               n=0, lo_v=None, hi_v=None, describe=None, chains=()):
         cost = {"wall_s": time.perf_counter() - wall0, "cpu_s": cpu + time.thread_time() - cpu0, "simulated_s": sim,
                 "n_tests": n, "runner": describe}
         return NonlinearCriticalSpeedResult(v, tuple(bracket), "attractors", float(resolution_ms), vc,
                                             lo_v if lo_v is not None else nan, hi_v if hi_v is not None else nan,
-                                            tuple(rows), tuple(start_rows), fold, cost, status, message, prov)
+                                            tuple(rows), tuple(start_rows), fold, cost, status, message, prov,
+                                            tuple(chains))
 
     if vmax is None and not math.isfinite(vc):
         return result(Status.NOT_FOUND, f"no linear critical speed in {lin.search_range_ms[0]:g}..."
@@ -209,6 +213,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
     sweep_speeds = tuple(max(bottom, top - k * step) for k in range(1, n_steps + 1))
 
     records_all: list[tuple[str, dict]] = []
+    sim_extra: list[tuple[float, float]] = []   # (simulated, CPU) of the ramps
     with managed_runner(runner, n_tasks=max(len(starts), 2)) as run:
         describe = run.describe() if hasattr(run, "describe") else {"runner": type(run).__name__}
         workers = max(1, int(getattr(run, "workers", 1)))
@@ -234,7 +239,8 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
 
         def done(status, message, **kw):
             rows = [row_of(r, c) for c, r in records_all]
-            return result(status, message, rows=rows, start_rows=start_rows, sim=sim, cpu=cpu, n=len(records_all),
+            kw.setdefault("n", len(records_all))
+            return result(status, message, rows=rows, start_rows=start_rows, sim=sim, cpu=cpu,
                           lo_v=bottom, hi_v=top, describe=describe, **kw)
 
         if not chains:
@@ -249,31 +255,57 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                 records_all.append((c["name"], r))
             hi = out["hi"] if out["hi"] is not None else top
             c.update(hi=hi, x_hi=out["x_hi"] if out["hi"] is not None else c["rep"]["x_final"], lo=out["lo"],
-                     lo_src=out["lo_src"] if out["hi"] is not None else top, finished=out["lo"] is None)
-        # 3. refinement, every active chain's tests of one round in one parallel batch
-        fine = max(resolution_ms, 0.25 * step)
+                     lo_tested=True, finished=out["lo"] is None, ramp=None)
+        # 3. refinement. Only the chains that hunt within one step of the lowest are refined:
+        # the nonlinear critical speed is the lowest chain's, and a chain that died a step above
+        # it cannot hold it (the car's small cycle near its Hopf point dies at 110 m/s, its
+        # large one at 55 m/s)
+        if any(c["lo"] is None for c in chains):
+            for c in chains:
+                c["finished"] = True  # hunting down to vmin: nothing to refine
+        else:
+            lowest = min(c["hi"] for c in chains)
+            for c in chains:
+                if c["hi"] > lowest + step * (1 + 1e-9):
+                    c["finished"], c["pruned"] = True, True
+        # the ramp crosses one sweep step in one sweep observation (doubling the windows halves it)
+        rate = step / (options.sweep_windows * options.window_s)
         for _ in range(200):
             active = [c for c in chains if not c["finished"]]
             if not active:
                 break
+            # 3a. a chain without carried states is carried down a ramp from its lowest hunting
+            need = [c for c in active if c.get("ramp") is None]
+            if need:
+                ramps = _map(run, carry, [RampTask(params, c["name"], c["hi"], max(bottom, c["hi"] - 2 * step), rate,
+                                                   tuple(c["x_hi"]), options) for c in need])
+                for c, rp in zip(need, ramps):
+                    c["ramp"] = rp
+                    sim_extra.append((rp["simulated_s"], rp["cpu_s"]))
+                    ext = rp["extinction_ms"]
+                    # the lowest speed to test: where the ramp's motion collapsed (the ramp lags,
+                    # so hunting at constant speed dies there or higher), or the ramp's end
+                    if rp["speeds_ms"].size == 0:
+                        # collapsed in its first window: test from the sweep's state, between the
+                        # sweep's death (or the ramp's end) and its lowest hunting
+                        rp.update(speeds_ms=np.array([c["hi"]]), states=np.array([c["x_hi"]], float))
+                        if c["lo"] is None or c["lo"] >= c["hi"]:
+                            c["lo"], c["lo_tested"] = max(bottom, c["hi"] - step), False
+                        continue
+                    c["lo"], c["lo_tested"] = (ext if ext is not None else rp["speeds_ms"][0]), False
             k = max(1, workers // len(active))
             batch = []
             for c in active:
-                if c["lo"] is None:
-                    speeds = [c["hi"] - j * fine for j in range(1, k + 1) if c["hi"] - j * fine >= bottom - 1e-12]
-                    if not speeds:
-                        c["finished"] = True
-                        continue
-                elif c["hi"] - c["lo"] <= resolution_ms * (1 + 1e-9):
-                    if c["lo_src"] == c["hi"]:
-                        c["finished"] = True
-                        continue
-                    speeds = [c["lo"]]
-                else:
-                    speeds = [c["hi"] - (c["hi"] - c["lo"]) * j / (k + 1) for j in range(1, k + 1)]
+                lo, hi = c["lo"], c["hi"]
+                if c["lo_tested"] and hi - lo <= resolution_ms * (1 + 1e-9):
+                    c["finished"] = True
+                    continue
+                speeds = [hi - (hi - lo) * j / (k + 1) for j in range(1, k + 1)]
+                if not c["lo_tested"]:
+                    speeds = [hi - (hi - lo) * j / k for j in range(1, k)] + [lo]
                 for v in speeds:
-                    batch.append((c, SpeedTask(params, float(v), tuple(c["x_hi"]), False, "refine", options,
-                                               c["name"])))
+                    x, _ = carried_state(c["ramp"], v)
+                    batch.append((c, SpeedTask(params, float(v), tuple(x), False, "refine", options, c["name"])))
             if not batch:
                 continue
             recs = _map(run, run_speed, [t for _, t in batch])
@@ -281,29 +313,32 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                 mine = sorted([r for (cc, _), r in zip(batch, recs) if cc is c], key=lambda r: -r["speed_ms"])
                 if not mine:
                     continue
-                src = c["hi"]
                 for r in mine:
                     records_all.append((c["name"], r))
                 for r in mine:
                     if r["verdict"] == PERSISTS:
                         c["hi"], c["x_hi"] = r["speed_ms"], r["x_final"]
-                        if c["lo"] is not None and r["speed_ms"] <= c["lo"]:
-                            c["lo"] = None  # a retest of the old death persists: the sweep goes on
                     else:
-                        c["lo"], c["lo_src"] = r["speed_ms"], src
+                        c["lo"], c["lo_tested"] = r["speed_ms"], True
                         break
-                if c["lo"] is None and c["hi"] - fine < bottom - 1e-12:
-                    c["finished"] = True
-        sim = sum(r["simulated_s"] for _, r in records_all)
-        cpu = sum(r["cpu_s"] for _, r in records_all)
+                if c["hi"] <= c["lo"]:
+                    # the hunting persists where the ramp's motion collapsed: carry it further down
+                    if c["hi"] <= bottom * (1 + 1e-12):
+                        c["finished"], c["lo"] = True, None
+                    else:
+                        c["ramp"] = None
+        sim = sum(r["simulated_s"] for _, r in records_all) + sum(t for t, _ in sim_extra)
+        cpu = sum(r["cpu_s"] for _, r in records_all) + sum(u for _, u in sim_extra)
 
+        chain_rows = [{"chain": c["name"], "starts": c["starts"], "lowest_hunting_ms": c["hi"],
+                       "died_at_ms": c["lo"], "refined": not c.get("pruned", False)} for c in chains]
         bracketed = [c for c in chains if c["lo"] is not None]
         open_ = [c for c in chains if c["lo"] is None]
         if open_:
             low = min(open_, key=lambda c: c["hi"])
             return done(Status.NOT_FOUND, f"hunting persists down to vmin={bottom:g} m/s (chain {low['name']}, "
                         f"lowest test {low['hi']:.6g} m/s): the nonlinear critical speed is below the range; give a "
-                        "lower vmin", bracket=(nan, low["hi"]))
+                        "lower vmin", bracket=(nan, low["hi"]), chains=chain_rows)
         best = min(bracketed, key=lambda c: c["hi"])
         lo, hi = best["lo"], best["hi"]
         v_nl = 0.5 * (lo + hi)
@@ -314,7 +349,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
             msg += (f"; fold of cycles by continuation {fold['speed_ms']:.6g} m/s "
                     f"({'agrees' if fold['agrees'] else 'does not agree'})" if fold["status"] in ("success",)
                     else f"; fold by continuation: {fold['status']}")
-        return done(Status.SUCCESS, msg, v=v_nl, bracket=(lo, hi), fold=fold)
+        return done(Status.SUCCESS, msg, v=v_nl, bracket=(lo, hi), fold=fold, chains=chain_rows)
 
 
 def _fold_check(params, records_all, chain, lo, hi, resolution_ms, top, vc, options, model):
