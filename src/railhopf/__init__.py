@@ -11,38 +11,20 @@ The public API (see the README and docs/):
 __version__ = "0.3.0"
 
 from .errors import ConfigError, ParameterError, RailhopfError  # noqa: E402
-from .linear import (  # noqa: E402
-    calibrate,
-    compare_variants,
-    critical_speed,
-    critical_speed_map,
-    eigen,
-    linear_matrix,
-    spectral_abscissa,
-)
-from .models import (  # noqa: E402
-    Kernels,
-    Model,
-    Parameter,
-    State,
-    Surface,
-    apply_overrides,
-    available_models,
-    available_presets,
-    get_model,
-    load_config,
-    load_preset,
-    register_model,
-    resolve_params,
-)
-from .models.wheelset import WheelsetParams  # noqa: E402
-from .models.wheelset.params import VARIANTS  # noqa: E402
-from .results import Provenance, Status  # noqa: E402
 from .units import kmh_to_ms, ms_to_kmh  # noqa: E402
 
-# The nonlinear layers are imported on first use, so that `import railhopf` stays light.
-# (`simulate` is not aliased: it is the name of the subpackage; use railhopf.simulate.simulate.)
+# Everything that needs numpy, scipy or numba is imported on first use, so that `import railhopf`
+# (and `railhopf --version`) stays light. (`simulate` is not aliased: it is the name of the
+# subpackage; use railhopf.simulate.simulate.)
 _LAZY = {
+    "calibrate": "linear", "compare_variants": "linear", "critical_speed": "linear",
+    "critical_speed_map": "linear", "eigen": "linear", "linear_matrix": "linear", "spectral_abscissa": "linear",
+    "Kernels": "models", "Model": "models", "Parameter": "models", "State": "models", "Surface": "models",
+    "apply_overrides": "models", "available_models": "models", "available_presets": "models",
+    "get_model": "models", "load_config": "models", "load_preset": "models", "register_model": "models",
+    "resolve_params": "models",
+    "WheelsetParams": "models.wheelset", "VARIANTS": "models.wheelset.params",
+    "Provenance": "results", "Status": "results",
     "steady_state": "simulate", "simulate_batch": "simulate",
     "IntegratorOptions": "simulate", "Trajectory": "simulate",
     "bifurcation_diagram": "sweep", "ramp": "sweep", "SweepOptions": "sweep",
@@ -55,6 +37,10 @@ _LAZY = {
     "reproduce": "report", "ReproduceOptions": "report",
 }
 
+_SUBPACKAGES = ("simulate", "continuation", "models", "execution", "studies", "uncertainty", "report", "cli",
+                "wheelrail", "attractors", "linear", "sweep", "averaging", "sensitivity", "plotting", "results",
+                "engines", "io")
+
 
 def __getattr__(name):
     if name in _LAZY:
@@ -63,16 +49,15 @@ def __getattr__(name):
         value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
         globals()[name] = value
         return value
+    if name in _SUBPACKAGES:  # rh.simulate, rh.continuation, ... as after `import railhopf.<name>`
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def __dir__():
     return sorted(set(globals()) | set(_LAZY))
 
-__all__ = [
-    "__version__", "ConfigError", "ParameterError", "RailhopfError", "VARIANTS", "WheelsetParams", "Model", "State",
-    "Parameter", "Surface", "Kernels", "register_model", "get_model", "available_models",
-    "apply_overrides", "available_presets", "load_config", "load_preset", "resolve_params", "Provenance",
-    "Status", "calibrate", "compare_variants", "critical_speed", "critical_speed_map", "eigen",
-    "linear_matrix", "spectral_abscissa", "kmh_to_ms", "ms_to_kmh", *_LAZY,
-]
+
+__all__ = ["__version__", "ConfigError", "ParameterError", "RailhopfError", "kmh_to_ms", "ms_to_kmh", *_LAZY]

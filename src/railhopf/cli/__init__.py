@@ -3,36 +3,7 @@ calls the public API; see ``_common`` for the shared options and error rendering
 
 from __future__ import annotations
 
-import importlib
-
-import typer
-
-from ._common import with_model_option
-from ._guard import EXIT_CODES_HELP
-
-app = typer.Typer(
-    name="railhopf",
-    help="Hunting of a railway wheelset: critical speeds, limit cycles and bifurcations.\n\n" + EXIT_CODES_HELP,
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    # help texts are printed as written: units in brackets ('[s]', '[m]') are not rich markup
-    rich_markup_mode=None,
-)
-
-
-def _version(value: bool):
-    if value:
-        from .. import __version__
-
-        typer.echo(f"railhopf {__version__}")
-        raise typer.Exit()
-
-
-@app.callback()
-def _root(version: bool = typer.Option(False, "--version", help="Print the version and exit.", callback=_version,
-                                       is_eager=True)):
-    """Hunting of a railway wheelset: critical speeds, limit cycles and bifurcations."""
+import sys
 
 # one module per group of commands; each defines register(app)
 COMMAND_MODULES = (
@@ -48,14 +19,68 @@ COMMAND_MODULES = (
     "profiles_cmd",       # conicity, contact-table
 )
 
-for _name in COMMAND_MODULES:
-    importlib.import_module(f"{__name__}.{_name}").register(app)
-# every command takes --model (one place, instead of a declaration in each command)
-for _cmd in app.registered_commands:
-    _cmd.callback = with_model_option(_cmd.callback)
+HELP = "Hunting of railway vehicles: critical speeds, limit cycles and bifurcations."
+
+
+def _version(value: bool):
+    if value:
+        import typer
+
+        from .. import __version__
+
+        typer.echo(f"railhopf {__version__}")
+        raise typer.Exit()
+
+
+def _build_app():
+    """The typer application with every command registered. Built on first use: the command
+    modules import the numerical layers (numpy, scipy, numba: ~2 s), which `railhopf --version`
+    does not need."""
+    import importlib
+
+    import typer
+
+    from ._common import with_model_option
+    from ._guard import EXIT_CODES_HELP
+
+    app = typer.Typer(
+        name="railhopf",
+        help=HELP + "\n\n" + EXIT_CODES_HELP,
+        no_args_is_help=True,
+        add_completion=False,
+        pretty_exceptions_enable=False,
+        # help texts are printed as written: units in brackets ('[s]', '[m]') are not rich markup
+        rich_markup_mode=None,
+    )
+
+    @app.callback()
+    def _root(version: bool = typer.Option(False, "--version", help="Print the version and exit.",
+                                           callback=_version, is_eager=True)):
+        """Hunting of railway vehicles: critical speeds, limit cycles and bifurcations."""
+
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"{__name__}.{name}").register(app)
+    # every command takes --model (one place, instead of a declaration in each command)
+    for cmd in app.registered_commands:
+        cmd.callback = with_model_option(cmd.callback)
+    return app
+
+
+def __getattr__(name):
+    if name == "app":
+        app = _build_app()
+        globals()["app"] = app
+        return app
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main():  # console-script entry point
-    app()
+    if sys.argv[1:] == ["--version"]:  # answered before the numerical layers are imported
+        from .. import __version__
+
+        print(f"railhopf {__version__}")
+        return
+    __getattr__("app")()
+
 
 __all__ = ["app", "main", "COMMAND_MODULES"]
