@@ -30,6 +30,8 @@ class Status(enum.Enum):
     NOT_FOUND = "not_found: nothing was found in the searched range"
     BRACKETED = "bracketed: located only to within a bracketing interval"
     INTERRUPTED = "interrupted: stopped by Ctrl-C or the wall-clock limit; the result holds what was computed"
+    PARTIAL = "partial: some samples failed; they are excluded from the statistics and counted in n_failed"
+    FAILED = "failed: too few samples succeeded to compute the statistics (see n_failed and notes)"
 
     @property
     def ok(self) -> bool:

@@ -83,6 +83,20 @@ def test_uq_vc_json_keys(tol, method):
         assert d["n_samples"] == 32 * (3 + 2) and set(d["sobol"]["total"]) == {"Kx", "Cy", "conicity"}
 
 
+@pytest.mark.parametrize("method", ["mc", "saltelli"])
+@pytest.mark.parametrize("json_", [False, True])
+def test_uq_with_too_few_successful_samples_warns_and_exits_3(tol, method, json_):
+    """No sample has a Hopf point below 100 km/h (Vc ~ 160 km/h): the study has no statistics.
+    Text and JSON alike end with the warning and exit 3 (the JSON says status 'failed')."""
+    r = run("uq", "--config", tol, "--quantity", "vc", "--method", method, "--samples", 8, "--vmin", 50,
+            "--vmax", 100, "--unit", "kmh", *(["--json"] if json_ else []))
+    assert r.exit_code == 3, r.output
+    assert "internal error" not in r.output and "warning: the uncertainty study ended with failed" in r.output
+    if json_:
+        d = json.loads(r.stdout)
+        assert d["status"] == "failed" and d["n_failed"] == d["n_samples"]
+
+
 def test_uq_vnl_store_resume_and_plot(tol, tmp_path):
     out, png = tmp_path / "run", tmp_path / "uq.png"
     args = ("uq", "--config", tol, "--quantity", "vnl", "--method", "lhs", "--samples", 6, "--vmin", 100,

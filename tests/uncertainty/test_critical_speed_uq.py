@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import railhopf as rh
+from railhopf.results import Status
 from railhopf.uncertainty.quantities import CriticalSpeedQuantity, critical_speed_uq
 
 SPEC = {"parameters": {"Kx": {"tolerance": "±10 %"}, "Cy": {"tolerance": "±10 %"},
@@ -30,7 +31,7 @@ def mc(survey):
 def test_pce_mean_std_of_vc_match_a_large_monte_carlo(survey, mc):
     pce = critical_speed_uq(survey, SPEC, quantity="vc", method="pce", n_samples=64, seed=3,
                             operating_speed=155 / 3.6)
-    assert pce.status == "success" and mc.n_failed == 0
+    assert pce.status is Status.SUCCESS and mc.n_failed == 0
     # MC's own standard errors: std/sqrt(n) for the mean, ~std/sqrt(2 n) for the std; the PCE
     # (degree chosen by leave-one-out on 64 runs of a smooth function) is far more accurate than
     # both, so 4 standard errors of the MC bound the difference (false alarm ~6e-5)
@@ -61,7 +62,7 @@ def test_failed_samples_are_counted_and_excluded(survey):
     spec = {"parameters": {"Kx": {"dist": "uniform", "low": 0.5e6, "high": 1.3e6}}}
     vmax = rh.critical_speed(survey).critical_speed_ms  # Vc grows with Kx
     r = critical_speed_uq(survey, spec, quantity="vc", method="lhs", n_samples=40, seed=0, vmin=1.0, vmax=vmax)
-    assert 0 < r.n_failed < r.n_samples and r.status == "partial"
+    assert 0 < r.n_failed < r.n_samples and r.status is Status.PARTIAL
     bad = ~r.ok
     assert all(s == "not_found" for s, b in zip(r.sample_status, bad) if b)
     assert np.all(r.samples[bad, 0] > survey.Kx)  # exactly the stiffer springs failed

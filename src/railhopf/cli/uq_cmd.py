@@ -136,6 +136,7 @@ def uq_cmd(
         res.plot(plot)
     if json_:
         print_json(res)
+        _fail_unless_ok(res)
         return
     label = "Vc" if quantity == "vc" else "V_nl"
     d = res.to_dict()
@@ -159,8 +160,14 @@ def uq_cmd(
         console.print(t)
     if plot:
         console.print(f"figure written to {plot}")
+    _fail_unless_ok(res)
+
+
+def _fail_unless_ok(res):
+    """A study with failed samples is computed but not what was asked: a warning and exit 3, with
+    --json too (the status is then also in the JSON)."""
     if not res.status.ok:
-        warn(f"the uncertainty study ended with {res.status.value} (exit code {_guard.EXIT_FAILED})")
+        warn(f"the uncertainty study ended with {res.message} (exit code {_guard.EXIT_FAILED})")
         raise typer.Exit(code=_guard.EXIT_FAILED)
 
 

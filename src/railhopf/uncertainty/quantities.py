@@ -211,7 +211,7 @@ class CriticalSpeedUQ:
 
     quantity: str
     method: str
-    status: str
+    status: Status
     message: str
     n_samples: int
     n_failed: int
@@ -251,7 +251,7 @@ class CriticalSpeedUQ:
         from .evaluation import status_counts
 
         return to_jsonable({
-            "quantity": self.quantity, "method": self.method, "status": self.status, "message": self.message,
+            "quantity": self.quantity, "method": self.method, "status": self.status.code, "message": self.message,
             "n_samples": self.n_samples, "n_ok": self.n_samples - self.n_failed, "n_failed": self.n_failed,
             "status_counts": status_counts(self.sample_status),
             "mean_kmh": self.mean_kmh, "mean_ci_kmh": _kmh_ci(self.mean_ci_ms),
@@ -419,7 +419,7 @@ def _critical_speed_uq(evaluate, inputs, quantity, method, n_samples, seed, thr,
                    runner=runner, workers=workers, store=store, resume=resume, overwrite=overwrite, progress=progress)
         if quantity == "vnl":
             extra["vnl_start"] = info_counts(r.sample_info, "start")
-        return CriticalSpeedUQ(quantity, method, r.status.code, r.status.value, r.n_samples, r.n_failed, r.mean, r.std,
+        return CriticalSpeedUQ(quantity, method, r.status, r.status.value, r.n_samples, r.n_failed, r.mean, r.std,
                                r.mean_ci, r.std_ci, dict(r.quantiles), dict(r.quantiles_ci), thr, r.p_exceed,
                                r.p_exceed_ci, r.names, r.samples, r.values, r.sample_status, r.sensitivity, r,
                                prov, {"elapsed_s": time.perf_counter() - t0, "n_resumed": r.n_resumed,
@@ -467,13 +467,13 @@ def _saltelli(evaluate, inputs, n_base, seed, thr, opt, prov, t0, quantity, labe
         p = pci = None
         if thr is not None:
             p, pci, _ = exceedance(y, thr, side="below", level=opt.level, method=opt.ci_method)
-        status = "success" if n_failed == 0 else "partial"
-        msg = status if n_failed == 0 else f"partial: {n_failed} samples failed (excluded, counted in n_failed)"
+        status = Status.SUCCESS if n_failed == 0 else Status.PARTIAL
+        msg = "success" if n_failed == 0 else f"partial: {n_failed} samples failed (excluded, counted in n_failed)"
     else:
         m = s = math.nan
         mci = sci = nan_ci
         q, qci, p, pci = {format(float(k), "g"): math.nan for k in opt.quantile_levels}, {}, None, None
-        status, msg = "failed", "failed: fewer than 2 samples of the A and B matrices succeeded"
+        status, msg = Status.FAILED, "failed: fewer than 2 samples of the A and B matrices succeeded"
     return CriticalSpeedUQ(quantity, "saltelli", status, msg, int(ev.values.size), n_failed, m, s, mci, sci, q, qci,
                            thr, p, pci, tuple(inputs.names), x, ev.values, ev.statuses, sob, None, prov,
                            {"elapsed_s": time.perf_counter() - t0, "n_resumed": ev.n_resumed, "runner": ev.runner,

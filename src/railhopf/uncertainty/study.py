@@ -17,7 +17,6 @@ estimate over several sample counts and independent seeds and fits the error slo
 
 from __future__ import annotations
 
-import enum
 import math
 import platform
 import time
@@ -28,7 +27,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from ..errors import ParameterError, closest
-from ..results import to_jsonable
+from ..results import Status, to_jsonable
 from .distributions import UncertainInputs
 from .evaluation import SUCCESS, evaluate_samples, ok_mask, status_counts
 from .pce import PCEOptions, PolynomialChaos, bootstrap_coefficients, fit_pce, pce_design
@@ -49,16 +48,9 @@ from .statistics import (
 UQ_METHODS = SAMPLING_METHODS + ("pce",)
 
 
-class UQStatus(enum.Enum):
-    """Outcome of a study. The value is the message a user reads."""
-
-    SUCCESS = "success"
-    PARTIAL = "partial: some samples failed; they are excluded from the statistics and counted in n_failed"
-    FAILED = "failed: too few samples succeeded to compute the statistics (see n_failed and notes)"
-
-    @property
-    def code(self) -> str:
-        return self.value.split(":", 1)[0]
+#: the outcome of a study is a :class:`railhopf.results.Status` (SUCCESS, PARTIAL, FAILED); the old
+#: name stays for code written against it
+UQStatus = Status
 
 
 @dataclass(frozen=True)
@@ -321,14 +313,14 @@ def _run(study: UQStudy, *, runner, workers, store, resume, overwrite, progress)
 
     def failed(note):
         keys = [format(float(p), "g") for p in opt.quantile_levels]
-        return UQResult(**base, status=UQStatus.FAILED, mean=math.nan, mean_ci=nan_ci, std=math.nan, std_ci=nan_ci,
+        return UQResult(**base, status=Status.FAILED, mean=math.nan, mean_ci=nan_ci, std=math.nan, std_ci=nan_ci,
                         quantiles={k: math.nan for k in keys}, quantiles_ci={k: nan_ci for k in keys},
                         p_exceed=None, p_exceed_ci=None, notes=tuple(notes) + (note,),
                         elapsed_s=time.perf_counter() - t0)
 
     if ok.sum() < 2:
         return failed(f"only {int(ok.sum())} of {y.size} samples succeeded")
-    status = UQStatus.SUCCESS if n_failed == 0 else UQStatus.PARTIAL
+    status = Status.SUCCESS if n_failed == 0 else Status.PARTIAL
     if method == "pce":
         try:
             stats = _pce_statistics(study, x, y, ok, weights, notes)
