@@ -157,3 +157,12 @@ def test_continue_table_says_when_the_branch_has_no_fold():
     assert r.exit_code == 0, r.output
     row = next(line for line in r.output.splitlines() if "nonlinear critical speed" in line)
     assert "156.53" in row and "not found" not in row
+
+
+def test_continue_without_a_hopf_point_says_the_range_in_its_units():
+    """survey2012's Hopf point is at 160 km/h: below it there is none. The message gives the range
+    as typed (km/h) with m/s beside it, and the table shows no speed for a branch without cycles."""
+    r = run("continue", "--vmin", "100", "--vmax", "150", "--unit", "kmh")
+    assert r.exit_code == 3, r.output
+    assert "no Hopf point of the equilibrium in 100-150 km/h (27.7778-41.6667 m/s)" in r.output
+    assert "nan" not in r.output and "— (no cycles)" in r.output

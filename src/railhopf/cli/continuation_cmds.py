@@ -140,7 +140,9 @@ def _lowest_text(br, sv_, failed: bool) -> str:
     back below it, is one; the lowest speed of a branch with neither is only where it ends."""
     v = br.nonlinear_critical_value
     at_hopf = br.hopf is not None and br.hopf.status.ok and v == br.hopf.value
-    if br.folds or at_hopf or not math.isfinite(v):
+    if not math.isfinite(v):
+        return "— (no cycles)"
+    if br.folds or at_hopf:
         return sv_(v)
     why = "the branch stopped there" if failed else "lowest speed on the branch in the range"
     return f"not found: no fold ({why}: {sv_(v)})"
@@ -363,7 +365,10 @@ def continue_cmd(
     failed = not br.status.ok
     if failed:
         warn(f"the continuation stopped early: {br.message} (exit code 3)")
-    elif param == "V" and params.model.speed_positive and not br.folds:
+    elif (param == "V" and params.model.speed_positive and not br.folds
+          and not (br.hopf is not None and br.hopf.status.ok and br.nonlinear_critical_value == br.hopf.value)):
+        # a branch that does not fold back below its Hopf point has its critical speed there: no
+        # range can show more
         warn("no fold of cycles in the range: the nonlinear critical speed shown is the lowest speed on the branch "
              "inside [--vmin, --vmax]; widen the range")
     if json_:

@@ -211,6 +211,13 @@ def _speed_text(v: float) -> str:
     return f"{v * 3.6:.6g} km/h ({v:.6g} m/s)"
 
 
+def _range_text(problem, lo: float, hi: float) -> str:
+    """A parameter range in a message, with its unit: speeds in km/h and m/s, others in SI."""
+    if problem.is_speed and problem.model.speed_positive:
+        return f"{lo * 3.6:.6g}-{hi * 3.6:.6g} km/h ({lo:.6g}-{hi:.6g} m/s)"
+    return f"{problem.param} in [{lo:.6g}, {hi:.6g}] (SI)"
+
+
 def _linear_period(problem, lam) -> float:
     """Period of the least stable oscillatory mode of the equilibrium at lam (the model's period
     scale where there is none)."""
@@ -480,7 +487,7 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
     runs = []
     if start == "hopf":
         if not hopf.status.ok:
-            return failed(Status.NOT_FOUND, f"no Hopf point of the equilibrium in [{vmin:g}, {vmax:g}]")
+            return failed(Status.NOT_FOUND, f"no Hopf point of the equilibrium in {_range_text(problem, vmin, vmax)}")
         first, why = cycle_at_hopf(problem, hopf, options)
         if first is None:
             return failed(Status.NEWTON_FAILED, why)
