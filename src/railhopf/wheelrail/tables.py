@@ -55,12 +55,22 @@ def rsgeo_columns(geom: ContactGeometry) -> tuple[np.ndarray, np.ndarray]:
 
 def write_rsgeo(geom: ContactGeometry, path) -> Path:
     """Write ``geom`` as an RSGEO table (module docstring) that ``load_contact_table`` reads."""
-    yt, cols = rsgeo_columns(geom)
+    return write_rsgeo_columns(*rsgeo_columns(geom), path)
+
+
+def write_rsgeo_columns(y, columns, path) -> Path:
+    """Write an RSGEO table from its y grid [m] and (n, 12) columns (``rsgeo_columns``' order), 11
+    significant digits: a table computed otherwise (in closed form, or read and edited) in the
+    format the vehicles read."""
+    y = np.asarray(y, dtype=float)
+    columns = np.asarray(columns, dtype=float)
+    if y.ndim != 1 or columns.shape != (y.size, 12):
+        raise ParameterError(f"y of shape {y.shape} and columns of shape {columns.shape}: need (n,) and (n, 12)")
     p = Path(path)
     with p.open("w") as f:
         f.write("#\n" + RSGEO_HEADER + "\n")
-        for y, row in zip(yt, cols):
-            f.write(" ".join(f"{v:.10e}" for v in (y, *row)) + "\n")
+        for yi, row in zip(y, columns):
+            f.write(" ".join(f"{v:.10e}" for v in (yi, *row)) + "\n")
         f.write("\n")
     return p
 
@@ -95,4 +105,4 @@ def write_json(geom: ContactGeometry, path) -> Path:
     return p
 
 
-__all__ = ["RSGEO_HEADER", "rsgeo_columns", "write_rsgeo", "write_csv", "write_json"]
+__all__ = ["RSGEO_HEADER", "rsgeo_columns", "write_rsgeo", "write_rsgeo_columns", "write_csv", "write_json"]

@@ -12,19 +12,22 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import ConfigError
+from ...errors import ConfigError, ParameterError
 from ..interface import OTHER, POSITION, VELOCITY, Kernels, Model, Parameter, State, Surface
 from . import creep as CR
 from . import kernels as VK
+from . import loads
 from .contact_table import ContactTable, builtin_contact_table, load_contact_table
 from .description import (
     DOF_MEANING,
     DOFS,
     TRACK_PARAMETERS,
+    ProfileSpec,
     VehicleDescription,
     load_vehicle,
     parse_vehicle_text,
 )
+from .profile_table import TableGeometry, profile_table
 
 _LINK_CODE = {"spring": VK.LINK_SPRING, "damper": VK.LINK_DAMPER, "spring_line": VK.LINK_SPRING_LINE,
               "damper_line": VK.LINK_DAMPER_LINE, "deadband_spring": VK.LINK_DEADBAND,
@@ -57,9 +60,16 @@ def _table_for(name: str, source: str, interpolation: str) -> ContactTable:
     return load_contact_table(path, interpolation)
 
 
-def _key(contact) -> tuple[str, str]:
-    """A table contact's table: the same file with another interpolation is another table."""
+def _key(contact) -> tuple:
+    """A table contact's table: the same file with another interpolation is another table; a
+    table from profiles is keyed by its profiles and geometry expressions."""
+    if contact.profiles is not None:
+        return ("profiles", contact.profiles.key, contact.interpolation)
     return contact.table, contact.interpolation
+
+
+def _geometry(spec: ProfileSpec, values) -> TableGeometry:
+    return TableGeometry(*(e(values) for e in spec.values))
 
 
 def _flange_offset(table: ContactTable) -> float:
@@ -80,14 +90,36 @@ class VehicleModelBuilder:
 
     def __init__(self, desc: VehicleDescription):
         self.desc = desc
-        self.tables = {}
+        self.tables = {}          # the tables at the default parameter values (layout, limits)
+        self.profile_specs = {}   # key -> (ProfileSpec, interpolation) of the tables from profiles
+        defaults = {s.name: s.value for s in desc.parameters}
+        defaults.update({n: v for n, v, *_ in TRACK_PARAMETERS})
         for c in desc.contacts:
-            if c.kind == "table" and _key(c) not in self.tables:
-                try:
-                    self.tables[_key(c)] = _table_for(c.table, desc.source, c.interpolation)
-                except ConfigError as exc:
-                    raise ConfigError(f"{c.where}.table: {exc}") from None
+            if c.kind != "table" or _key(c) in self.tables:
+                continue
+            if c.profiles is not None:
+                self.profile_specs[_key(c)] = (c.profiles, c.interpolation)
+                self.tables[_key(c)] = self.table_at(_key(c), defaults, ConfigError)
+                continue
+            try:
+                self.tables[_key(c)] = _table_for(c.table, desc.source, c.interpolation)
+            except ConfigError as exc:
+                raise ConfigError(f"{c.where}.table: {exc}") from None
         self._state_layout()
+
+    def table_at(self, key, values, error=ParameterError) -> ContactTable:
+        """The table of ``key`` for the parameter values ``values`` (computed from profiles, cached)."""
+        if key not in self.profile_specs:
+            return self.tables[key]
+        spec, interpolation = self.profile_specs[key]
+        try:
+            geometry = _geometry(spec, values)
+            return profile_table(spec.wheel, spec.rail, spec.units, geometry, spec.y_max, spec.points,
+                                 interpolation)
+        except (ParameterError, ConfigError) as exc:
+            shown = ", ".join(f"{k}={getattr(geometry, k):g}" for k in TableGeometry.__dataclass_fields__) \
+                if "geometry" in locals() else ""
+            raise error(f"{spec.where}: the contact table from {spec.wheel} on {spec.rail} ({shown}): {exc}") from None
 
     # --- states ----------------------------------------------------------------------------
     def _state_layout(self):
@@ -191,7 +223,11 @@ class VehicleModelBuilder:
                 surf.append(Surface(f"{name}.flange_{wheel}", pos[0],
                                     f"{name}.y = {sign * yf * 1e3:+.3f} mm ({wheel} wheel flange contact begins)",
                                     True))
-                exprs.append(lambda v, s=sign, yf=yf: s * yf)
+                if _key(ct) in self.profile_specs:
+                    # the flange moves with the gauge: from this parameter set's table
+                    exprs.append(lambda v, s=sign, k=_key(ct): s * _flange_offset(self.table_at(k, v)))
+                else:
+                    exprs.append(lambda v, s=sign, yf=yf: s * yf)
         self.surface_exprs = exprs
         return tuple(surf)
 
@@ -250,10 +286,21 @@ class VehicleModelBuilder:
             template[os_ + VK.SW * k] = s.component
         template.setflags(write=False)
         states = self.states
+        profile_keys = tuple(self.profile_specs)
+        spin_from_table = [None] * nb
+        for ct in d.contacts:
+            if ct.kind == "table" and _key(ct) in self.profile_specs and d.bodies[ct.wheelset].rolling_radius is not None:
+                spin_from_table[ct.wheelset] = _key(ct)
 
         def pack(params) -> np.ndarray:
             v = {name: getattr(params, name) for name in params.model.parameter_names}
             p = template.copy()
+            r_centred = {}
+            for key in profile_keys:
+                t = self.table_at(key, v)
+                # the grid is the contact's, the same for every geometry (profile_table)
+                p[toffs[key]: toffs[key] + t.coef.size] = t.coef.reshape(-1)
+                r_centred[key] = float(t.rolling_radius[t.n // 2])   # y = 0 is the middle node
             R = v["curve_radius"]
             p[VK.H_KAPPA] = 0.0 if R == 0 else 1.0 / R
             p[VK.H_CANT] = v["cant"]
@@ -269,6 +316,11 @@ class VehicleModelBuilder:
                     p[o + VK.B_GY] = b.gyro_yaw(v) if b.gyro_yaw is not None else -iy
                     p[o + VK.B_GC] = b.gyro_curve(v) if b.gyro_curve is not None else 0.0
                     p[o + VK.B_R0] = b.rolling_radius(v) if b.rolling_radius is not None else 0.0
+                    if spin_from_table[i] is not None:
+                        # Omega0 = V / r(0) of this parameter set's table, as the built-in
+                        # vehicles' r0_w is their table's r(0): a centred wheelset rolls without
+                        # longitudinal creep whatever the gauge or wheel radius
+                        p[o + VK.B_R0] = r_centred[spin_from_table[i]]
                 c0 = [e(v) for e in b.position]
                 p[o + VK.B_CX: o + VK.B_CX + 3] = c0
             for k, ln in enumerate(d.links):
@@ -339,6 +391,7 @@ class VehicleModelBuilder:
             zero_equilibrium=False, symmetry=tuple(sym), symmetry_breakers=("curve_radius", "cant"), origin=origin,
             continuation_defaults=CONTINUATION_DEFAULTS, simulation_start=SIMULATION_START,
             derived=lambda params, _d=d: _derived(_d, params),
+            validate=(lambda params, _b=self: loads.check_wheel_loads(_b, params)) if self.tables else None,
         )
 
 

@@ -35,9 +35,12 @@ Format (docs/vehicles.md has the full reference)::
     [[contacts]]
     wheelset = "ws1"
     kind = "table"                 # "table" (RSGEO, semi-elastic Hertz) or "conical" (linear theory)
-    table = "RSGEO_1o40"
+    table = "RSGEO_1o40"           # or profiles = { wheel = "S1002", rail = "60E1", inclination = "1/40" }
     interpolation = "pchip"        # of the table: "pchip" (C1, shape preserving) or "spline" (C2)
     creep = "she"                  # linear, she, vermeulen-johnson, polach
+
+A vehicle may also start from another (``base = "cooperrider-car"`` or a TOML path) and replace
+the table of every table contact by profiles (a top-level ``contact = { wheel = ..., ... }``).
 """
 
 from __future__ import annotations
@@ -51,6 +54,7 @@ from pathlib import Path
 
 from ...errors import ConfigError, closest
 from .contact_table import INTERPOLATIONS
+from .profile_table import check_grid, resolve_profile
 
 #: degrees of freedom of a body, in the names used for states (velocity: name + "d")
 DOFS = ("y", "z", "phi", "chi", "psi", "beta")
@@ -186,6 +190,24 @@ class Link:
 
 
 @dataclass(frozen=True)
+class ProfileSpec:
+    """A contact table to compute from profiles (``profile_table``): what, and for which geometry."""
+
+    wheel: str                # built-in name or absolute path (the cache key)
+    rail: str
+    units: str | None         # of plain-text profile files
+    values: tuple             # Expr of each name in PROFILE_VALUES, in that order
+    y_max: float              # [m]
+    points: int
+    where: str
+
+    @property
+    def key(self) -> tuple:
+        """Contacts with the same key share one table (and one block of the packed vector)."""
+        return (self.wheel, self.rail, self.units, tuple(e.text for e in self.values), self.y_max, self.points)
+
+
+@dataclass(frozen=True)
 class Contact:
     wheelset: int
     kind: str
@@ -194,6 +216,24 @@ class Contact:
     creep: str = "she"
     values: dict = field(default_factory=dict)   # name -> Expr (see CONTACT_FIELDS)
     interpolation: str = "pchip"                 # of the table (TABLE_INTERPOLATIONS)
+    profiles: ProfileSpec | None = None          # the table computed from profiles instead of read
+
+
+#: the numbers of a profile table: key -> (parameter made from a number, unit, rule, default,
+#: description); a number given for gauge, inclination, radius or flange_back becomes a parameter
+#: of the vehicle (so that studies vary it), an expression is used as written
+PROFILE_VALUES = {
+    "gauge": ("gauge", "m", "positive", 1.435, "track gauge, measured gauge_depth below the rail top"),
+    "inclination": ("rail_inclination", "-", "nonnegative", None, "rail inclination tan(angle) (1/40 = 0.025)"),
+    "radius": ("wheel_radius", "m", "positive", 0.46, "nominal rolling radius of the wheels (tape circle)"),
+    "flange_back": ("flange_back_spacing", "m", "positive", 1.360, "distance between the flange backs"),
+    "wheel_load": (None, "N", "positive", None, "static wheel load the table's Hertz ellipses are computed for"),
+    "gauge_depth": (None, "m", "nonnegative", 0.014, "depth of the gauge points below the rail top"),
+}
+#: every key of a profiles block
+PROFILE_KEYS = ("wheel", "rail", *PROFILE_VALUES, "y_max", "points", "units")
+#: default grid of a profile table: +-10 mm in 1001 points (2e-5 m steps; DYTSI's table has 1e-5)
+PROFILE_Y_MAX, PROFILE_POINTS = 0.010, 1001
 
 
 #: fields of a contact, by kind: name -> (default, required)
@@ -266,10 +306,122 @@ def _parameters(table, where: str) -> tuple:
     return tuple(specs)
 
 
+def _builtin_vehicle_docs() -> dict:
+    """The built-in vehicle descriptions by name: name -> (parsed TOML, source)."""
+    from importlib import resources
+
+    out = {}
+    for f in sorted(resources.files("railhopf.models.vehicle").joinpath("vehicles").iterdir(), key=lambda f: f.name):
+        if f.name.endswith(".toml"):
+            d = tomllib.loads(f.read_text(encoding="utf-8"))
+            out[str(d.get("name"))] = (d, f"railhopf/models/vehicle/vehicles/{f.name}")
+    return out
+
+
+def _with_base(doc: dict, source: str) -> dict:
+    """``doc`` on top of the vehicle it names in ``base``: parameters and presets are merged by name
+    (this file's win), every other key of this file replaces the base's (bodies, links and contacts
+    as a whole)."""
+    base = doc["base"]
+    if not isinstance(base, str) or not base.strip():
+        raise ConfigError(f"{source}: base = {base!r}: name a built-in vehicle or a vehicle TOML file")
+    builtins = _builtin_vehicle_docs()
+    if base in builtins:
+        bdoc, bsource = builtins[base]
+    else:
+        path = Path(base)
+        if not path.is_absolute() and Path(source).exists():
+            path = Path(source).parent / path
+        if not path.is_file():
+            raise ConfigError(f"{source}: base = {base!r} is neither a built-in vehicle ({', '.join(builtins)})"
+                              f"{closest(base, tuple(builtins))} nor a vehicle TOML file")
+        bsource = str(path)
+        try:
+            bdoc = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise ConfigError(f"{source}: base = {base!r}: cannot read {bsource}: {exc}") from None
+    if "base" in bdoc:
+        raise ConfigError(f"{source}: base = {base!r} has a base itself; one level of base is allowed")
+    out = {k: v for k, v in bdoc.items()}
+    for k, v in doc.items():
+        if k == "base":
+            continue
+        if k in ("parameters", "presets") and isinstance(v, dict) and isinstance(out.get(k), dict):
+            merged = dict(out[k])
+            for name, entry in v.items():
+                if k == "parameters" and name in merged and isinstance(merged[name], dict) and \
+                        isinstance(entry, (int, float)) and not isinstance(entry, bool):
+                    entry = {**merged[name], "value": entry}   # a number changes only the value
+                merged[name] = entry
+            out[k] = merged
+        else:
+            out[k] = v
+    if out.get("name") == bdoc.get("name"):
+        raise ConfigError(f"{source}: name = {out.get('name')!r} is the name of its base; give the vehicle a "
+                          "name of its own")
+    return out
+
+
+def _profile_block(block, where: str, known: set, params: list, made: dict, source: str,
+                   wheel_load_default: str, extra: tuple = ()) -> ProfileSpec:
+    """Validate a profiles block; a number for gauge, inclination, radius or flange_back becomes a
+    parameter of the vehicle (``PROFILE_VALUES``), recorded in ``params``/``known``/``made``."""
+    if not isinstance(block, dict):
+        raise ConfigError(f"{where} = {block!r}: expected a table {{ wheel = \"S1002\", rail = \"60E1\", "
+                          "inclination = \"1/40\", gauge = 1.435, ... }}")
+    _check_keys(block, PROFILE_KEYS + extra, where)
+    units = block.get("units")
+    if units not in (None, "mm", "m"):
+        raise ConfigError(f"{where}.units = {units!r}; allowed: mm, m (of plain-text profile files)")
+    names = {}
+    for kind in ("wheel", "rail"):
+        v = _need(block, kind, where)
+        if not isinstance(v, str) or not v.strip():
+            raise ConfigError(f"{where}.{kind} = {v!r}: a built-in {kind} profile name or a profile file path")
+        names[kind] = resolve_profile(v, kind, f"{where}.{kind}", source)
+    values = []
+    for key, (pname, unit, rule, default, desc) in PROFILE_VALUES.items():
+        w = f"{where}.{key}"
+        raw = block.get(key, default)
+        if raw is None and key == "wheel_load":
+            raw = wheel_load_default
+        if raw is None:
+            raise ConfigError(f"{w} is missing: give the {desc} (e.g. inclination = \"1/40\", or 0 for a rail "
+                              "profile that is already inclined)")
+        e = Expr(raw, w, known)
+        if pname is not None and not e.names:
+            x = e({})
+            if pname in made:
+                if made[pname][0] != x:
+                    raise ConfigError(f"{w} = {raw!r}, but {made[pname][1]} = {made[pname][0]!r}: both are the "
+                                      f"parameter {pname!r}; declare parameters of your own and write {key} = "
+                                      "\"their name\"")
+            elif pname in known:
+                raise ConfigError(f"{w} = {raw!r}: the number would become the parameter {pname!r}, which the "
+                                  f"vehicle already has; write {key} = \"{pname}\" (or a number in "
+                                  f"parameters.{pname})")
+            else:
+                params.append(ParameterSpec(pname, x, unit, rule, f"{desc} (contact profiles)"))
+                known.add(pname)
+                made[pname] = (x, w)
+            e = Expr(pname, w, known)
+        values.append(e)
+    y_max = block.get("y_max", PROFILE_Y_MAX)
+    points = block.get("points", PROFILE_POINTS)
+    if isinstance(y_max, bool) or not isinstance(y_max, (int, float)):
+        raise ConfigError(f"{where}.y_max = {y_max!r}: a number of metres (the table's half range)")
+    if isinstance(points, bool) or not isinstance(points, int):
+        raise ConfigError(f"{where}.points = {points!r}: an odd integer (the number of displacements)")
+    check_grid(float(y_max), points, where)
+    return ProfileSpec(names["wheel"], names["rail"], units, tuple(values), float(y_max), points, where)
+
+
 def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
     """Validate a vehicle description (the parsed TOML) and resolve names to indices."""
+    if isinstance(doc, dict) and "base" in doc:
+        doc = _with_base(doc, source)
     top = ("name", "description", "lateral", "yaw", "parameters", "bodies", "links", "contacts", "presets",
-           "default_preset")
+           "default_preset", "base", "contact")
     _check_keys(doc, top, source)
     name = str(_need(doc, "name", source))
     params = _parameters(doc.get("parameters", {}), "parameters")
@@ -390,7 +542,28 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
             links.append(Link(lname + " (mirrored)", kind, axis, ba, m(pa), bb, m(pb), value, preload, extra, w))
 
     contacts = []
-    for i, c in enumerate(doc.get("contacts", [])):
+    raw_contacts = doc.get("contacts", [])
+    extra_params: list = []
+    made: dict = {}
+    n_table = sum(1 for c in raw_contacts if isinstance(c, dict) and c.get("kind", "table") == "table")
+    # by default the table's wheel load is the vehicle's weight shared equally by its wheels on
+    # tables: right for a vehicle whose bodies all rest on them (docs/vehicles.md, load rule)
+    masses = " + ".join(f"({b.mass.text})" for b in bodies)
+    load_default = f"({masses}) * g / {2 * max(n_table, 1)}"
+    shared = shared_table = None
+    if isinstance(doc.get("contact"), dict) and "table" in doc["contact"]:
+        # a table file for every table contact (e.g. a base vehicle's on another table)
+        _check_keys(doc["contact"], ("table", "interpolation"), "contact")
+        shared_table = str(doc["contact"]["table"])
+        shared_interp = doc["contact"].get("interpolation", "pchip")
+    elif "contact" in doc:
+        shared = _profile_block(doc["contact"], "contact", known, extra_params, made, source, load_default,
+                                ("interpolation",))
+        shared_interp = doc["contact"].get("interpolation", "pchip")
+        if shared_interp not in TABLE_INTERPOLATIONS:
+            raise ConfigError(f"contact.interpolation = {shared_interp!r}{closest(str(shared_interp), TABLE_INTERPOLATIONS)}; "
+                              f"allowed: {', '.join(TABLE_INTERPOLATIONS)}")
+    for i, c in enumerate(raw_contacts):
         w = f"contacts[{i}]"
         if not isinstance(c, dict):
             raise ConfigError(f"{w}: expected a table")
@@ -398,7 +571,7 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
         if kind not in CONTACT_KINDS:
             raise ConfigError(f"{w}.kind = {kind!r}; allowed: {', '.join(CONTACT_KINDS)}")
         fields = CONTACT_FIELDS[kind]
-        _check_keys(c, ("wheelset", "kind", "table", "creep", "interpolation", *fields), w)
+        _check_keys(c, ("wheelset", "kind", "table", "profiles", "creep", "interpolation", *fields), w)
         wi = body_ref(_need(c, "wheelset", w), f"{w}.wheelset")
         if wi < 0 or bodies[wi].kind != "wheelset":
             raise ConfigError(f"{w}.wheelset = {c['wheelset']!r} is not a body of kind 'wheelset'")
@@ -410,11 +583,23 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
                 raise ConfigError(f"{w}: '{f_name}' is missing (a {kind} contact needs {', '.join(k for k, v in fields.items() if v[1])})")
             vals[f_name] = Expr(c.get(f_name, default), f"{w}.{f_name}", known)
         table = None
+        profiles = None
         interpolation = c.get("interpolation", "pchip")
         creep = c.get("creep", "she" if kind == "table" else "linear")
         creep = CREEP_ALIASES.get(creep, creep)
         if kind == "table":
-            table = str(c.get("table", "RSGEO_1o40"))
+            if "profiles" in c:
+                if "table" in c:
+                    raise ConfigError(f"{w}: give either 'table' (a file) or 'profiles' (computed), not both")
+                profiles = _profile_block(c["profiles"], f"{w}.profiles", known, extra_params, made, source,
+                                          load_default)
+            elif shared is not None:
+                # the vehicle-wide profiles replace the table this contact names (e.g. its base's)
+                profiles, interpolation = shared, shared_interp
+            elif shared_table is not None:
+                table, interpolation = shared_table, shared_interp
+            else:
+                table = str(c.get("table", "RSGEO_1o40"))
             if interpolation not in TABLE_INTERPOLATIONS:
                 raise ConfigError(f"{w}.interpolation = {interpolation!r}{closest(str(interpolation), TABLE_INTERPOLATIONS)}; "
                                   f"allowed: {', '.join(TABLE_INTERPOLATIONS)}")
@@ -426,6 +611,8 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
                 raise ConfigError(f"{w}: a table contact needs the wheelset DOFs y, z, phi, psi, beta; "
                                   f"{bodies[wi].name} has {', '.join(bodies[wi].dofs)}")
         else:
+            if "profiles" in c:
+                raise ConfigError(f"{w}.profiles: only a table contact is computed from profiles (this one is conical)")
             if "interpolation" in c:
                 raise ConfigError(f"{w}.interpolation: only a table contact has an interpolation (this one is conical)")
             if creep != "linear":
@@ -433,7 +620,8 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
             if not {"y", "psi"} <= set(bodies[wi].dofs) or set(bodies[wi].dofs) - {"y", "psi"}:
                 raise ConfigError(f"{w}: a conical contact acts on a wheelset with the DOFs y and psi only; "
                                   f"{bodies[wi].name} has {', '.join(bodies[wi].dofs)}")
-        contacts.append(Contact(wi, kind, w, table, creep, vals, interpolation))
+        contacts.append(Contact(wi, kind, w, table, creep, vals, interpolation, profiles))
+    params = params + tuple(extra_params)
 
     state_names = [f"{b.name}.{d}{s}" for b in bodies for d in b.dofs for s in (("",) if d == "beta" else ("", "d"))]
     wheelsets = [b for b in bodies if b.kind == "wheelset" and "y" in b.dofs]
@@ -478,6 +666,6 @@ def parse_vehicle_text(text: str, source: str = "<vehicle>") -> VehicleDescripti
     return parse_vehicle(doc, source)
 
 
-__all__ = ["Expr", "ParameterSpec", "Body", "Link", "Contact", "VehicleDescription", "parse_vehicle",
+__all__ = ["Expr", "ParameterSpec", "Body", "Link", "Contact", "ProfileSpec", "PROFILE_VALUES", "VehicleDescription", "parse_vehicle",
            "parse_vehicle_text", "load_vehicle", "DOFS", "LINK_KINDS", "CONTACT_KINDS", "CREEP_LAWS",
            "TRACK_PARAMETERS"]
