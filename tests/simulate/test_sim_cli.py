@@ -34,3 +34,16 @@ def test_simulate_table_and_bad_input():
     assert r.exit_code == 2 and "--x0" in r.output
     r = runner.invoke(app, ["simulate", "--speed", "170", "--rtol", "5"])
     assert r.exit_code == 2 and "rtol" in r.output
+
+
+def test_start_beyond_a_state_limit_is_refused_and_a_vehicle_start_is_named():
+    """The car's wheelsets end at the contact table's 17 mm: --y0 0.05 is bad input (exit 2, the
+    state and its limit named), not a run that 'diverges at t = 0'. A vehicle's initial state is
+    shown by its non-zero entries, not as 66 numbers."""
+    r = runner.invoke(app, ["simulate", "--model", "cooperrider-car", "--y0", "0.05", "--speed", "100",
+                            "--unit", "ms"])
+    assert r.exit_code == 2 and "ws1.y = 0.05 m is at or beyond its limit 0.017 m" in r.output
+    r = runner.invoke(app, ["simulate", "--model", "cooperrider-car", "--y0", "0.005", "--speed", "100",
+                            "--unit", "ms", "--duration", "0.05"])
+    assert r.exit_code == 0, r.output
+    assert "ws1.y = 0.005 m; the other 65 states 0" in r.output

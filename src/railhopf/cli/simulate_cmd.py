@@ -48,6 +48,27 @@ def register(app: typer.Typer) -> None:
     app.command("simulate")(simulate_cmd)
 
 
+def _check_within_limits(state, model, option: str) -> None:
+    """A start at or beyond a state's divergence limit (a wheelset past the end of its contact
+    table, say) would only 'diverge at t = 0': it is refused as bad input."""
+    lim = model.limits()
+    bad = [k for k, q in enumerate(state) if abs(q) >= lim[k]]
+    if bad:
+        st = model.states[bad[0]]
+        raise ParameterError(f"{option}: {st.name} = {state[bad[0]]:g} {st.unit} is at or beyond its limit "
+                             f"{lim[bad[0]]:g} {st.unit} (where the model ends, e.g. a contact table's last "
+                             f"entry); give |{st.name}| < {lim[bad[0]]:g} {st.unit}")
+
+
+def _state_text(state, model) -> str:
+    """The initial state for the summary: every entry for a small model, the non-zero ones by name
+    for a vehicle (66 numbers say nothing at a glance)."""
+    if model.dim <= 6:
+        return ", ".join(f"{q:g}" for q in state) + f"  ({', '.join(st.unit for st in model.states)})"
+    nz = [f"{st.name} = {q:g} {st.unit}" for st, q in zip(model.states, state) if q != 0.0]
+    return (", ".join(nz) if nz else "all 0") + (f"; the other {model.dim - len(nz)} states 0" if nz else "")
+
+
 def _parse_x0(text: str, model) -> tuple:
     """The full state (one number per state, comma separated) or ``name=value`` pairs (the other
     states 0), e.g. ``0.005,0,0,0`` or ``y=0.005,psid=0.1`` for the survey wheelset."""
@@ -150,6 +171,7 @@ def simulate_cmd(
     # --y0 is the lateral channel (y of the leading wheelset), every other state 0
     state = _parse_x0(x0, model) if x0 is not None else tuple(model.lateral_state(0.005 if y0 is None else float(y0)))
     _check_state(state, f"--x0={x0}" if x0 is not None else f"--y0={y0}")
+    _check_within_limits(state, model, f"--x0={x0}" if x0 is not None else f"--y0={y0}")
     y_start = state[model.lateral_index]
     if abs(y_start) > _Y0_HINT_M:
         clearance = model.grazing_level(params)
@@ -179,7 +201,7 @@ def simulate_cmd(
     rows = [
         ("status", tr.message + ("" if tr.status.ok else f" at t = {tr.t_end_s:.4f} s")),
         ("speed", f"{speed:g} {'km/h' if u == 'kmh' else 'm/s'}"),
-        ("initial state", ", ".join(f"{q:g}" for q in state) + f"  ({', '.join(st.unit for st in model.states)})"),
+        ("initial state", _state_text(state, model)),
         ("simulated", f"{tr.t_end_s - tr.t0_s:g} s of {duration:g} s"),
         ("max |y| (last quarter)", fmt(s["max_abs_y_m"] * 1e3, ".4f", "mm")
          + (f"  (flange clearance {model.grazing_level(params) * 1e3:g} mm)"
