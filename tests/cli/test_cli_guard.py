@@ -375,3 +375,30 @@ def test_two_outputs_with_the_same_path_are_refused_before_the_run(tmp_path):
     assert not x.exists()
     refused(run("eigen", "--speeds", "100,200", "--csv", tmp_path / "a.png", "--plot", tmp_path / "a.png"),
             "same path")
+
+
+def test_ctrl_c_inside_compiled_code_is_an_interruption_not_an_internal_error(capsys):
+    """Ctrl-C while a numba function runs reaches Python as SystemError("... returned a result with
+    an exception set") caused by the KeyboardInterrupt: 'interrupted' and exit 130, like a plain
+    Ctrl-C; any other SystemError stays an internal error (exit 1)."""
+    import typer
+
+    from railhopf.cli._common import handle_errors
+
+    @handle_errors
+    def compiled_run_interrupted():
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise SystemError("CPUDispatcher(<function integrate>) returned a result with an exception set") from ki
+
+    @handle_errors
+    def other_system_error():
+        raise SystemError("something else")
+
+    with pytest.raises(typer.Exit) as e:
+        compiled_run_interrupted()
+    assert e.value.exit_code == 130 and "interrupted" in capsys.readouterr().err
+    with pytest.raises(typer.Exit) as e:
+        other_system_error()
+    assert e.value.exit_code == 1 and "internal error: SystemError" in capsys.readouterr().err

@@ -279,14 +279,26 @@ def handle_errors(func):
         except KeyboardInterrupt:
             err_console.print("interrupted")
             raise typer.Exit(code=EXIT_INTERRUPTED)
+        except SystemError as exc:
+            # Ctrl-C while compiled code runs: CPython reports the KeyboardInterrupt that numba's
+            # function returned with as "returned a result with an exception set", its cause
+            if isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+                err_console.print("interrupted")
+                raise typer.Exit(code=EXIT_INTERRUPTED)
+            return _internal_error(exc)
         except Exception as exc:  # noqa: BLE001 - never a traceback for the user
-            if os.environ.get("RAILHOPF_DEBUG"):
-                raise
-            _error_line("internal error", f"{type(exc).__name__}: {exc} (please report it; RAILHOPF_DEBUG=1 "
-                        "shows the traceback)")
-            raise typer.Exit(code=1)
+            return _internal_error(exc)
 
     return wrapper
+
+
+def _internal_error(exc: BaseException):
+    """A bug: one line and exit 1; the traceback only with RAILHOPF_DEBUG=1."""
+    if os.environ.get("RAILHOPF_DEBUG"):
+        raise exc
+    _error_line("internal error", f"{type(exc).__name__}: {exc} (please report it; RAILHOPF_DEBUG=1 "
+                "shows the traceback)")
+    raise typer.Exit(code=1)
 
 
 def _error_line(kind: str, message: str) -> None:
