@@ -47,3 +47,4 @@ def test_start_beyond_a_state_limit_is_refused_and_a_vehicle_start_is_named():
                             "--unit", "ms", "--duration", "0.05"])
     assert r.exit_code == 0, r.output
     assert "ws1.y = 0.005 m; the other 65 states 0" in r.output
+    assert "Simulation — cooperrider-car, " in r.output  # the title names the model

@@ -252,6 +252,14 @@ def fmt(x, spec=".4f", unit="") -> str:
     return f"{x:{spec}}{(' ' + unit) if unit else ''}"
 
 
+def params_title(params) -> str:
+    """What a table title says of the parameters: the model, the preset (or 'custom parameters')
+    and, for a model with variants, the variant."""
+    model = params.model
+    variant = f" ({params.variant})" if len(model.variants) > 1 else ""
+    return f"{model.name}, {params.source or 'custom parameters'}{variant}"
+
+
 def handle_errors(func):
     """Turn bad input into a one-line message and exit code 2 (no traceback); a file-system error
     names the path; Ctrl-C exits 130. An unexpected exception is one line too (exit 1), with the
@@ -308,5 +316,5 @@ def _error_line(kind: str, message: str) -> None:
 
 __all__ = [
     "RANGE_HELP", "CURRENT_MODEL", "with_model_option", "params_from_options", "parse_range", "parse_speeds",
-    "speed_arg", "parse_values", "warn", "written", "print_json", "kv_table", "fmt", "handle_errors",
+    "speed_arg", "parse_values", "warn", "written", "print_json", "kv_table", "fmt", "handle_errors", "params_title",
 ]

@@ -22,6 +22,7 @@ from ._common import (
     fmt,
     handle_errors,
     params_from_options,
+    params_title,
     print_json,
     speed_arg,
     warn,
@@ -84,7 +85,7 @@ def sensitivity_cmd(
         if not r.status.ok:
             console.print(f"{label}: {r.message}")
             continue
-        t = Table(title=f"{label} = {fmt(r.value_kmh, '.4f', 'km/h')} — {params.source or 'custom parameters'}",
+        t = Table(title=f"{label} = {fmt(r.value_kmh, '.4f', 'km/h')} — {params_title(params)}",
                   title_justify="left")
         for col in ("parameter", "value", "unit", "dV/dp [(km/h)/unit]", "elasticity"):
             t.add_column(col, justify="left" if col in ("parameter", "unit") else "right")

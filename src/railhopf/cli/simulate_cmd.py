@@ -26,6 +26,7 @@ from ._common import (
     handle_errors,
     kv_table,
     params_from_options,
+    params_title,
     print_json,
     speed_arg,
     warn,
@@ -214,7 +215,7 @@ def simulate_cmd(
         ("RHS evaluations", str(tr.stats.n_rhs)),
         ("switching crossings", str(tr.stats.n_switch)),
     ]
-    console.print(kv_table(f"Simulation — {params.source or 'custom parameters'} ({params.variant})", rows))
+    console.print(kv_table(f"Simulation — {params_title(params)}", rows))
     for what, path in (("CSV", csv), ("figure", plot)):
         if path:
             written(what, path)

@@ -34,6 +34,7 @@ from ._common import (
     handle_errors,
     kv_table,
     params_from_options,
+    params_title,
     print_json,
     speed_arg,
     warn,
@@ -150,7 +151,7 @@ def uq_cmd(
     rows.append(("time", f"{res.stats['elapsed_s']:.2f} s ({1e3 * res.stats['time_per_sample_s']:.1f} ms per sample)"))
     for k, w in res.stats.get("warnings", {}).items():
         rows.append(("warnings", f"{w['count']} x {k}, e.g. {w['first']}"))
-    console.print(kv_table(f"Uncertainty of {label} — {params.source or 'custom parameters'}", rows))
+    console.print(kv_table(f"Uncertainty of {label} — {params_title(params)}", rows))
     if res.sobol is not None:
         t = Table(title=f"Sobol' indices ({res.sobol.method})", title_justify="left")
         for col in ("parameter", "first order", "total"):
