@@ -41,6 +41,23 @@ def _vehicle(tmp_path, text: str, name: str = "vehicle.toml"):
     return vehicle_from_toml(f)
 
 
+def _cli_vc(toml_path: Path, *sets: str) -> float:
+    """The linear critical speed [m/s] of the documented command (docs/profiles.md), --json."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from railhopf.cli import app
+
+    args = ["critical-speed", "--model", str(toml_path), "--preset", "dytsi", "--vmin", str(VMIN), "--vmax",
+            str(VMAX), "--unit", "ms", "--json"]
+    for s in sets:
+        args += ["--set", s]
+    r = CliRunner().invoke(app, args)
+    assert r.exit_code == 0, r.output
+    return json.loads(r.stdout)["critical_speed_ms"]
+
+
 def _vc(params) -> float:
     r = critical_speed(params, vmin=VMIN, vmax=VMAX)
     assert r.status.ok, r.status
@@ -154,8 +171,8 @@ contact = { wheel = "S1002", rail = "60E1", inclination = "1/40", gauge = 1.435,
 @pytest.fixture(scope="module")
 def car_on_profiles(tmp_path_factory):
     d = tmp_path_factory.mktemp("car")
-    (d / "car.toml").write_text(CAR_ON_PROFILES)
-    return get_model(str(d / "car.toml"))
+    (d / "car-s1002.toml").write_text(CAR_ON_PROFILES)
+    return d / "car-s1002.toml"
 
 
 def _local_conicity(model, params) -> float:
@@ -175,12 +192,13 @@ def test_car_on_s1002_60e1_critical_speed_moves_with_the_gauge_as_the_conicity(c
     lambda^-1/2 (Wickens; Klingel's kinematic wavelength), so log(Vc ratio) / log(lambda ratio)
     is about -1/2; the gravitational stiffness and the contact-angle terms make the car's
     exponent differ by a few tenths (-0.6 measured), hence the band -0.3 ... -0.8."""
-    m = car_on_profiles
+    m = get_model(str(car_on_profiles))
     p = load_preset("dytsi", model=m)
     with warnings.catch_warnings():
         warnings.simplefilter("error", WheelLoadWarning)   # the default wheel load is the car's
         wide = p.replace(gauge=1.440)
-    vc, vc_wide = _vc(p), _vc(wide)
+    # the command of docs/profiles.md at 1435 mm, the documented Python loop's body at 1440 mm
+    vc, vc_wide = _cli_vc(car_on_profiles), _vc(wide)
     assert 30.0 < vc < 80.0
     lam, lam_wide = _local_conicity(m, p), _local_conicity(m, wide)
     assert lam_wide < lam
@@ -242,13 +260,17 @@ def test_default_wheel_load_of_a_profile_table_is_the_weight_per_wheel(tmp_path)
 
 def test_measured_rail_from_a_miniprof_file(tmp_path):
     """A measured rail (the Manchester benchmark's UIC60, MiniProf .ban, already inclined 1:40:
-    inclination 0) under S1002 wheels: the car runs on it, and its conicity and critical speed are
-    those of the generated 60E1 1:40 within the profiles' difference (0.04 mm on the shoulder,
-    docs/profiles.md): the same order of Vc, within a factor 1.5."""
+    inclination 0) under S1002 wheels, by the command of docs/profiles.md: the car runs on it
+    with the critical speed of the generated 60E1 1:40 (50.93 m/s) to 5 %: the two rails agree to
+    0.04 mm (docs/profiles.md), and the slope of Delta r at y = 0 that sets Vc moves with the
+    crown's shape there; 0.6 % measured (51.23 m/s)."""
+    import shutil
+
     ban = SHARED / "mbench" / "MBench_UIC60_v3.ban"
     if not ban.exists():
         pytest.skip(f"shared reference data not found: {ban}")
-    m = _vehicle(tmp_path, 'base = "cooperrider-car"\nname = "car-measured-rail"\n'
-                 f'contact = {{ wheel = "S1002", rail = "{ban}", inclination = 0, radius = 0.425 }}\n')
-    vc = _vc(load_preset("dytsi", model=m))
-    assert 30.0 < vc < 120.0
+    shutil.copy(ban, tmp_path / ban.name)   # beside the TOML, as docs/profiles.md has it
+    toml = tmp_path / "car-measured.toml"
+    toml.write_text('base = "cooperrider-car"\nname = "car-measured-rail"\n'
+                    'contact = { wheel = "S1002", rail = "MBench_UIC60_v3.ban", inclination = 0, radius = 0.425 }\n')
+    assert _cli_vc(toml) == pytest.approx(50.93, rel=0.05)
