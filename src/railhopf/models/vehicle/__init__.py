@@ -6,6 +6,8 @@
 * :mod:`.creep` — linear Kalker, Shen-Hedrick-Elkins, Vermeulen-Johnson and Polach creep forces;
 * :mod:`.description`, :mod:`.builder`, :mod:`.kernels` — a vehicle described in TOML (bodies,
   links, contacts, track) built into a model on one shared compiled vector field;
+* :mod:`.profile_table` — a contact table computed from wheel and rail profiles per parameter
+  set (cached); :mod:`.loads` — the equilibrium's wheel loads against the tables' (a warning);
 * :mod:`.builtin` — ``cooperrider-car``, ``cooperrider-bogie``, ``survey-wheelset-blocks``
   (imported on demand by the registry).
 """
