@@ -5,6 +5,7 @@ track) by attractors (``railhopf.attractors``) against DYTSI's down-sweep for th
     python benchmarks/bench_nonlinear_critical_speed.py --seeds 1,2     # one run per asymmetric seed alone
     python benchmarks/bench_nonlinear_critical_speed.py --window 4      # every window doubled
     python benchmarks/bench_nonlinear_critical_speed.py --model survey-wheelset --resolution 0.02
+    python benchmarks/bench_nonlinear_critical_speed.py --record-state 56    # the state tests/test_attractors.py starts from
 
 railhopf: wall and CPU time of the whole search (starts, down-sweep, refinement; all workers'
 CPU), simulated seconds and tests, after one untimed warm-up that loads the compiled kernels.
@@ -23,7 +24,7 @@ import time
 from pathlib import Path
 
 import railhopf as rh
-from railhopf.attractors import AttractorOptions, nonlinear_critical_speed
+from railhopf.attractors import AttractorOptions, Start, nonlinear_critical_speed
 from railhopf.execution.runners import make_runner
 from railhopf.models import get_model, load_preset
 from railhopf.simulate import simulate
@@ -42,6 +43,29 @@ def dytsi_cost() -> dict:
             "nonlinear_critical_speed_ms": d["nonlinear_critical_speed_ms"], "simulated_s": 10.01 * len(runs)}
 
 
+def record_state(p, opts: AttractorOptions, speed: float) -> dict:
+    """The state the search would carry to ``speed``: the flange start at 1.05 Vc, the stepped
+    down-sweep to the last step above ``speed + step``, then the ramp (railhopf.attractors.carry)."""
+    from railhopf.attractors.carry import RampTask, carried_state, carry
+    from railhopf.attractors.persistence import SpeedTask, run_speed
+    from railhopf.attractors.search import ChainTask, follow_chain
+    from railhopf.linear import critical_speed
+
+    model = p.model
+    vc = critical_speed(p).critical_speed_ms
+    top, step = opts.vmax_factor * vc, opts.step_fraction * vc
+    start = run_speed(SpeedTask(p, top, tuple(Start("flange").displacement(model, p)), True, "start", opts, "flange"))
+    speeds = tuple(v for v in (top - k * step for k in range(1, 100)) if v > speed + step)
+    out = follow_chain(ChainTask(p, "flange", speeds, tuple(start["x_final"]), opts))
+    if out["lo"] is not None:
+        raise SystemExit(f"the down-sweep died at {out['lo']:g} m/s, above {speed:g} m/s")
+    rate = step / (opts.sweep_windows * opts.window_s)
+    ramp = carry(RampTask(p, "flange", out["hi"], speed - 0.01, rate, tuple(out["x_hi"]), opts))
+    x, v = carried_state(ramp, speed)
+    return {"model": model.name, "speed_ms": v, "ramp_from_ms": out["hi"], "rate_ms2": rate,
+            "x": [float(c) for c in x]}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--model", default="cooperrider-car")
@@ -51,6 +75,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seeds", default=None, help="comma-separated seeds: one run per seed, its asymmetric start alone")
     ap.add_argument("--json", type=Path, default=None, help="write every result's to_dict() here")
+    ap.add_argument("--record-state", type=float, default=None, metavar="SPEED",
+                    help="print the hunting state carried to SPEED [m/s] (flange start, down-sweep, ramp) and stop")
     a = ap.parse_args(argv)
     model = get_model(a.model)
     preset = a.preset or ("dytsi" if a.model.startswith("cooperrider") else None)
@@ -61,6 +87,9 @@ def main(argv=None) -> int:
           f"{opts.step_fraction:g} Vc, resolution {a.resolution:g} m/s, {a.workers} workers (threads)")
     # warm-up: the compiled kernels load from numba's cache once per process
     simulate(p, 40.0, model.lateral_state(1e-3), 0.01)
+    if a.record_state is not None:
+        print(json.dumps(record_state(p, opts, a.record_state)))
+        return 0
     runs = [("starts small, flange, asymmetric:1", None)]
     if a.seeds:
         runs = [(f"start asymmetric:{s} alone", (f"asymmetric:{int(s)}",)) for s in a.seeds.split(",")]

@@ -194,3 +194,86 @@ def test_exported_under_a_name_that_does_not_clash():
     assert rh.nonlinear_critical_speed_by_attractors is not fold_based
     with pytest.raises(TypeError, match="unexpected keyword"):
         rh.nonlinear_critical_speed_by_attractors(rh.load_preset(), resoluton_ms=0.1)
+
+
+# --- the command line -----------------------------------------------------------------------------
+def test_cli_prints_both_critical_speeds_and_exits_by_the_status():
+    from typer.testing import CliRunner
+
+    from railhopf.cli import app
+
+    cli = CliRunner()
+    r = cli.invoke(app, ["critical-speed", "--nonlinear", "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    # --json is the result's to_dict(): the attractor search's keys, the linear speed among them
+    assert d["method"] == "attractors" and abs(d["linear_critical_speed_ms"] * 3.6 - 160.0) < 1e-3
+    lo, hi = d["nonlinear_bracket_ms"]
+    assert hi - lo <= 0.1 * (1 + 1e-9) and lo - 0.1 <= FOLD_KMH / 3.6 <= hi + 0.1
+    table = cli.invoke(app, ["critical-speed", "--nonlinear"])
+    assert table.exit_code == 0 and "nonlinear critical speed" in table.stdout and "linear critical speed" in table.stdout
+    # no hunting below the fold: computed, not found -> 3; a zero resolution is bad input -> 2
+    assert cli.invoke(app, ["critical-speed", "--nonlinear", "--vmax", "150"]).exit_code == 3
+    bad = cli.invoke(app, ["critical-speed", "--nonlinear", "--resolution", "0"])
+    assert bad.exit_code == 2 and "--resolution" in bad.output
+
+
+def test_a_process_pool_gives_the_thread_pools_table(survey, survey_fine):
+    # the same tasks with the same inputs on spawned workers: bitwise the same attractors
+    r = nonlinear_critical_speed(survey, resolution_ms=0.02, runner="processes")
+    assert r.cost["runner"]["runner"] == "processes"
+    assert r.attractors == survey_fine.attractors and r.bracket_ms == survey_fine.bracket_ms
+
+
+# --- the Cooperrider car from a recorded state ------------------------------------------------------
+#: the car's (dytsi, straight) hunting carried to 55.998775 m/s as the search carries it: flange
+#: start at 1.05 Vc, the down-sweep to 62.1337 m/s, then the ramp at 0.21801 m/s^2;
+#: recorded with `python benchmarks/bench_nonlinear_critical_speed.py --record-state 56`
+CAR_STATE_56 = (
+    -3.782795983346394e-05, -0.009331523827058274, 9.849026917737716e-07, 5.496807585859865e-07,
+    7.08214342808876e-06, -0.0024376634527287513, -3.762247716534124e-08, 3.69962493848907e-07,
+    -0.00019608525781797157, 6.048327914373239e-05, -0.006974607323287626, 0.22765606353005038,
+    1.1011728646301683e-06, -0.00014311616746628402, -0.0055967292169182455, 0.22804476418166808,
+    6.616150674588236e-07, -1.0508818508339455e-05, -6.502009711321032e-05, 0.03170452070167077,
+    -0.009878150558819205, -0.16455913325605293, 1.2991154980500178e-06, 6.288991482407889e-05,
+    -0.009836528556514653, -0.16867372469427877, 7.390091321142891e-07, -8.00179803579516e-05,
+    -0.0012552794115390819, 0.005971534467454695, -0.004200191647010553, 0.2245326880652058,
+    7.839260449785481e-08, -0.004533945388572235, -9.499444223506609e-06, 0.0012014270131186515,
+    -0.10384944246219806, 0.0048000955218606665, 0.01056419808786101, -0.003643575625700825,
+    0.19460295976571065, 2.6709329234155084e-06, 0.0021211493663973093, -8.166620961488112e-06,
+    0.00160498177388106, -0.08313747871013027, 0.004188017161472046, 0.014752145534155214,
+    -0.008399793806820384, -0.07399294360920525, 9.861210854110555e-06, 0.015989235367813586,
+    -3.391032957317636e-05, 0.014735918831524112, -0.3985453318858748, -0.0004739813531224607,
+    0.2224025379296404, -0.007078628662091098, -0.09594444611235703, 2.557635978134833e-06,
+    0.0007670453502858571, -2.496048166310207e-05, -0.0009337321072569671, -0.20192130173451728,
+    -0.0011417277946310994, 0.12234151811333253,
+)
+
+
+@pytest.fixture(scope="module")
+def car():
+    return load_preset("dytsi", model=get_model("cooperrider-car"))
+
+
+def _car_test(car, speed, mode):
+    from railhopf.attractors.persistence import SpeedTask, run_speed
+
+    return run_speed(SpeedTask(car, speed, CAR_STATE_56, False, mode, AttractorOptions(), "recorded"))
+
+
+def test_car_hunts_at_55_5_with_dytsis_amplitude(car):
+    # a sweep test (it stops once two windows agree): the refinement's 20 s would cost 4x more
+    r = _car_test(car, 55.5, "sweep")
+    assert r["verdict"] == "persists", r["reason"]
+    # DYTSI's refinement from 56 m/s: steady at 55.5 m/s with max|y| 8.4898 mm; 0.5 %: the window
+    # maxima of this non-periodic motion scatter by ~0.1 %, DYTSI's come from another path and
+    # another integrator (BDF against DOP853, both rtol 1e-6)
+    assert r["amplitude_m"] == pytest.approx(8.4897764406e-3, rel=5e-3)
+    assert r["flange_contact"] is False and 0 < r["flange_clearance_m"] < 1e-3   # near, not at, a flange
+    assert 4.6 < r["frequency_hz"] < 4.9
+
+
+def test_car_hunting_dies_at_54_5(car):
+    # DYTSI from 55 m/s: 3.7e-5 m at 54.5 m/s, i.e. gone; ours collapses within the observation
+    r = _car_test(car, 54.5, "refine")
+    assert r["verdict"] == "dies" and "collapsed" in r["reason"] and r["simulated_s"] < 20

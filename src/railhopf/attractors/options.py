@@ -137,9 +137,10 @@ class AttractorOptions:
         speed stops early when two successive windows agree to ``rtol`` (settled) or the motion
         has collapsed.
     observe_windows : int
-        Windows of one refinement test (10 = 20 s). A refinement test is never cut short as
-        settled, only as collapsed: near the fold a ghost of the lost cycle can hold the
-        envelope nearly still for a while.
+        Windows of one refinement test (10 = 20 s). A refinement test is cut short when the
+        motion collapses, or after half of them when the envelope shows no decrease at all;
+        never as merely settled: near a fold the ghost of the lost cycle holds the envelope
+        nearly still for a while, decaying slowly.
     start_windows : int
         Windows a start runs at most at the top speed (20): a small disturbance needs time to grow.
     max_extensions : int
@@ -157,6 +158,12 @@ class AttractorOptions:
         on the Cooperrider car, 1.8 m/s on survey2012). A quarter of it is the longest jump
         after which a death is taken as it is (longer ones are tested again, see
         ``railhopf.attractors.search``).
+    ramp_s : float
+        Time [s] a refinement ramp takes to cross one sweep step (20: 0.22 m/s^2 on the car);
+        independent of ``window_s``, so that doubling the windows does not change the paths.
+    ramp_rates : tuple of float
+        Rates of the ramps each refined chain is carried down on, as multiples of
+        step / ``ramp_s`` (1, 0.5): each ramp is a path refined on its own, and the lowest wins.
     vmax_factor, vmin_factor : float
         Default top and bottom speeds as multiples of the linear critical speed (1.05, 0.2).
     poincare_rtol : float
@@ -184,6 +191,8 @@ class AttractorOptions:
     hunting_threshold_m: float = 1e-4
     death_fraction: float = 0.1
     step_fraction: float = 0.04
+    ramp_s: float = 20.0
+    ramp_rates: tuple = (1.0, 0.5)
     vmax_factor: float = 1.05
     vmin_factor: float = 0.2
     poincare_rtol: float = 1e-3
@@ -195,11 +204,15 @@ class AttractorOptions:
     def __post_init__(self):
         own = "AttractorOptions"
         for name in ("window_s", "rtol", "hunting_threshold_m", "step_fraction", "vmax_factor", "vmin_factor",
-                     "poincare_rtol"):
+                     "poincare_rtol", "ramp_s"):
             _positive(own, name, getattr(self, name))
         for name in ("sweep_windows", "start_windows"):
             _positive(own, name, getattr(self, name), integer=True, minimum=2)
         _positive(own, "observe_windows", self.observe_windows, integer=True, minimum=3)
+        if not (isinstance(self.ramp_rates, tuple) and self.ramp_rates):
+            raise ParameterError(f"{own}.ramp_rates={self.ramp_rates!r} must be a non-empty tuple of numbers > 0")
+        for v in self.ramp_rates:
+            _positive(own, "ramp_rates entry", v)
         _positive(own, "max_extensions", self.max_extensions, integer=True, minimum=0)
         _positive(own, "lyapunov_max_states", self.lyapunov_max_states, integer=True, minimum=0)
         if not (isinstance(self.death_fraction, (int, float)) and 0 < self.death_fraction < 1):

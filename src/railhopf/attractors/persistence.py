@@ -173,6 +173,14 @@ def run_speed(task: SpeedTask) -> dict:
             verdict, reason = envelope_verdict(amps, death, o.rtol)
             break
         n = len(amps)
+        if task.mode == "refine" and n == max(3, o.observe_windows // 2):
+            # an envelope without any decrease over half the observation is taken as it is; a
+            # ghost of a lost cycle shows its decay from the start (DYTSI's 55.0 m/s: 8.49, 8.41,
+            # 8.36 mm ... in its first seconds)
+            v, why = envelope_verdict(amps, death, o.rtol)
+            if v == PERSISTS and why.startswith("steady"):
+                verdict, reason = v, why + f" over the first {t:g} s"
+                break
         if task.mode != "refine" and n >= 2 and abs(amps[-1] - amps[-2]) <= o.rtol * amps[-1] and (
                 task.mode == "sweep" or a > o.hunting_threshold_m):
             verdict, reason = PERSISTS, f"settled: two windows agree to {o.rtol:g} ({amps[-2]:.5g}, {amps[-1]:.5g} m)"

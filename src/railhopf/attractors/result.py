@@ -89,9 +89,11 @@ class NonlinearCriticalSpeedResult:
 
     @property
     def lowest_attractor(self) -> dict | None:
-        """The row of the lowest speed at which hunting persisted."""
-        rows = [r for r in self.attractors if r["verdict"] == "persists" and r["stage"] != "start"]
-        return min(rows, key=lambda r: r["speed_ms"]) if rows else None
+        """The row of the bracket's top: the lowest speed down to which hunting persisted without
+        a break (a test below the bracket that persisted after a death above it is not it)."""
+        hi = self.bracket_ms[1] if len(self.bracket_ms) == 2 else float("nan")
+        rows = [r for r in self.attractors if r["verdict"] == "persists" and r["speed_ms"] == hi]
+        return rows[-1] if rows else None
 
     def to_dict(self) -> dict:
         return to_jsonable({

@@ -268,70 +268,97 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
             for c in chains:
                 if c["hi"] > lowest + step * (1 + 1e-9):
                     c["finished"], c["pruned"] = True, True
-        # the ramp crosses one sweep step in one sweep observation (doubling the windows halves it)
-        rate = step / (options.sweep_windows * options.window_s)
-        for _ in range(200):
-            active = [c for c in chains if not c["finished"]]
+        # every refined chain is carried down on ramps of different rates, each a path of its own:
+        # which attractor a ramp lands on can depend on its rate (the car near 56 m/s), and the
+        # hunting that lives lowest is the one asked for
+        paths = []
+        gallop0 = max(4 * resolution_ms, 0.1 * step)   # first step up from a ramp's collapse
+        for c in chains:
+            if c["finished"]:
+                continue
+            for f in options.ramp_rates:
+                rate = f * step / options.ramp_s
+                paths.append({"chain": c, "name": f"{c['name']}@{rate:.3g}m/s2", "rate": rate, "hi": c["hi"],
+                              "x_hi": c["x_hi"], "lo": c["lo"], "lo_tested": True, "ramp": None, "finished": False,
+                              "gallop": gallop0})
+        for _ in range(400):
+            active = [q for q in paths if not q["finished"]]
             if not active:
                 break
-            # 3a. a chain without carried states is carried down a ramp from its lowest hunting
-            need = [c for c in active if c.get("ramp") is None]
+            # 3a. a path without carried states is carried down a ramp from its lowest hunting
+            need = [q for q in active if q["ramp"] is None]
             if need:
-                ramps = _map(run, carry, [RampTask(params, c["name"], c["hi"], max(bottom, c["hi"] - 2 * step), rate,
-                                                   tuple(c["x_hi"]), options) for c in need])
-                for c, rp in zip(need, ramps):
-                    c["ramp"] = rp
+                ramps = _map(run, carry, [RampTask(params, q["name"], q["hi"], max(bottom, q["hi"] - 2 * step),
+                                                   q["rate"], tuple(q["x_hi"]), options) for q in need])
+                for q, rp in zip(need, ramps):
+                    q["ramp"] = rp
                     sim_extra.append((rp["simulated_s"], rp["cpu_s"]))
-                    ext = rp["extinction_ms"]
-                    # the lowest speed to test: where the ramp's motion collapsed (the ramp lags,
-                    # so hunting at constant speed dies there or higher), or the ramp's end
                     if rp["speeds_ms"].size == 0:
-                        # collapsed in its first window: test from the sweep's state, between the
-                        # sweep's death (or the ramp's end) and its lowest hunting
-                        rp.update(speeds_ms=np.array([c["hi"]]), states=np.array([c["x_hi"]], float))
-                        if c["lo"] is None or c["lo"] >= c["hi"]:
-                            c["lo"], c["lo_tested"] = max(bottom, c["hi"] - step), False
+                        # collapsed in its first window: test from the lowest hunting state
+                        rp.update(speeds_ms=np.array([q["hi"]]), states=np.array([q["x_hi"]], float))
+                        if q["lo"] is None or q["lo"] >= q["hi"]:
+                            q["lo"], q["lo_tested"] = max(bottom, q["hi"] - step), False
                         continue
-                    c["lo"], c["lo_tested"] = (ext if ext is not None else rp["speeds_ms"][0]), False
+                    # the ramp's collapse (or its end): the first speed to test at constant speed
+                    ext = rp["extinction_ms"]
+                    q["lo"], q["lo_tested"] = (ext if ext is not None else float(rp["speeds_ms"][0])), False
             k = max(1, workers // len(active))
             batch = []
-            for c in active:
-                lo, hi = c["lo"], c["hi"]
-                if c["lo_tested"] and hi - lo <= resolution_ms * (1 + 1e-9):
-                    c["finished"] = True
+            for q in active:
+                lo, hi = q["lo"], q["hi"]
+                if q["lo_tested"] and hi - lo <= resolution_ms * (1 + 1e-9):
+                    q["finished"] = True
                     continue
-                speeds = [hi - (hi - lo) * j / (k + 1) for j in range(1, k + 1)]
-                if not c["lo_tested"]:
-                    speeds = [hi - (hi - lo) * j / k for j in range(1, k)] + [lo]
+                if not q["lo_tested"]:
+                    # the collapse speed, and (with more workers) the first gallop steps above it
+                    speeds = [lo] + [lo + q["gallop"] * 4 ** j for j in range(k - 1) if lo + q["gallop"] * 4 ** j < hi]
+                elif k == 1 and q["gallop"] is not None and lo + q["gallop"] < hi - 0.5 * resolution_ms:
+                    # hunting usually ends just above the ramp's collapse (the ramp lags behind the
+                    # attractor): gallop up from it before bisecting
+                    speeds = [lo + q["gallop"]]
+                else:
+                    speeds = [hi - (hi - lo) * j / (k + 1) for j in range(1, k + 1)]
                 for v in speeds:
-                    x, _ = carried_state(c["ramp"], v)
-                    batch.append((c, SpeedTask(params, float(v), tuple(x), False, "refine", options, c["name"])))
+                    x, _ = carried_state(q["ramp"], v)
+                    batch.append((q, SpeedTask(params, float(v), tuple(x), False, "refine", options, q["name"])))
             if not batch:
                 continue
             recs = _map(run, run_speed, [t for _, t in batch])
-            for c in active:
-                mine = sorted([r for (cc, _), r in zip(batch, recs) if cc is c], key=lambda r: -r["speed_ms"])
+            for q in active:
+                mine = sorted([r for (qq, _), r in zip(batch, recs) if qq is q], key=lambda r: -r["speed_ms"])
                 if not mine:
                     continue
+                galloping = q["lo_tested"] and k == 1 and q["gallop"] is not None
                 for r in mine:
-                    records_all.append((c["name"], r))
+                    records_all.append((q["name"], r))
                 for r in mine:
                     if r["verdict"] == PERSISTS:
-                        c["hi"], c["x_hi"] = r["speed_ms"], r["x_final"]
+                        q["hi"], q["x_hi"] = r["speed_ms"], r["x_final"]
+                        q["gallop"] = None  # bracketed from above: bisect from now on
                     else:
-                        c["lo"], c["lo_tested"] = r["speed_ms"], True
+                        q["lo"], q["lo_tested"] = r["speed_ms"], True
                         break
-                if c["hi"] <= c["lo"]:
+                if galloping and q["gallop"] is not None:
+                    q["gallop"] *= 4
+                if q["hi"] <= q["lo"]:
                     # the hunting persists where the ramp's motion collapsed: carry it further down
-                    if c["hi"] <= bottom * (1 + 1e-12):
-                        c["finished"], c["lo"] = True, None
+                    if q["hi"] <= bottom * (1 + 1e-12):
+                        q["finished"], q["lo"] = True, None
                     else:
-                        c["ramp"] = None
+                        q["ramp"], q["gallop"] = None, gallop0
+        for c in chains:
+            mine = [q for q in paths if q["chain"] is c]
+            if not mine:
+                continue
+            open_paths = [q for q in mine if q["lo"] is None]
+            q = min(open_paths or mine, key=lambda q: q["hi"])
+            c.update(hi=q["hi"], lo=q["lo"], path=q["name"])
         sim = sum(r["simulated_s"] for _, r in records_all) + sum(t for t, _ in sim_extra)
         cpu = sum(r["cpu_s"] for _, r in records_all) + sum(u for _, u in sim_extra)
 
         chain_rows = [{"chain": c["name"], "starts": c["starts"], "lowest_hunting_ms": c["hi"],
-                       "died_at_ms": c["lo"], "refined": not c.get("pruned", False)} for c in chains]
+                       "died_at_ms": c["lo"], "refined": not c.get("pruned", False), "path": c.get("path")}
+                      for c in chains]
         bracketed = [c for c in chains if c["lo"] is not None]
         open_ = [c for c in chains if c["lo"] is None]
         if open_:
@@ -343,7 +370,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
         lo, hi = best["lo"], best["hi"]
         v_nl = 0.5 * (lo + hi)
         fold = _fold_check(params, records_all, best, lo, hi, resolution_ms, top, vc, options, model)
-        msg = (f"hunting persists at {hi:.6g} m/s and dies at {lo:.6g} m/s (chain {best['name']}, "
+        msg = (f"hunting persists at {hi:.6g} m/s and dies at {lo:.6g} m/s (chain {best.get('path', best['name'])}, "
                f"{len(chains)} distinct attractor{'s' if len(chains) > 1 else ''} at {top:.6g} m/s)")
         if fold is not None:
             msg += (f"; fold of cycles by continuation {fold['speed_ms']:.6g} m/s "
@@ -356,7 +383,8 @@ def _fold_check(params, records_all, chain, lo, hi, resolution_ms, top, vc, opti
     """The fold of cycles by continuation where the lowest attractor is periodic and cheap."""
     if options.fold_check is False:
         return None
-    rows = [r for c, r in records_all if c == chain["name"] and r["verdict"] == PERSISTS and r["speed_ms"] == hi]
+    rows = [r for c, r in records_all if c == chain.get("path", chain["name"]) and r["verdict"] == PERSISTS
+            and r["speed_ms"] == hi]
     periodic = bool(rows) and rows[-1]["motion"] == "periodic"
     if options.fold_check == "auto" and not (periodic and model.dim <= options.lyapunov_max_states
                                              and math.isfinite(vc)):
