@@ -100,27 +100,40 @@ def test_car_up_sweep_equals_dytsi_run_for_run():
         assert y == pytest.approx(ref[v], rel=3e-4), v
 
 
-@pytest.mark.slow
+def _recorded(section: str) -> dict:
+    """A section of the car's recorded start states (data/car_states.json, written by
+    record_car_states.py beside this file, which says how each was reached)."""
+    return json.loads((Path(__file__).resolve().parent / "data" / "car_states.json").read_text())[section]
+
+
 def test_car_down_sweep_equals_dytsi_and_collapses_where_it_does():
     """DYTSI's down-sweep of the car (its numbers in benchmarks/dytsi_reference.json): from the
     1e-4 m offset at 130 m/s, then 2 m/s steps down, each 10.01 s from the previous final state,
     max|y| of the leading wheelset over the last 2 s. railhopf the same way (DOP853 at DYTSI's
-    tolerances): within 5e-4 relative from 130 to 68 m/s (measured 3.7e-4), within 5e-3 from 66 to
-    56 m/s, where the motion runs near the flange and is non-periodic (measured 2.8e-3), and at
-    54 m/s the hunting is gone in both (~28 um and decaying; the two within 5 %, measured 1.3 %):
-    the car's nonlinear critical speed by brute force, 55 +- 1 m/s, in both codes (~40 s)."""
+    tolerances), the whole sweep recorded once (record_car_states.py, 39 speeds) and checked here
+    in four stretches that start from the recorded state entering them: 130 m/s from the offset
+    and 100-98 m/s, periodic hunting, within 5e-4 relative (measured over the whole sweep 3.7e-4
+    from 130 to 68 m/s); 68-66 m/s, where the hunting turns non-periodic near the flange, and
+    56 m/s, within 5e-4 and 5e-3 (measured 2.8e-3 over 66-56 m/s); at 54 m/s the hunting is gone
+    in both (~28 um and decaying; the two within 5 %, measured 1.3 %): the car's nonlinear
+    critical speed by brute force, 55 +- 1 m/s, in both codes."""
     ref = _dytsi_runs("down_sweep")
+    entry = {float(v): np.array(x) for v, x in _recorded("down_sweep")["entry_states"].items()}
     p = load_preset("dytsi", model="cooperrider-car")
     m = p.model
-    x = m.equilibrium_state(p, 130.0) + m.lateral_state(1e-4)
-    for v in np.arange(130.0, 53.0, -2.0):
-        y, x = _dytsi_protocol_run(p, float(v), x)
-        if v >= 68.0:
-            assert y == pytest.approx(ref[v], rel=5e-4), v
-        elif v >= 56.0:
-            assert y > 8e-3 and y == pytest.approx(ref[v], rel=5e-3), v
-        else:
-            assert y < 1e-4 and ref[v] < 1e-4 and y == pytest.approx(ref[v], rel=0.05), v
+    stretches = {130.0: m.equilibrium_state(p, 130.0) + m.lateral_state(1e-4), **entry}
+    checked = []
+    for v0, x in stretches.items():
+        for v in (v0, v0 - 2.0) if v0 < 130.0 else (v0,):
+            y, x = _dytsi_protocol_run(p, v, x)
+            if v >= 68.0:
+                assert y == pytest.approx(ref[v], rel=5e-4), v
+            elif v >= 56.0:
+                assert y > 8e-3 and y == pytest.approx(ref[v], rel=5e-3), v
+            else:
+                assert y < 1e-4 and ref[v] < 1e-4 and y == pytest.approx(ref[v], rel=0.05), v
+            checked.append(v)
+    assert checked == [130.0, 100.0, 98.0, 68.0, 66.0, 56.0, 54.0]
 
 
 def _with_interpolation(params, interpolation: str):
@@ -257,19 +270,19 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
     assert kind == "spatio-temporal"
 
 
-@pytest.mark.slow
 def test_car_hunting_loses_its_symmetry_below_77_ms():
     """Carried down by a speed ramp from the 100 m/s cycle (the way a down-sweep carries it), the
     car's hunting at 70 m/s leans to one side: max ws1.y = 8.032 mm, min = -7.565 mm
-    (docs/vehicles.md: symmetric to 77 m/s, asymmetric from ~74 m/s). Two methods: the steady
-    state of a 20 s simulation and the periodic orbit that Newton solves from it (shooting on the
-    variational flow) have the same extremes to 0.05 mm (measured 1.5e-6 m; the simulated
-    extremes still depend on the path by ~5e-6 m: 8.0372 mm after a stepped down-sweep), the
-    simulated frequency (4.8575 Hz), and the orbit is not mapped onto its mirror image by the
-    half-period shift, unlike the 100 m/s cycle above. (The start matters: from 10 mm at
-    100 m/s, ``carried_state``'s default, the ramp arrives at non-periodic motion leaning the
-    other way, 7.59 / -8.04 mm with Poincaré maxima spread over 0.055 mm for 80 s: a second
-    attractor, from which Newton finds no orbit.)"""
+    (docs/vehicles.md: symmetric to 77 m/s, asymmetric from ~74 m/s). The test starts from the
+    state that path reaches (record_car_states.py: 20 s at 100 m/s from every wheelset at 8 mm, a
+    30 s ramp down, 20 s at 70 m/s). Two methods: the steady state of a further simulation and the
+    periodic orbit that Newton solves from it (shooting on the variational flow) have the same
+    extremes to 0.05 mm (measured 1.5e-6 m; the simulated extremes still depend on the path by
+    ~5e-6 m: 8.0372 mm after a stepped down-sweep), the simulated frequency (4.8575 Hz), and the
+    orbit is not mapped onto its mirror image by the half-period shift, unlike the 100 m/s cycle
+    above. (The start matters: from 10 mm at 100 m/s, ``carried_state``'s default, the ramp
+    arrives at non-periodic motion leaning the other way, 7.59 / -8.04 mm with Poincaré maxima
+    spread over 0.055 mm for 80 s: a second attractor, from which Newton finds no orbit.)"""
     from railhopf.continuation import cycle_from_simulation, cycle_problem
     from railhopf.continuation.options import ContinuationOptions
     from railhopf.continuation.palc import settings_of
@@ -278,19 +291,15 @@ def test_car_hunting_loses_its_symmetry_below_77_ms():
     from railhopf.simulate import steady_state
 
     p = load_preset("dytsi", model="cooperrider-car")
-    names = list(p.model.state_names)
-    x = np.zeros(p.model.dim)
-    for k in (1, 2, 3, 4):
-        x[names.index(f"ws{k}.y")] = 0.008
-    x = steady_state(p, 100.0, x, 20.0).final_state
-    ss = steady_state(p, 100.0, x, 30.0, speed_rate=-1.0)  # to 70 m/s
-    assert ss.status.ok
-    ss = steady_state(p, 70.0, ss.final_state, 20.0, tail_fraction=0.5)
+    rec = _recorded("asymmetric_70")
+    x = np.array(rec["state"])
+    ss = steady_state(p, 70.0, x, 4.0, tail_fraction=1.0)
     assert ss.status.ok
     assert ss.y_max_m + ss.y_min_m > 3e-4  # symmetric hunting has y_max = -y_min
-    opts = ContinuationOptions(**CONTINUATION_DEFAULTS)
+    # the recorded state is on the attractor already: 20 periods of transient, not 300
+    opts = ContinuationOptions(**{**CONTINUATION_DEFAULTS, "transient_periods": 20.0})
     pr = cycle_problem(p, "V")
-    pt, why = cycle_from_simulation(pr, 70.0, opts, ss.final_state)
+    pt, why = cycle_from_simulation(pr, 70.0, opts, x)
     assert pt is not None, why
     assert pt.ev.y_max == pytest.approx(ss.y_max_m, abs=5e-5)
     assert pt.ev.y_min == pytest.approx(ss.y_min_m, abs=5e-5)
@@ -421,28 +430,54 @@ def test_bogie_torus_before_its_chaos():
     assert sp.torus_frequency_hz == pytest.approx(1.878, abs=0.02)
 
 
-@pytest.mark.slow
 def test_car_symmetric_hunting_breaks_its_symmetry_in_a_pitchfork_near_76_97_ms():
-    """From the symmetric cycle carried to 77.5 m/s by a ramp from the 100 m/s cycle, the branch
-    followed down (full-period equations) has one branch point of symmetric cycles, located at
-    76.968 m/s (measured 76.96825 and, in a later run, 76.96814; on the half-period equations
-    76.96823, docs/vehicles.md).
-    Independent check by brute force from the branch's own symmetric cycles: below the point
-    (76.93 m/s) a simulation leaves the symmetry (y_max + y_min of ws1.y grows from ~0.01 um to
-    ~15 um within 5 s: the multiplier there is ~5.5 per period), above it (77.23 m/s) it stays
-    below 0.2 um for 6 s."""
-    from railhopf.continuation import ContinuationOptions, continue_hunting
+    """The symmetric cycles carried to 77.5 m/s by a ramp from the 100 m/s cycle, followed down on
+    the full-period equations, have one branch point, located at 76.968 m/s (record_car_states.py
+    records the branch and the point: 76.96812; measured before 76.96825 and 76.96814; on the
+    half-period equations 76.96823, docs/vehicles.md; the location algorithm itself is checked on
+    the wheelset's pitchfork at Kr = 1e9, tests/continuation). Here, recomputed from the recorded
+    cycles that bracket it (0.018 m/s apart): each is still a periodic orbit of the car (its
+    shooting residual is at the corrector's tolerance), and the branch-point test function, the product of
+    (mu - 1) over the non-trivial Floquet multipliers, changes sign between them, which the
+    point's 76.968 +- 0.02 lies in. Independent check by brute force from symmetric cycles: below
+    the point (the branch's cycle near 76.93 m/s) a simulation leaves the symmetry (y_max + y_min
+    of ws1.y grows from ~0.01 um to ~15 um within 5 s: the multiplier there is ~5.5 per period),
+    above it (the cycle at 77.23 m/s) it stays below 0.2 um for 6 s. (Continuing through the
+    point and locating it again costs ~7 minutes of variational flows: the record script does.)"""
+    from railhopf.continuation import ContinuationOptions, cycle_problem
+    from railhopf.continuation.floquet import branch_point_test, floquet_multipliers
+    from railhopf.continuation.palc import settings_of
+    from railhopf.continuation.shooting import evaluate
     from railhopf.models.vehicle.builder import CONTINUATION_DEFAULTS
 
     p = load_preset("dytsi", model="cooperrider-car")
-    opts = ContinuationOptions(**{**CONTINUATION_DEFAULTS, "max_angle_rad": 0.6})
-    br = continue_hunting(p, vmin=76.85, vmax=77.6, start="simulation", start_value=77.5, ramp_from=100.0,
-                          options=opts)
-    assert br.status.ok, br.message
-    bps = br.branch_points
-    assert len(bps) == 1 and bps[0].status.ok and bps[0].symmetry == "spatio-temporal"
-    v_bp = bps[0].value
+    rec = _recorded("pitchfork")
+    (v_bp,) = rec["branch_points_ms"]
     assert v_bp == pytest.approx(76.968, abs=0.02)
+    cycles = sorted(rec["cycles"], key=lambda c: c["speed_ms"])
+    lo = max((c for c in cycles if c["speed_ms"] < v_bp), key=lambda c: c["speed_ms"])
+    hi = min((c for c in cycles if c["speed_ms"] > v_bp), key=lambda c: c["speed_ms"])
+    assert hi["speed_ms"] - lo["speed_ms"] < 0.03
+    pr = cycle_problem(p, "V")
+    opts = ContinuationOptions(**CONTINUATION_DEFAULTS)
+    d = pr.dim
+    g, n_real_above_1 = [], []
+    for c in (lo, hi):
+        z = np.concatenate([c["state"], [c["period_s"], c["speed_ms"]]])
+        ev = evaluate(pr, z, settings_of(opts), jacobian=True)  # one variational flow over the period
+        # still a cycle of the car: the shooting residual within 1e-5 of the state scales
+        # (measured 6.9e-7: the corrector stops on its update, 1e-7, with flows at rtol 1e-8)
+        assert ev.ok and np.abs(ev.residual[:d] / pr.x_scale).max() < 1e-5
+        fl = floquet_multipliers(ev.monodromy, ev.jacobian[:d, d])
+        g.append(branch_point_test(fl))
+        mu = fl.nontrivial
+        n_real_above_1.append(int(np.sum((np.abs(mu.imag) < 1e-9) & (mu.real > 1.0 + 1e-2))))
+    # the symmetry-breaking multiplier: real and outside the circle below the point (measured
+    # 1.73), inside above it (the largest real one 0.92), far beyond the monodromy's accuracy
+    # (trivial multiplier within ~1.5e-4 of 1); the complex pairs at |mu| ~ 1.001 are the frames'
+    # undamped pitch (see the 100 m/s cycle above)
+    assert n_real_above_1 == [1, 0]
+    assert g[0] * g[1] < 0
 
     i = list(p.model.state_names).index("ws1.y")
 
@@ -451,12 +486,12 @@ def test_car_symmetric_hunting_breaks_its_symmetry_in_a_pitchfork_near_76_97_ms(
         m = (t >= t_from) & (t < t_to)
         return float(y[m].max() + y[m].min())
 
-    below = int(np.argmin(np.abs(br.values - 76.93)))
-    above = int(np.argmin(np.abs(br.values - 77.23)))
-    assert br.values[below] < v_bp - 0.02 and br.values[above] > v_bp + 0.2
-    tr = simulate(p, float(br.values[below]), br.x0[below], 6.0)
+    below = min(cycles, key=lambda c: abs(c["speed_ms"] - 76.93))
+    above = min(cycles, key=lambda c: abs(c["speed_ms"] - 77.23))
+    assert below["speed_ms"] < v_bp - 0.02 and above["speed_ms"] > v_bp + 0.2
+    tr = simulate(p, below["speed_ms"], np.array(below["state"]), 6.0)
     assert abs(lean(0.0, 1.0, tr)) < 1e-7 and abs(lean(5.0, 6.0, tr)) > 5e-6
-    tr = simulate(p, float(br.values[above]), br.x0[above], 6.0)
+    tr = simulate(p, above["speed_ms"], np.array(above["state"]), 6.0)
     assert abs(lean(0.0, 6.0, tr)) < 2e-7
 
 
