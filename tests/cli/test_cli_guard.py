@@ -402,3 +402,20 @@ def test_ctrl_c_inside_compiled_code_is_an_interruption_not_an_internal_error(ca
     with pytest.raises(typer.Exit) as e:
         other_system_error()
     assert e.value.exit_code == 1 and "internal error: SystemError" in capsys.readouterr().err
+
+
+def test_a_warning_of_the_api_is_the_cli_warning_line(capsys):
+    """A UserWarning raised while a command runs (e.g. a wheel load the contact table does not
+    carry) is printed as the CLI's one-line 'warning:', not in Python's file:line form."""
+    import warnings
+
+    from railhopf.cli._common import handle_errors
+
+    @handle_errors
+    def command():
+        warnings.warn("the wheel load differs from the table's by 7.0 %", UserWarning, stacklevel=2)
+        return 0
+
+    assert command() == 0
+    err = capsys.readouterr().err
+    assert "warning: the wheel load differs from the table's by 7.0 %" in err and "UserWarning" not in err

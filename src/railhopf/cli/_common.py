@@ -14,6 +14,7 @@ import json
 import math
 import os
 import sys
+import warnings
 from pathlib import Path
 from typing import List, Optional
 
@@ -269,7 +270,9 @@ def handle_errors(func):
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         try:
-            return func(*args, **kwargs)
+            with warnings.catch_warnings():
+                warnings.showwarning = _show_warning
+                return func(*args, **kwargs)
         except (typer.Exit, typer.Abort, SystemExit):
             raise
         except (RailhopfError, ValueError) as exc:
@@ -298,6 +301,19 @@ def handle_errors(func):
             return _internal_error(exc)
 
     return wrapper
+
+
+_python_showwarning = warnings.showwarning
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """A UserWarning of the API (a wheel load the contact does not carry, a damper law outside its
+    data, a guessed profile unit) is a caveat of the result: the CLI's 'warning:' line. Others
+    (deprecations, a library's own) keep Python's form."""
+    if issubclass(category, UserWarning):
+        warn(str(message))
+    else:
+        _python_showwarning(message, category, filename, lineno, file, line)
 
 
 def _internal_error(exc: BaseException):
