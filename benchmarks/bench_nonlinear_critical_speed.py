@@ -59,7 +59,7 @@ def record_state(p, opts: AttractorOptions, speed: float) -> dict:
     out = follow_chain(ChainTask(p, "flange", speeds, tuple(start["x_final"]), opts))
     if out["lo"] is not None:
         raise SystemExit(f"the down-sweep died at {out['lo']:g} m/s, above {speed:g} m/s")
-    rate = step / (opts.sweep_windows * opts.window_s)
+    rate = opts.ramp_rates[0] * step / opts.ramp_s
     ramp = carry(RampTask(p, "flange", out["hi"], speed - 0.01, rate, tuple(out["x_hi"]), opts))
     x, v = carried_state(ramp, speed)
     return {"model": model.name, "speed_ms": v, "ramp_from_ms": out["hi"], "rate_ms2": rate,
