@@ -17,6 +17,10 @@ the equilibrium: 0 on straight track, the curving offset in a curve), never one 
      ``max_extensions`` times, and then the sign of the trend decides -- a slowly decaying
      transient is not hunting, a slowly growing or steady one is.
 
+A refinement test ends at a collapse, or after half its windows when their envelope shows no
+decrease at all (rule 2's first case on them); a sweep or start test also when two successive
+windows agree to ``rtol``.
+
 Every rule compares envelopes, not times, so the verdict does not depend on the window length;
 what the window length sets is how long the test looks (a ghost of a cycle that has just
 disappeared at a fold of cycles holds the envelope for a time ~ 1/sqrt(V_fold - V)): the tests
