@@ -225,6 +225,33 @@ def test_a_process_pool_gives_the_thread_pools_table(survey, survey_fine):
     assert r.attractors == survey_fine.attractors and r.bracket_ms == survey_fine.bracket_ms
 
 
+# --- the kind of attractor -----------------------------------------------------------------------------
+def _roessler(c, opts):
+    from railhopf.attractors.persistence import SpeedTask, run_speed
+
+    m = get_model("rossler")
+    return run_speed(SpeedTask(load_preset(model=m), c, tuple(m.lateral_state(1.0)), True, "start", opts, "y=1"))
+
+
+def test_roessler_cycles_are_classified_with_their_period():
+    opts = AttractorOptions(window_s=60.0)   # ten turns of the Roessler band per window
+    r1, r2 = _roessler(2.5, opts), _roessler(3.5, opts)
+    # a = b = 0.2: the cycle period-doubles at c ~ 2.83 (the model's description)
+    assert (r1["verdict"], r1["motion"]) == ("persists", "periodic")
+    assert (r2["verdict"], r2["motion"]) == ("persists", "period-2")
+    # a period-2 cycle closes after two turns of the band, whose turn time changes by well under
+    # 1 % between c = 2.5 and 3.5
+    assert r2["period_s"] / r1["period_s"] == pytest.approx(2.0, rel=1e-2)
+
+
+def test_roessler_chaos_is_told_by_its_lyapunov_exponent():
+    r = _roessler(5.7, AttractorOptions(window_s=60.0, lyapunov_time_s=500.0))
+    assert r["verdict"] == "persists" and r["motion"] == "chaotic"
+    # the largest exponent of the Roessler attractor (a = b = 0.2, c = 5.7) is 0.0714 (Sprott,
+    # Chaos and Time-Series Analysis, 2003); 0.015 covers the scatter of a 500-unit estimate
+    assert abs(r["lyapunov_per_s"] - 0.0714) < 0.015
+
+
 # --- the Cooperrider car from a recorded state ------------------------------------------------------
 #: the car's (dytsi, straight) hunting carried to 55.998775 m/s as the search carries it: flange
 #: start at 1.05 Vc, the down-sweep to 62.1337 m/s, then the ramp at 0.21801 m/s^2;
