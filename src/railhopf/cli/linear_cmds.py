@@ -101,14 +101,16 @@ def critical_speed_cmd(
 
 
 def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_):
-    """The nonlinear critical speed of --nonlinear: the search runs between 0.2 and 1.05 times the
-    linear critical speed (within --vmin/--vmax), or over --vmin/--vmax without one."""
-    from ..attractors import nonlinear_critical_speed
+    """The nonlinear critical speed of --nonlinear: the search runs between the attractor search's
+    default multiples of the linear critical speed (0.2 and 1.05, AttractorOptions) within
+    --vmin/--vmax, or over --vmin/--vmax without one."""
+    from ..attractors import AttractorOptions, nonlinear_critical_speed
     from ..execution.runners import managed_runner
 
+    o = AttractorOptions()
     vc = lin.critical_speed_ms if lin.status.ok else float("nan")
-    top = min(hi, 1.05 * vc) if math.isfinite(vc) else hi
-    bottom = max(lo, 0.2 * vc) if math.isfinite(vc) else lo
+    top = min(hi, o.vmax_factor * vc) if math.isfinite(vc) else hi
+    bottom = max(lo, o.vmin_factor * vc) if math.isfinite(vc) else lo
     if not bottom < top:
         raise ParameterError(f"--nonlinear: the speed range {bottom:g}..{top:g} m/s is empty (the search runs from "
                              "1.05 times the linear critical speed down to 0.2 times it, within --vmin/--vmax)")
