@@ -1,7 +1,9 @@
 """The nonlinear critical speed by attractors (railhopf.attractors): the envelope verdict on
-sequences whose fate is known by construction, the starts in flange clearances, bad input, and
-on survey2012 agreement with the fold of cycles by continuation, independence of the window
-length and of the runner. (The Cooperrider car's timing is benchmarks/bench_nonlinear_critical_speed.py.)"""
+sequences whose fate is known by construction, the starts in flange clearances, bad input, on
+survey2012 agreement with the fold of cycles by continuation and independence of the window
+length and of the runner, the command line, the kind of attractor on the Roessler system, and
+the Cooperrider car at two speeds from a recorded state against DYTSI. (The car's whole search
+and its timing are benchmarks/bench_nonlinear_critical_speed.py, not a test.)"""
 
 from __future__ import annotations
 
