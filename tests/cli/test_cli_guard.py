@@ -249,10 +249,11 @@ def test_reproduce_exits_3_when_a_stage_fails(tmp_path, monkeypatch):
     assert (tmp_path / "r" / "report.html").exists()  # the report says why
 
 
-def test_simulate_y0_in_millimetres_hint_and_exit_3():
+def test_simulate_y0_in_millimetres_hint_and_exit_2():
+    """20 m is beyond the survey wheelset's 0.1 m limit: refused before any run, with the hint."""
     r = run("simulate", "--speed", "170", "--y0", "20", "--duration", "1")
-    assert r.exit_code == 3, r.output
-    assert "did you mean 20 mm" in r.output and "diverged" in r.output
+    assert r.exit_code == 2, r.output
+    assert "did you mean 20 mm" in r.output and "beyond its limit 0.1 m" in r.output
 
 
 def test_help_documents_the_exit_codes_and_version():

@@ -172,13 +172,13 @@ def simulate_cmd(
     # --y0 is the lateral channel (y of the leading wheelset), every other state 0
     state = _parse_x0(x0, model) if x0 is not None else tuple(model.lateral_state(0.005 if y0 is None else float(y0)))
     _check_state(state, f"--x0={x0}" if x0 is not None else f"--y0={y0}")
-    _check_within_limits(state, model, f"--x0={x0}" if x0 is not None else f"--y0={y0}")
     y_start = state[model.lateral_index]
     if abs(y_start) > _Y0_HINT_M:
         clearance = model.grazing_level(params)
         known = f" (the flange clearance is {clearance * 1e3:g} mm)" if clearance == clearance else ""
         warn(f"y0 = {y_start:g} m is more than {_Y0_HINT_M:g} m{known}: "
              f"lengths are in metres — did you mean {y_start:g} mm = {y_start * 1e-3:g} m?")
+    _check_within_limits(state, model, f"--x0={x0}" if x0 is not None else f"--y0={y0}")
     opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=save_dt, switching=not no_switching)
     progress = _LazyProgress(duration) if duration / _EXPECTED_RATE > _PROGRESS_AFTER_S else None
     try:
