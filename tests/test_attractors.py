@@ -141,12 +141,14 @@ def test_survey_matches_the_fold_of_cycles(survey_fine):
     assert r.status.ok, r.message
     lo, hi = r.bracket_ms
     assert hi - lo <= 0.02 * (1 + 1e-9)
-    # tolerance: half the bracket (0.036 km/h) plus the ghost's reach below the fold over a 20 s
-    # test (measured 0.0002 m/s = 0.001 km/h): 0.1 km/h is the target and holds with margin
-    assert abs(r.nonlinear_critical_speed_kmh - FOLD_KMH) < 0.1
+    # the attractor method alone: half the bracket (0.036 km/h) plus the ghost's reach below the
+    # fold over a 20 s test (measured 0.0002 m/s = 0.001 km/h): 0.1 km/h is the target and holds
+    assert abs(3.6 * r.attractor_estimate_ms - FOLD_KMH) < 0.1
     fc = r.fold_check
     assert fc is not None and fc["status"] == "success" and fc["agrees"]
     assert abs(fc["speed_kmh"] - FOLD_KMH) < 1e-3   # the continuation's own location (6 digits)
+    # both agree, so the result is the exactly located fold
+    assert r.nonlinear_critical_speed_ms == fc["speed_ms"] and r.method.startswith("fold of cycles")
     # hunting was seen at the bracket's top, on a periodic cycle in flange contact (delta = 9.1 mm)
     low = r.lowest_attractor
     assert low["speed_ms"] == pytest.approx(hi) and low["motion"] == "periodic" and low["symmetric"] is True
@@ -160,10 +162,10 @@ def test_survey_result_is_frozen_and_its_dict_has_the_keys(survey_fine):
     for k in ("nonlinear_critical_speed_ms", "nonlinear_critical_speed_kmh", "nonlinear_bracket_ms", "method",
               "attractors", "linear_critical_speed_ms", "cost", "provenance", "status"):
         assert k in d
-    assert d["method"] == "attractors" and d["status"] == "success"
+    assert d["method"] == "fold of cycles (continuation), confirmed by attractors" and d["status"] == "success"
     assert d["nonlinear_critical_speed_kmh"] == pytest.approx(3.6 * d["nonlinear_critical_speed_ms"])
     lo, hi = d["nonlinear_bracket_ms"]
-    assert lo < d["nonlinear_critical_speed_ms"] < hi
+    assert lo < d["nonlinear_critical_speed_ms"] < hi and lo < d["attractor_estimate_ms"] < hi
     assert abs(d["linear_critical_speed_ms"] * 3.6 - 160.0) < 1e-3
     assert d["cost"]["simulated_s"] > 0 and d["cost"]["n_tests"] == len(d["attractors"])
     assert [s["seed"] for s in d["starts"]] == [0, 0, 1]
@@ -175,7 +177,7 @@ def test_doubling_the_windows_moves_the_result_less_than_the_resolution(survey, 
     opts = AttractorOptions(window_s=4.0)
     r2 = nonlinear_critical_speed(survey, resolution_ms=0.02, options=opts)
     assert r2.status.ok
-    assert abs(r2.nonlinear_critical_speed_ms - survey_fine.nonlinear_critical_speed_ms) < 0.02
+    assert abs(r2.attractor_estimate_ms - survey_fine.attractor_estimate_ms) < 0.02
 
 
 def test_serial_bisection_and_threaded_trisection_bracket_the_same_fold(survey, survey_fine):
@@ -209,7 +211,8 @@ def test_cli_prints_both_critical_speeds_and_exits_by_the_status():
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
     # --json is the result's to_dict(): the attractor search's keys, the linear speed among them
-    assert d["method"] == "attractors" and abs(d["linear_critical_speed_ms"] * 3.6 - 160.0) < 1e-3
+    assert d["method"].endswith("confirmed by attractors") and abs(d["linear_critical_speed_ms"] * 3.6 - 160.0) < 1e-3
+    assert d["nonlinear_critical_speed_kmh"] == pytest.approx(FOLD_KMH, abs=1e-3)  # the fold, exactly
     lo, hi = d["nonlinear_bracket_ms"]
     assert hi - lo <= 0.1 * (1 + 1e-9) and lo - 0.1 <= FOLD_KMH / 3.6 <= hi + 0.1
     table = cli.invoke(app, ["critical-speed", "--nonlinear"])

@@ -28,13 +28,15 @@ class NonlinearCriticalSpeedResult:
     Attributes
     ----------
     nonlinear_critical_speed_ms : float
-        The middle of ``bracket_ms`` [m/s]; nan when not found (``status``).
+        The fold of cycles by continuation where it agrees with the bracket (``method`` says
+        so), else the middle of ``bracket_ms`` [m/s]; nan when not found (``status``).
     bracket_ms : tuple
         (low, high) [m/s]: hunting carried down from above persists at ``high`` and dies at
         ``low``, tested from the motion at ``high``; high - low <= the resolution. (nan, high)
         when hunting persists down to the bottom of the range.
     method : str
-        'attractors' (stepped down-sweep from several starts, refined by k-section).
+        'attractors' (stepped down-sweep from several starts, refined by k-section), or 'fold of
+        cycles (continuation), confirmed by attractors' where ``fold_check`` agrees.
     resolution_ms : float
         The bracket width asked for [m/s].
     linear_critical_speed_ms : float
@@ -88,6 +90,12 @@ class NonlinearCriticalSpeedResult:
         return ms_to_kmh(self.nonlinear_critical_speed_ms)
 
     @property
+    def attractor_estimate_ms(self) -> float:
+        """The attractor method's own answer, the middle of the bracket [m/s] (whatever ``method``)."""
+        lo, hi = self.bracket_ms if len(self.bracket_ms) == 2 else (float("nan"), float("nan"))
+        return 0.5 * (lo + hi)
+
+    @property
     def lowest_attractor(self) -> dict | None:
         """The row of the bracket's top: the lowest speed down to which hunting persisted without
         a break (a test below the bracket that persisted after a death above it is not it)."""
@@ -101,6 +109,7 @@ class NonlinearCriticalSpeedResult:
             "nonlinear_critical_speed_ms": self.nonlinear_critical_speed_ms,
             "nonlinear_critical_speed_kmh": self.nonlinear_critical_speed_kmh,
             "nonlinear_bracket_ms": list(self.bracket_ms), "resolution_ms": self.resolution_ms,
+            "attractor_estimate_ms": self.attractor_estimate_ms,
             "linear_critical_speed_ms": self.linear_critical_speed_ms,
             "linear_critical_speed_kmh": ms_to_kmh(self.linear_critical_speed_ms),
             "vmin_ms": self.vmin_ms, "vmax_ms": self.vmax_ms,

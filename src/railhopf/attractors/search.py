@@ -193,10 +193,10 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                          starts=[s.to_dict() for s in starts])
 
     def result(status, message, v=nan, bracket=(nan, nan), rows=(), start_rows=(), fold=None, sim=0.0, cpu=0.0,
-               n=0, lo_v=None, hi_v=None, describe=None, chains=()):
+               n=0, lo_v=None, hi_v=None, describe=None, chains=(), method="attractors"):
         cost = {"wall_s": time.perf_counter() - wall0, "cpu_s": cpu + time.thread_time() - cpu0, "simulated_s": sim,
                 "n_tests": n, "runner": describe}
-        return NonlinearCriticalSpeedResult(v, tuple(bracket), "attractors", float(resolution_ms), vc,
+        return NonlinearCriticalSpeedResult(v, tuple(bracket), method, float(resolution_ms), vc,
                                             lo_v if lo_v is not None else nan, hi_v if hi_v is not None else nan,
                                             tuple(rows), tuple(start_rows), fold, cost, status, message, prov,
                                             tuple(chains))
@@ -376,7 +376,12 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
             msg += (f"; fold of cycles by continuation {fold['speed_ms']:.6g} m/s "
                     f"({'agrees' if fold['agrees'] else 'does not agree'})" if fold["status"] in ("success",)
                     else f"; fold by continuation: {fold['status']}")
-        return done(Status.SUCCESS, msg, v=v_nl, bracket=(lo, hi), fold=fold, chains=chain_rows)
+        method = "attractors"
+        if fold is not None and fold.get("agrees"):
+            # the same hunting by two methods: the fold is located exactly, the attractor bracket
+            # only to the resolution
+            v_nl, method = fold["speed_ms"], "fold of cycles (continuation), confirmed by attractors"
+        return done(Status.SUCCESS, msg, v=v_nl, bracket=(lo, hi), fold=fold, chains=chain_rows, method=method)
 
 
 def _fold_check(params, records_all, chain, lo, hi, resolution_ms, top, vc, options, model):

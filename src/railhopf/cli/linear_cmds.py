@@ -128,7 +128,7 @@ def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_):
             ("linear critical speed", f"{fmt(lin.critical_speed_kmh, '.4f', 'km/h')}  "
                                       f"({fmt(lin.critical_speed_ms, '.5f', 'm/s')}), {fmt(lin.frequency_hz, '.4f', 'Hz')}"),
             ("nonlinear critical speed", f"{fmt(r.nonlinear_critical_speed_kmh, '.4f', 'km/h')}  "
-                                         f"({fmt(r.nonlinear_critical_speed_ms, '.4f', 'm/s')})"),
+                                         f"({fmt(r.nonlinear_critical_speed_ms, '.4f', 'm/s')}), by {r.method}"),
             ("bracket", f"[{fmt(b[0], '.4f')}, {fmt(b[1], '.4f')}] m/s: hunting dies at the first, persists at the "
                         "second"),
             ("lowest attractor", (f"{low.get('motion')}, amplitude {fmt(low.get('amplitude_m'), '.4g', 'm')}, "
