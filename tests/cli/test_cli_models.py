@@ -56,3 +56,27 @@ def test_unknown_model_is_a_one_line_error():
 def test_no_model_option_means_the_survey_wheelset():
     d = json.loads(run("critical-speed", "--json").stdout)
     assert d["critical_speed_kmh"] == pytest.approx(160.0, abs=1e-3)
+
+
+def test_user_model_by_file_path_gives_the_api_numbers(tmp_path):
+    """--model path/to/file.py:ATTRIBUTE imports the file itself (no package, no sys.path): the
+    docs/models.md example saved under a name of its own gives the numbers of the same model
+    imported as a module, and an absent file or attribute is a one-line error."""
+    import re
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "models.md").read_text(encoding="utf-8")
+    (block,) = re.findall(r"```python\n(.*?)```", doc, flags=re.S)
+    f = tmp_path / "my wheelset model.py"
+    f.write_text(block, encoding="utf-8")
+    r = run("critical-speed", "--model", f"{f}:MODEL", "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout[r.stdout.index("{"):])  # the example prints its own results on import
+    model = rh.get_model(f"{f}:MODEL")
+    assert model.origin == f"{f.resolve()}:MODEL"
+    assert d["critical_speed_kmh"] == pytest.approx(rh.critical_speed(rh.load_preset(model=model)).critical_speed_kmh,
+                                                    rel=1e-12)
+    r = run("critical-speed", "--model", f"{tmp_path / 'absent.py'}:MODEL")
+    assert r.exit_code == 2 and "cannot be imported" in r.output
+    r = run("critical-speed", "--model", f"{f}:NOPE")
+    assert r.exit_code == 2 and "has no attribute 'NOPE'" in r.output

@@ -7,10 +7,12 @@ point group ``railhopf.models`` of an installed package (``name = "package.modul
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import inspect
 import os
 import sys
+from pathlib import Path
 
 from ..errors import ConfigError, closest
 
@@ -74,10 +76,32 @@ def _import_module(mod: str):
         return importlib.import_module(mod)
 
 
+def _import_file(path: str):
+    """The module of a Python file given by its path (``--model models/my_wheelset.py:MODEL``),
+    imported once per resolved path under a name of its own."""
+    import importlib.util
+
+    where = Path(path).expanduser().resolve()
+    if not where.is_file():
+        raise ImportError(f"no file {path!r}")
+    name = "railhopf_user_" + hashlib.sha1(str(where).encode()).hexdigest()[:12] + "_" + where.stem
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, where)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        sys.modules.pop(name, None)
+        raise
+    return module
+
+
 def _import_ref(ref: str):
     mod, _, attr = ref.partition(":")
     try:
-        obj = getattr(_import_module(mod), attr)
+        obj = getattr(_import_file(mod) if mod.endswith(".py") else _import_module(mod), attr)
     except ImportError as exc:
         raise ConfigError(f"model {ref!r}: module {mod!r} cannot be imported ({exc})") from None
     except AttributeError:
@@ -86,7 +110,10 @@ def _import_ref(ref: str):
 
     if not isinstance(obj, Model):
         raise ConfigError(f"model {ref!r} is a {type(obj).__name__}, not a railhopf.models.Model")
-    if obj.origin is None:
+    if mod.endswith(".py"):
+        # worker processes import it by the same absolute path (the module's own name is ours)
+        object.__setattr__(obj, "origin", f"{Path(mod).expanduser().resolve()}:{attr}")
+    elif obj.origin is None:
         object.__setattr__(obj, "origin", ref)
     return obj
 
@@ -128,7 +155,7 @@ def get_model(name):
         return get_model(name)
     names = available_models()
     raise ConfigError(f"unknown model {name!r}{closest(name, names)}; available models: {', '.join(names)} "
-                      "(or give a user model as package.module:ATTRIBUTE)")
+                      "(or give a user model as package.module:ATTRIBUTE or path/to/file.py:ATTRIBUTE)")
 
 
 def _vehicle_file(path: str):
