@@ -49,7 +49,7 @@ def register(app: typer.Typer) -> None:
     app.command("simulate")(simulate_cmd)
 
 
-def _check_within_limits(state, model, option: str) -> None:
+def _check_within_limits(state, model, option: str, hint: str = "") -> None:
     """A start at or beyond a state's divergence limit (a wheelset past the end of its contact
     table, say) would only 'diverge at t = 0': it is refused as bad input."""
     lim = model.limits()
@@ -58,7 +58,7 @@ def _check_within_limits(state, model, option: str) -> None:
         st = model.states[bad[0]]
         raise ParameterError(f"{option}: {st.name} = {state[bad[0]]:g} {st.unit} is at or beyond its limit "
                              f"{lim[bad[0]]:g} {st.unit} (where the model ends, e.g. a contact table's last "
-                             f"entry); give |{st.name}| < {lim[bad[0]]:g} {st.unit}")
+                             f"entry); give |{st.name}| < {lim[bad[0]]:g} {st.unit}" + (f"; {hint}" if hint else ""))
 
 
 def _state_text(state, model) -> str:
@@ -173,12 +173,15 @@ def simulate_cmd(
     state = _parse_x0(x0, model) if x0 is not None else tuple(model.lateral_state(0.005 if y0 is None else float(y0)))
     _check_state(state, f"--x0={x0}" if x0 is not None else f"--y0={y0}")
     y_start = state[model.lateral_index]
+    hint = ""
     if abs(y_start) > _Y0_HINT_M:
         clearance = model.grazing_level(params)
         known = f" (the flange clearance is {clearance * 1e3:g} mm)" if clearance == clearance else ""
-        warn(f"y0 = {y_start:g} m is more than {_Y0_HINT_M:g} m{known}: "
-             f"lengths are in metres — did you mean {y_start:g} mm = {y_start * 1e-3:g} m?")
-    _check_within_limits(state, model, f"--x0={x0}" if x0 is not None else f"--y0={y0}")
+        hint = (f"y0 = {y_start:g} m is more than {_Y0_HINT_M:g} m{known}: "
+                f"lengths are in metres — did you mean {y_start:g} mm = {y_start * 1e-3:g} m?")
+    _check_within_limits(state, model, f"--x0={x0}" if x0 is not None else f"--y0={y0}", hint)
+    if hint:
+        warn(hint)
     opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=save_dt, switching=not no_switching)
     progress = _LazyProgress(duration) if duration / _EXPECTED_RATE > _PROGRESS_AFTER_S else None
     try:
