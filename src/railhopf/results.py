@@ -32,6 +32,7 @@ class Status(enum.Enum):
     INTERRUPTED = "interrupted: stopped by Ctrl-C or the wall-clock limit; the result holds what was computed"
     PARTIAL = "partial: some samples failed; they are excluded from the statistics and counted in n_failed"
     FAILED = "failed: too few samples succeeded to compute the statistics (see n_failed and notes)"
+    CHECK_FAILED = "check_failed: a consistency check of the model did not hold (the message names what)"
 
     @property
     def ok(self) -> bool:

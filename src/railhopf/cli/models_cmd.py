@@ -8,10 +8,45 @@ import typer
 from rich.table import Table
 from rich.text import Text
 
+from ..errors import ParameterError
 from ..models import available_models, get_model
-from ._common import JsonOpt, console, handle_errors, print_json
+from . import _guard
+from ._common import (
+    JsonOpt,
+    UnitOpt,
+    console,
+    handle_errors,
+    kv_table,
+    print_json,
+    speed_arg,
+    warn,
+)
 
 __all__ = ["register", "models_cmd"]
+
+
+def _check(m, preset, v, json_):
+    """railhopf models NAME --check: the derivative check's table (or JSON) and its exit code."""
+    from ..models import load_preset
+
+    params = load_preset(preset, model=m)
+    r = m.check_derivatives(params, v)
+    if json_:
+        print_json(r)
+    else:
+        row, col, a, n = r.worst_jacobian
+        s, av, nv = r.worst_dfdV
+        console.print(kv_table(f"Derivatives of {m.name} at {v:g} m/s", [
+            ("status", f"{r.status.code}: {r.message}"),
+            ("test states", f"{r.n_states} near the equilibrium, away from the switching surfaces"),
+            ("jac, worst entry", f"[{row}, {col}]: {a:.6g} against {n:.6g} (error {r.jacobian_error:.1e} of its row)"),
+            ("dfdV, worst entry", f"[{s}]: {av:.6g} against {nv:.6g} (error {r.dfdV_error:.1e} of its row)"),
+            ("tolerance", f"{r.tolerance:g} of the row's largest scaled entry"),
+        ]))
+    if not r.ok:
+        warn(f"the derivatives of {m.name} disagree with its right-hand side: {r.message} "
+             f"(exit code {_guard.EXIT_FAILED})")
+        raise typer.Exit(code=_guard.EXIT_FAILED)
 
 
 def register(app: typer.Typer) -> None:
@@ -23,10 +58,20 @@ def models_cmd(
     name: Optional[str] = typer.Argument(None, help="Show one model in full (its states, surfaces, parameters)."),
     json_: bool = JsonOpt,
     model: Optional[str] = typer.Option(None, "--model", "-m", help="Same as NAME."),
+    check: bool = typer.Option(False, "--check", help="Check the model's jac and dfdV against central differences "
+                               "of its rhs at test states near the equilibrium (exit 3 when an entry is wrong)."),
+    speed: float = typer.Option(100.0, "--speed", help="With --check: the speed to check at (in --unit)."),
+    unit: str = UnitOpt,
+    preset: Optional[str] = typer.Option(None, "--preset", "-p", help="With --check: the parameter preset "
+                                         "(default: the model's own)."),
 ):
     """The available models (built-in, registered, installed through the railhopf.models entry
-    points), or one model in full."""
+    points), or one model in full; with --check, whether its derivatives are right."""
     name = name or model
+    if check:
+        if name is None:
+            raise ParameterError("--check needs a model: railhopf models NAME --check")
+        return _check(get_model(name), preset, speed_arg(speed, unit), json_)
     if name is None:
         models = [get_model(n) for n in available_models()]
         if json_:

@@ -409,6 +409,17 @@ class Model:
         self.kernels.dfdV(self.check_state(x, "x"), self.check_speed(speed), self.pack(params), out)
         return out
 
+    def check_derivatives(self, params, speed: float, x=None, **kw):
+        """``jac`` and ``dfdV`` against central differences of ``rhs``
+        (:func:`railhopf.models.checks.check_derivatives`): a DerivativeCheck whose status says
+        whether they agree and, if not, which entry is wrong."""
+        from .checks import check_derivatives
+        from .params import model_of
+
+        if model_of(params) is not self:
+            raise ParameterError(f"params are of model {model_of(params).name!r}, not {self.name!r}")
+        return check_derivatives(params, speed, x, **kw)
+
     def switch_values(self, params, x) -> np.ndarray:
         out = np.empty(max(self.n_surfaces, 1))
         self.kernels.switch_values(self.check_state(x, "x"), self.pack(params), out)
