@@ -122,3 +122,23 @@ def test_bad_speeds_in_api():
     with pytest.raises(rh.ParameterError, match="is not a number"):
         rh.eigen(survey(), ["fast"])
     assert math.isfinite(rh.critical_speed(survey()).critical_speed_ms)
+
+
+def test_a_model_whose_parameters_all_have_defaults_needs_no_preset():
+    """No preset, every parameter with a default: load_preset(model=...) gives the defaults
+    (source 'defaults'); one parameter without a default: the error names it."""
+    import dataclasses
+
+    import railhopf as rh
+    from railhopf.errors import ConfigError
+
+    base = rh.get_model("hopf-normal-form")
+    free = dataclasses.replace(base, name="hopf-no-preset", presets={}, default_preset=None, origin=None)
+    assert all(q.default is not None for q in free.parameters)
+    p = rh.load_preset(model=free)
+    assert p.source == "defaults"
+    assert [getattr(p, q.name) for q in free.parameters] == [q.default for q in free.parameters]
+    first = dataclasses.replace(free.parameters[0], default=None)
+    strict = dataclasses.replace(free, name="hopf-strict", parameters=(first, *free.parameters[1:]))
+    with pytest.raises(ConfigError, match=f"no default for {first.name}"):
+        rh.load_preset(model=strict)

@@ -162,7 +162,15 @@ def load_preset(name: str | None = None, variant: str | None = None, *, model=No
     if name is None:
         name = m.default_preset
         if name is None:
-            raise ConfigError(f"model {m.name!r} has no default preset: give --config FILE or --preset NAME")
+            # a model whose parameters all have defaults needs no preset: its defaults are one
+            missing = [q.name for q in m.parameters if q.default is None]
+            if not missing:
+                params = params_from_toml_text("[params]\n", origin=f"the defaults of model {m.name}",
+                                               source="defaults", model=m)
+                return params.with_variant(variant) if variant else params
+            raise ConfigError(f"model {m.name!r} has no default preset and no default for "
+                              f"{', '.join(missing[:8])}{' ...' if len(missing) > 8 else ''}: give --config FILE or "
+                              "--preset NAME")
     if name not in m.presets:
         names = sorted(m.presets)
         raise ConfigError(f"unknown preset {name!r}{closest(name, names)}; available presets of model {m.name!r}: "
