@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import pickle
+import re
 
 import numpy as np
 import pytest
@@ -129,3 +130,34 @@ def test_state_checks_name_the_states():
         p.model.check_state("abcd")
     with pytest.raises(rh.ParameterError, match=r"x0=\[nan, 0.0, 0.0, 0.0\] has non-finite entries"):
         p.model.check_state([float("nan"), 0, 0, 0])
+
+
+def test_phase_state_is_chosen_from_the_state_kinds():
+    """Without phase=: the velocity named after the lateral state, else the first velocity state
+    after it, else (no velocity states) the state after the lateral one."""
+    k = rh.Kernels(hopf_rhs, hopf_jac, hopf_dfdmu)
+    pack = lambda p: np.zeros(4)  # noqa: E731
+    named = (rh.State("psi", "rad", "position"), rh.State("y", "m", "position"), rh.State("psid", "rad/s", "velocity"),
+             rh.State("yd", "m/s", "velocity"))
+    assert rh.Model("p1", "", named, (), k, pack=pack, lateral="y").phase == "yd"
+    by_kind = (rh.State("y", "m", "position"), rh.State("z", "m", "position"), rh.State("v", "m/s", "velocity"))
+    assert rh.Model("p2", "", by_kind, (), k, pack=pack).phase == "v"
+    first_order = (rh.State("x1", "-"), rh.State("x2", "-"), rh.State("x3", "-"))
+    assert rh.Model("p3", "", first_order, (), k, pack=pack, lateral="x2").phase == "x3"
+    assert rh.Model("p4", "", named, (), k, pack=pack, lateral="y", phase="psid").phase == "psid"
+
+
+def test_pack_returning_a_list_works_and_anything_else_is_named():
+    """The kernels read a float64 vector: a list of numbers is converted, text or a matrix is a
+    ConfigError naming the model at the first use, not a numba type error inside an engine."""
+    import dataclasses
+
+    base = rh.get_model("hopf-normal-form")
+    p = rh.load_preset(model=base)
+    as_list = dataclasses.replace(base, name="hopf-list-pack", origin=None, pack=lambda q: list(base.pack(q)))
+    x = np.array([0.01, 0.0])
+    assert np.array_equal(as_list.rhs(p, 0.1, x), base.rhs(p, 0.1, x))
+    for bad, what in ((lambda q: ["a", "b"], "not numbers"), (lambda q: np.zeros((2, 2)), "shape (2, 2)")):
+        m = dataclasses.replace(base, name="hopf-bad-pack", origin=None, pack=bad)
+        with pytest.raises(rh.ConfigError, match=f"model 'hopf-bad-pack': pack\\(params\\) returned .*{re.escape(what)}"):
+            m.rhs(p, 0.1, x)

@@ -126,6 +126,45 @@ def check_parameter_value(spec: Parameter, val) -> float:
     return x
 
 
+def _checked_pack(pack, model_name: str):
+    """``pack`` as the kernels need it: a C-contiguous 1-D float64 array. A list or tuple of
+    numbers is converted (a plain ndarray passes untouched); anything else is a clear error here
+    instead of a numba type error at the first engine call."""
+    if getattr(pack, "_railhopf_checked", False) or not callable(pack):
+        return pack
+
+    def checked(params):
+        v = pack(params)
+        if type(v) is np.ndarray and v.dtype == np.float64 and v.ndim == 1 and v.flags.c_contiguous:
+            return v
+        try:
+            a = np.ascontiguousarray(v, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ConfigError(f"model {model_name!r}: pack(params) returned {type(v).__name__} {str(v)[:60]!r}, "
+                              "not numbers; it must return a 1-D array of floats (the vector the kernels read)") from None
+        if a.ndim != 1:
+            raise ConfigError(f"model {model_name!r}: pack(params) returned an array of shape {a.shape}; it must "
+                              "return a 1-D array of floats (the vector the kernels read)")
+        return a
+
+    checked._railhopf_checked = True
+    checked.__wrapped__ = pack
+    return checked
+
+
+def _default_phase(states, lateral: str) -> str:
+    """The phase state a model gets when it names none (see ``Model.phase``)."""
+    names = [s.name for s in states]
+    for cand in (lateral + "d", lateral + "_dot", lateral + "dot"):
+        if cand in names:
+            return cand
+    i = names.index(lateral) if lateral in names else 0
+    after = [s.name for s in states[i + 1:] if s.kind == "velocity"]
+    if after:
+        return after[0]
+    return names[min(i + 1, len(names) - 1)]
+
+
 @dataclass(frozen=True, eq=False)
 class Model:
     """A dynamical system of the form dx/dt = f(x; V, p) that every engine can run.
@@ -150,8 +189,11 @@ class Model:
         The state that measures hunting (max |y| of the leading wheelset): steady amplitude,
         Poincaré section (maxima of it), sweep's hunting test, continuation's amplitude.
     phase : str
-        The state fixed to 0 by continuation's phase condition (the velocity of ``lateral``, so
-        that a cycle starts at an extremum of it).
+        The state fixed to 0 by continuation's phase condition, so that a cycle starts at an
+        extremum of ``lateral``. Default, from the state kinds: the velocity state named after
+        ``lateral`` (``y`` -> ``yd``, ``y_dot``, ``ws1.y`` -> ``ws1.yd``), else the first state of
+        kind ``"velocity"`` after it, else (a first-order system without velocity states) the
+        state after ``lateral``.
     yaw : str or None
         A second channel whose extremes are tracked (yaw angle); None for none.
     variants : tuple of str
@@ -247,7 +289,7 @@ class Model:
                 raise ConfigError(f"model {self.name!r}: surface {s.name!r} has component {s.component}, "
                                   f"outside 0..{len(self.states) - 1}")
         lateral = self.lateral or names[0]
-        phase = self.phase or names[min(1, len(names) - 1)]
+        phase = self.phase or _default_phase(self.states, lateral)
         for role, st in (("lateral", lateral), ("phase", phase), ("yaw", self.yaw)):
             if st is not None and st not in names:
                 raise ConfigError(f"model {self.name!r}: {role}={st!r} is not a state; states: {', '.join(names)}")
@@ -267,6 +309,7 @@ class Model:
             KS.compile_kernel(k.switch_values, KS.SWITCH_SIG, "switch_values", self.name),
         )
         object.__setattr__(self, "kernels", compiled)
+        object.__setattr__(self, "pack", _checked_pack(self.pack, self.name))
         object.__setattr__(self, "_pointers", None)
 
     # --- shapes and indices ------------------------------------------------------------------
