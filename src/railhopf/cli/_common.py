@@ -24,7 +24,7 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from ..errors import ConfigError, ParameterError, RailhopfError
+from ..errors import ParameterError, RailhopfError
 from ..models.params import resolve_params
 from ..results import to_jsonable
 from ..units import from_ms, normalise_unit, to_ms
@@ -276,8 +276,7 @@ def handle_errors(func):
         except (typer.Exit, typer.Abort, SystemExit):
             raise
         except (RailhopfError, ValueError) as exc:
-            kind = "config error" if isinstance(exc, ConfigError) else "error"
-            _error_line(kind, str(exc))
+            _error_line("error", str(exc))
             raise typer.Exit(code=EXIT_BAD_INPUT)
         except OSError as exc:
             where = exc.filename if exc.filename is not None else ""

@@ -60,8 +60,7 @@ def _plain_errors(func):
         try:
             return func(*args, **kwargs)
         except (RailhopfError, ValueError) as exc:
-            kind = "config error" if isinstance(exc, ConfigError) else "error"
-            err_console.print(Text.assemble((f"{kind}:", "bold red"), " ", " ".join(str(exc).split())),
+            err_console.print(Text.assemble(("error:", "bold red"), " ", " ".join(str(exc).split())),
                               soft_wrap=True)
             raise typer.Exit(code=2) from None
 
