@@ -42,6 +42,11 @@ from .errors import ConfigError
 warnings.filterwarnings("ignore", message="First-class function type feature is experimental",
                         category=NumbaExperimentalFeatureWarning)
 
+#: ``compile_notice(what)`` is called once per process just before an engine is first compiled on
+#: this machine (nothing in numba's on-disk cache yet): the CLI prints a line, the API stays silent
+compile_notice = None
+_NOTIFIED: set = set()
+
 _TEMPLATES = {"loop": ("railhopf.simulate._loop", 4), "linear": ("railhopf._linear_kernels", 2)}
 _BLOCK = re.compile(r"# BEGIN KERNEL BINDING[^\n]*\n.*?# END KERNEL BINDING\n", re.S)
 _ENGINES: dict = {}
@@ -113,6 +118,26 @@ def _specialise(kind: str, model) -> object:
     return module
 
 
+def needs_compile(dispatcher) -> bool:
+    """Whether the first call of a numba dispatcher will compile it: not compiled in this process
+    and no valid entry in its on-disk cache (numba checks the source's stamp the same way)."""
+    if getattr(dispatcher, "signatures", None):
+        return False
+    try:
+        return not dispatcher._cache._cache_file._load_index()
+    except Exception:  # noqa: BLE001 - numba internals: no cache to read means a compile
+        return True
+
+
+def _notice_compile(kind: str, model, dispatchers) -> None:
+    if compile_notice is None or kind in _NOTIFIED or not any(needs_compile(d) for d in dispatchers):
+        return
+    _NOTIFIED.add(kind)
+    what = f"the {'specialised engine of ' + model.name if kind.startswith('specialised') else 'shared engine'}"
+    compile_notice(f"compiling {what} (once per machine, about a minute on 2 cores; later runs load it from "
+                   "numba's cache)")
+
+
 def engine(model) -> SimpleNamespace:
     """The compiled engine of ``model``: ``.loop`` (integrate, flow) and ``.linear`` (critical-
     speed kernels), and ``.args`` (the model's part of their argument lists)."""
@@ -132,6 +157,8 @@ def engine(model) -> SimpleNamespace:
             from .simulate import _loop as loop
 
             ptrs = model.pointers
+        kind = f"specialised {model.name}" if model.engine == "specialised" else "generic"
+        _notice_compile(kind, model, (loop.integrate, loop.flow, linear.equilibrium_at))
         eng = SimpleNamespace(model=model, loop=loop, linear=linear, pointers=ptrs,
                               args=(*ptrs, model.surface_components, model.n_surfaces, model.tracked,
                                     model.speed_positive))
@@ -139,4 +166,4 @@ def engine(model) -> SimpleNamespace:
         return eng
 
 
-__all__ = ["engine", "cache_dir"]
+__all__ = ["engine", "cache_dir", "needs_compile", "compile_notice"]

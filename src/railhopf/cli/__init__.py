@@ -58,6 +58,12 @@ def _build_app():
                                            callback=_version, is_eager=True)):
         """Hunting of railway vehicles: critical speeds, limit cycles and bifurcations."""
 
+    from .. import engines
+    from ._common import err_console
+
+    # a first compilation takes about a minute with nothing else on the screen: a person at a
+    # terminal is told so, once (piped or captured output stays as it is)
+    engines.compile_notice = lambda text: err_console.print(f"railhopf: {text} ...") if sys.stderr.isatty() else None
     for name in COMMAND_MODULES:
         importlib.import_module(f"{__name__}.{name}").register(app)
     # every command takes --model (one place, instead of a declaration in each command)
