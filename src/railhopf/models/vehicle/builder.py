@@ -24,6 +24,7 @@ from .description import (
     TRACK_PARAMETERS,
     ProfileSpec,
     VehicleDescription,
+    check_signs,
     load_vehicle,
     parse_vehicle_text,
 )
@@ -362,6 +363,19 @@ class VehicleModelBuilder:
         pack.states = states
         return pack
 
+    def validate(self, params) -> None:
+        """A parameter set's checks beyond each parameter's rule: the bodies' masses, inertias and
+        rolling radii and the contacts' geometry as the description evaluates them (the file's
+        values were checked when it was read; --set or --config can still make a mass negative
+        through a parameter whose rule is 'real'), then the wheel loads a contact table carries."""
+        d = self.desc
+        v = {name: getattr(params, name) for name in params.model.parameter_names}
+        problem = check_signs(d.bodies, d.contacts, v)
+        if problem:
+            raise ParameterError(f"{d.source}: {problem} (with these parameter values)")
+        if self.tables:
+            loads.check_wheel_loads(self, params)
+
     def build(self, origin: str | None = None) -> Model:
         d = self.desc
         self._surfaces = self.surfaces()
@@ -391,7 +405,7 @@ class VehicleModelBuilder:
             zero_equilibrium=False, symmetry=tuple(sym), symmetry_breakers=("curve_radius", "cant"), origin=origin,
             continuation_defaults=CONTINUATION_DEFAULTS, simulation_start=SIMULATION_START,
             derived=lambda params, _d=d: _derived(_d, params),
-            validate=(lambda params, _b=self: loads.check_wheel_loads(_b, params)) if self.tables else None,
+            validate=self.validate,
         )
 
 

@@ -283,7 +283,15 @@ def _point(value, where: str, known) -> tuple:
     return tuple(Expr(v, f"{where}[{i}]", known) for i, v in enumerate(value))
 
 
-def _parameters(table, where: str) -> tuple:
+#: what each rule of a parameter allows, as the error says it
+_RULE_TEXT = {"positive": "must be > 0", "nonnegative": "must be >= 0"}
+
+
+def _breaks(x: float, rule: str) -> bool:
+    return (rule == "positive" and not x > 0) or (rule == "nonnegative" and not x >= 0)
+
+
+def _parameters(table, where: str, source: str = "<vehicle>") -> tuple:
     if not isinstance(table, dict):
         raise ConfigError(f"{where}: expected a table of name = {{ value = ..., unit = ... }}")
     specs = []
@@ -302,8 +310,54 @@ def _parameters(table, where: str) -> tuple:
         rule = entry.get("rule", "real")
         if rule not in ("positive", "nonnegative", "real"):
             raise ConfigError(f"{w}.rule = {rule!r}; allowed: positive, nonnegative, real")
-        specs.append(ParameterSpec(name, float(v), str(entry.get("unit", "-")), rule, str(entry.get("description", ""))))
+        unit = str(entry.get("unit", "-"))
+        if _breaks(float(v), rule):
+            raise ConfigError(f"{source}: {w} = {v:g} {unit}: {_RULE_TEXT[rule]} (its rule {rule!r})")
+        specs.append(ParameterSpec(name, float(v), unit, rule, str(entry.get("description", ""))))
     return tuple(specs)
+
+
+#: the inertia [Ix, Iy, Iz] that divides the equation of each rotational DOF (pitch has its own)
+_DIVIDING_INERTIA = {"phi": 0, "beta": 1, "psi": 2}
+#: contact values whose sign is physics, not convention: kind -> (field, unit, rule)
+_CONTACT_SIGNS = {
+    "table": (("a", "m", "positive"), ("G", "Pa", "positive"), ("mu", "-", "nonnegative")),
+    "conical": (("a", "m", "positive"), ("r0", "m", "positive"), ("axle_load", "N", "nonnegative")),
+}
+
+
+def _signed_entries(bodies, contacts):
+    """(entry, Expr, unit, rule) of every body and contact value that only makes sense with one
+    sign: a mass, an inertia that divides an equation, a rolling radius, a contact's geometry."""
+    for b in bodies:
+        w = f"bodies.{b.name}"
+        yield f"{w}.mass", b.mass, "kg", "positive"
+        for k, e in enumerate(b.inertia):
+            divides = any(d in b.dofs and j == k for d, j in _DIVIDING_INERTIA.items())
+            yield f"{w}.inertia[{k}]", e, "kg m^2", "positive" if divides else "nonnegative"
+        if "chi" in b.dofs:
+            entry = f"{w}.inertia[1]" if b.pitch_inertia is b.inertia[1] else f"{w}.pitch_inertia"
+            yield entry, b.pitch_inertia, "kg m^2", "positive"
+        if b.rolling_radius is not None:
+            yield f"{w}.rolling_radius", b.rolling_radius, "m", "positive"
+    for c in contacts:
+        for name, unit, rule in _CONTACT_SIGNS[c.kind]:
+            yield f"{c.where}.{name}", c.values[name], unit, rule
+
+
+def check_signs(bodies, contacts, values) -> str | None:
+    """The first body or contact value that is out of its sign for the parameter values
+    ``values`` (an expression is checked after it is evaluated, e.g. a mass ``"m_w"`` with
+    ``m_w = -1``), as the message names it; None when all are allowed."""
+    for entry, e, unit, rule in _signed_entries(bodies, contacts):
+        try:
+            x = e(values)
+        except ArithmeticError as exc:
+            return f"{entry} = {e.text!r} cannot be evaluated ({exc})"
+        if not math.isfinite(x) or _breaks(x, rule):
+            shown = f"{x:g} {unit}" if not e.names else f"{e.text!r} = {x:g} {unit}"
+            return f"{entry} = {shown}: {_RULE_TEXT[rule]}"
+    return None
 
 
 def _builtin_vehicle_docs() -> dict:
@@ -389,6 +443,8 @@ def _profile_block(block, where: str, known: set, params: list, made: dict, sour
             raise ConfigError(f"{w} is missing: give the {desc} (e.g. inclination = \"1/40\", or 0 for a rail "
                               "profile that is already inclined)")
         e = Expr(raw, w, known)
+        if not e.names and _breaks(e({}), rule):
+            raise ConfigError(f"{source}: {w} = {e({}):g} {unit}: {_RULE_TEXT[rule]}")
         if pname is not None and not e.names:
             x = e({})
             if pname in made:
@@ -424,7 +480,7 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
            "default_preset", "base", "contact")
     _check_keys(doc, top, source)
     name = str(_need(doc, "name", source))
-    params = _parameters(doc.get("parameters", {}), "parameters")
+    params = _parameters(doc.get("parameters", {}), "parameters", source)
     known = {p.name for p in params}
     for tname, default, *_ in TRACK_PARAMETERS:
         if tname in known:
@@ -631,6 +687,7 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
     yaw = doc.get("yaw")
     if yaw is not None and yaw not in state_names:
         raise ConfigError(f"yaw = {yaw!r} is not a state{closest(str(yaw), state_names)}")
+    rules = {p.name: (p.unit, p.rule) for p in params} | {t[0]: (t[2], t[3]) for t in TRACK_PARAMETERS}
     presets = doc.get("presets", {})
     if not isinstance(presets, dict):
         raise ConfigError("presets: expected a table of preset name = { description = ..., params = {...} }")
@@ -638,9 +695,22 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
         if not isinstance(pv, dict):
             raise ConfigError(f"presets.{pn}: expected a table with 'description' and 'params'")
         _check_keys(pv, ("description", "params"), f"presets.{pn}")
-        for k in pv.get("params", {}):
+        for k, x in pv.get("params", {}).items():
             if k not in known:
                 raise ConfigError(f"presets.{pn}.params.{k}: unknown parameter{closest(k, known)}")
+            spec = rules[k]
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise ConfigError(f"{source}: presets.{pn}.params.{k} = {x!r}: expected a finite number in {spec[0]}")
+            if _breaks(float(x), spec[1]):
+                raise ConfigError(f"{source}: presets.{pn}.params.{k} = {x:g} {spec[0]}: {_RULE_TEXT[spec[1]]} "
+                                  f"(the rule {spec[1]!r} of parameters.{k})")
+    # the bodies and contacts with the file's values and with each preset's: a parameter that
+    # may be negative (rule 'real') can still make a mass negative
+    values = {p.name: p.value for p in params} | {t[0]: t[1] for t in TRACK_PARAMETERS}
+    for label, changes in [("", {}), *((f"presets.{pn}: ", pv.get("params", {})) for pn, pv in presets.items())]:
+        problem = check_signs(bodies, contacts, {**values, **{k: float(x) for k, x in changes.items()}})
+        if problem:
+            raise ConfigError(f"{source}: {label}{problem}")
     default_preset = doc.get("default_preset")
     if default_preset is not None and default_preset not in presets:
         raise ConfigError(f"default_preset = {default_preset!r} is not among presets: {', '.join(presets) or 'none'}")
@@ -668,4 +738,4 @@ def parse_vehicle_text(text: str, source: str = "<vehicle>") -> VehicleDescripti
 
 __all__ = ["Expr", "ParameterSpec", "Body", "Link", "Contact", "ProfileSpec", "PROFILE_VALUES", "VehicleDescription", "parse_vehicle",
            "parse_vehicle_text", "load_vehicle", "DOFS", "LINK_KINDS", "CONTACT_KINDS", "CREEP_LAWS",
-           "TRACK_PARAMETERS"]
+           "TRACK_PARAMETERS", "check_signs"]
