@@ -16,6 +16,7 @@ COMMAND_MODULES = (
     "models_cmd",         # models
     "sensitivity_cmd",    # sensitivity
     "uq_cmd",             # uq
+    "assess_cmd",         # assess
     "profiles_cmd",       # conicity, contact-table
 )
 
