@@ -1,7 +1,8 @@
 """Every figure of railhopf. matplotlib is imported lazily here and nowhere else.
 
 Each ``*_plot(result, path=None, ax=None)`` draws on ``ax`` (or a new figure), saves to ``path``
-when given, and returns the matplotlib Figure.
+when given, and returns the matplotlib Figure. A figure with a speed axis takes ``unit`` ('kmh',
+the default, or 'ms'): the results hold m/s, and the figure converts once, here.
 """
 
 from __future__ import annotations
@@ -43,6 +44,13 @@ def eng_value(name: str | None, value: float, spec: str = ".4g") -> str:
     return f"{shown} = {value * scale:{spec}}" + (f" {unit}" if unit else "")
 
 
+def speed_unit(unit: str = "kmh") -> tuple[float, str]:
+    """(factor from m/s, label) of speeds shown in ``unit``: 'kmh' -> (3.6, 'km/h'), 'ms' -> (1, 'm/s')."""
+    from .units import KMH_PER_MS, normalise_unit
+
+    return (KMH_PER_MS, "km/h") if normalise_unit(unit) == "kmh" else (1.0, "m/s")
+
+
 def _mpl():
     import matplotlib
 
@@ -78,14 +86,15 @@ def finish(fig, path):
     return fig
 
 
-def root_locus_plot(result, path=None, ax=None):
-    """Root locus of A(V): eigenvalues in the complex plane coloured by speed [km/h]."""
+def root_locus_plot(result, path=None, ax=None, unit="kmh"):
+    """Root locus of A(V): eigenvalues in the complex plane coloured by speed (in ``unit``)."""
+    k, label = speed_unit(unit)
     fig, ax = new_axes(ax)
     ev = result.eigenvalues
-    v = np.repeat(result.speeds_kmh[:, None], ev.shape[1], axis=1)
+    v = np.repeat(np.asarray(result.speeds_ms)[:, None] * k, ev.shape[1], axis=1)
     re, f = ev.real.ravel(), ev.imag.ravel() / (2 * np.pi)
     sc = ax.scatter(re, f, c=v.ravel(), s=8, cmap="viridis")
-    fig.colorbar(sc, ax=ax, label="speed [km/h]")
+    fig.colorbar(sc, ax=ax, label=f"speed [{label}]")
     ax.axvline(0.0, color="k", lw=0.8)
     ax.set_xlabel("real part [1/s]")
     ax.set_ylabel("imaginary part / 2π [Hz]")
@@ -132,9 +141,9 @@ _UP_STYLE = dict(marker="o", mfc="none", color="tab:blue", lw=0.8, ms=4, label="
 _DOWN_STYLE = dict(marker="x", color="tab:red", lw=0.8, ms=4, label="down-sweep")
 
 
-def _branch_arrays(diagram, direction):
+def _branch_arrays(diagram, direction, k=3.6):
     pts = diagram.branch(direction)
-    v = np.array([p.speed_kmh for p in pts])
+    v = np.array([p.speed_ms * k for p in pts])
     a = np.array([p.max_abs_y_m for p in pts]) * 1e3
     conv = np.array([p.converged and p.status.ok for p in pts], bool)
     return pts, v, a, conv
@@ -153,13 +162,14 @@ def _broken(pts, v, a):
     return np.array(vs), np.array(As)
 
 
-def bifurcation_diagram_plot(result, path=None, ax=None):
-    """Fig 5 analogue: steady max|y| [mm] vs speed [km/h], up and down sweeps distinguished,
+def bifurcation_diagram_plot(result, path=None, ax=None, unit="kmh"):
+    """Fig 5 analogue: steady max|y| [mm] vs speed (in ``unit``), up and down sweeps distinguished,
     linear critical speed and flange clearance drawn, Poincaré points where not period-1,
     points that did not converge marked."""
+    k, label = speed_unit(unit)
     fig, ax = new_axes(ax)
     for direction, style in (("up", _UP_STYLE), ("down", _DOWN_STYLE)):
-        pts, v, a, conv = _branch_arrays(result, direction)
+        pts, v, a, conv = _branch_arrays(result, direction, k)
         if not pts:
             continue
         ax.plot(*_broken(pts, v, a), **style)
@@ -170,38 +180,39 @@ def bifurcation_diagram_plot(result, path=None, ax=None):
         for p in pts:
             if p.motion.startswith("period-") or p.motion == "non-periodic":
                 py = np.asarray(p.poincare_y_m) * 1e3
-                ax.plot(np.full(py.size, p.speed_kmh), py, ls="none", marker=".", ms=2, color=style["color"])
-    if np.isfinite(result.linear_critical_speed_ms):
-        ax.axvline(result.linear_critical_speed_kmh, color="k", ls="--", lw=0.8,
-                   label=f"linear critical speed {result.linear_critical_speed_kmh:.1f} km/h")
-    if np.isfinite(result.nonlinear_critical_speed_ms):
-        ax.axvline(result.nonlinear_critical_speed_kmh, color="tab:red", ls=":", lw=0.8,
-                   label=f"nonlinear critical speed {result.nonlinear_critical_speed_kmh:.1f} km/h")
+                ax.plot(np.full(py.size, p.speed_ms * k), py, ls="none", marker=".", ms=2, color=style["color"])
+    vc, vnl = result.linear_critical_speed_ms * k, result.nonlinear_critical_speed_ms * k
+    if np.isfinite(vc):
+        ax.axvline(vc, color="k", ls="--", lw=0.8, label=f"linear critical speed {vc:.1f} {label}")
+    if np.isfinite(vnl):
+        ax.axvline(vnl, color="tab:red", ls=":", lw=0.8, label=f"nonlinear critical speed {vnl:.1f} {label}")
     if np.isfinite(result.delta_m) and result.delta_m > 0:
         ax.axhline(result.delta_m * 1e3, color="tab:green", ls="-.", lw=0.8,
                    label=f"flange clearance δ = {result.delta_m * 1e3:.1f} mm")
-    # a narrow hysteresis loop (a few km/h on survey2012) gets a zoomed inset
-    if result.hysteresis and np.isfinite(result.nonlinear_critical_speed_ms) and np.isfinite(result.linear_critical_speed_ms):
-        lo = min(result.nonlinear_critical_speed_kmh, result.hunting_onset_kmh) - 6.0
-        hi = max(result.linear_critical_speed_kmh, result.hunting_onset_kmh) + 6.0
+    # a narrow hysteresis loop (a few km/h on survey2012) gets a zoomed inset, 6 km/h either side
+    if result.hysteresis and np.isfinite(vnl) and np.isfinite(vc):
+        onset = result.hunting_onset_ms * k
+        margin = 6.0 / 3.6 * k
+        lo = min(vnl, onset) - margin
+        hi = max(vc, onset) + margin
         span = np.ptp(ax.get_xlim())
         if hi - lo < 0.2 * span:
             ins = ax.inset_axes([0.08, 0.22, 0.26, 0.3])
             top = 0.0
             for direction, style in (("up", _UP_STYLE), ("down", _DOWN_STYLE)):
-                pts, v, a, _ = _branch_arrays(result, direction)
+                pts, v, a, _ = _branch_arrays(result, direction, k)
                 if pts:
                     ins.plot(*_broken(pts, v, a), **{k: val for k, val in style.items() if k != "label"})
                     sel = (v >= lo) & (v <= hi) & np.isfinite(a)
                     top = max(top, float(a[sel].max()) if sel.any() else 0.0)
-            ins.axvline(result.linear_critical_speed_kmh, color="k", ls="--", lw=0.8)
+            ins.axvline(vc, color="k", ls="--", lw=0.8)
             ins.set_xlim(lo, hi)
             if top > 0:
                 ins.set_ylim(-0.05 * top, 1.15 * top)
             ins.tick_params(labelsize=7)
             ins.set_title("hysteresis", fontsize=7)
             ins.grid(alpha=0.3)
-    ax.set_xlabel("speed V [km/h]")
+    ax.set_xlabel(f"speed V [{label}]")
     ax.set_ylabel("max |y| [mm]")
     title = "Bifurcation diagram (brute force)"
     if result.parameter is not None:
@@ -268,19 +279,20 @@ def amplitude_map_plot(result, path=None, ax=None):
     return finish(fig, path)
 
 
-def ramp_plot(result, path=None, ax=None):
-    """Ramp method: peaks of y [mm] against the speed at which they occurred, the extinction
-    threshold and the extinction speed."""
+def ramp_plot(result, path=None, ax=None, unit="kmh"):
+    """Ramp method: peaks of y [mm] against the speed (in ``unit``) at which they occurred, the
+    extinction threshold and the extinction speed."""
+    k, label = speed_unit(unit)
     fig, ax = new_axes(ax)
-    ax.plot(result.peak_speeds_ms * 3.6, result.peak_y_m * 1e3, ".", ms=2, color="tab:red", label="peaks of y")
+    ax.plot(result.peak_speeds_ms * k, result.peak_y_m * 1e3, ".", ms=2, color="tab:red", label="peaks of y")
     ax.axhline(result.threshold_m * 1e3, color="0.4", ls=":", lw=0.8, label="extinction threshold")
     if np.isfinite(result.extinction_speed_ms):
-        ax.axvline(result.extinction_speed_kmh, color="k", ls="--", lw=0.8,
-                   label=f"extinction {result.extinction_speed_kmh:.2f} km/h")
+        ax.axvline(result.extinction_speed_ms * k, color="k", ls="--", lw=0.8,
+                   label=f"extinction {result.extinction_speed_ms * k:.2f} {label}")
     ax.invert_xaxis()
-    ax.set_xlabel("speed V [km/h] (decreasing in time)")
+    ax.set_xlabel(f"speed V [{label}] (decreasing in time)")
     ax.set_ylabel("max y per cycle [mm]")
-    ax.set_title(f"Ramp at {result.rate_kmh_per_s:.3g} km/h per s")
+    ax.set_title(f"Ramp at {result.rate_ms2 * k:.3g} {label} per s")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     return finish(fig, path)
@@ -554,13 +566,14 @@ def stability_map_plot(result, path=None, ax=None):
 # =============================================================================================
 # Simulation: time histories and phase portrait of a Trajectory
 # =============================================================================================
-def trajectory_plot(result, path=None, ax=None):
+def trajectory_plot(result, path=None, ax=None, unit="kmh"):
     """Time histories of y [mm] and psi [mrad] and the phase portrait (y, yd) of a Trajectory.
 
     ``ax``: None (new 3-panel figure), a sequence of three axes (y(t), psi(t), phase portrait) or
     one axes (phase portrait only). Flange clearance +-delta is marked; the tail window of the
-    steady measures (last quarter) is shaded.
+    steady measures (last quarter) is shaded. The speed in the title is in ``unit``.
     """
+    k, label = speed_unit(unit)
     plt = _mpl()
     if ax is None:
         fig = plt.figure(figsize=(11, 6.5))
@@ -575,7 +588,8 @@ def trajectory_plot(result, path=None, ax=None):
     delta = result.provenance.params.get("delta") if result.provenance is not None else None
     t = result.t_s
     a, b = result.t_end_s - 0.25 * (result.t_end_s - result.t0_s), result.t_end_s
-    title = f"{result.speed_kmh:.1f} km/h" + (f", ramp {result.speed_rate * 3.6:+.3g} km/h/s" if result.speed_rate else "")
+    title = f"{result.speed_ms * k:.1f} {label}" + (f", ramp {result.speed_rate * k:+.3g} {label}/s"
+                                                         if result.speed_rate else "")
     if axes[0] is not None:
         ax0 = axes[0]
         ax0.plot(t, result.y_m * 1e3, lw=0.8, color="tab:blue")
@@ -614,7 +628,7 @@ def trajectory_plot(result, path=None, ax=None):
 
 
 __all__ = [
-    "engineering", "eng_label", "eng_value", "new_axes", "finish", "root_locus_plot",
+    "engineering", "eng_label", "eng_value", "speed_unit", "new_axes", "finish", "root_locus_plot",
     "critical_speed_map_plot", "bifurcation_diagram_plot", "study_plot", "amplitude_map_plot", "ramp_plot",
     "amplitude_speed_plot", "averaging_cycle_plot", "fig4_comparison_plot", "branch_plot", "floquet_plot",
     "stability_map_plot", "trajectory_plot",

@@ -609,10 +609,11 @@ class BifurcationDiagram:
 
         return write_csv(path, self.rows())
 
-    def plot(self, path=None, ax=None):
+    def plot(self, path=None, ax=None, unit="kmh"):
+        """The diagram over speed in ``unit`` ('kmh' or 'ms')."""
         from .plotting import bifurcation_diagram_plot
 
-        return bifurcation_diagram_plot(self, path=path, ax=ax)
+        return bifurcation_diagram_plot(self, path=path, ax=ax, unit=unit)
 
 
 def _width_kmh(interval):
@@ -834,10 +835,11 @@ class RampResult:
             "stats": self.stats, "provenance": self.provenance,
         })
 
-    def plot(self, path=None, ax=None):
+    def plot(self, path=None, ax=None, unit="kmh"):
+        """The peaks over speed in ``unit`` ('kmh' or 'ms')."""
         from .plotting import ramp_plot
 
-        return ramp_plot(self, path=path, ax=ax)
+        return ramp_plot(self, path=path, ax=ax, unit=unit)
 
 
 #: simulated time a ramp may take [s] (~30 min of wall time): a smaller rate is refused up front

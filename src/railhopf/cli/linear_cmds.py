@@ -171,7 +171,9 @@ def eigen_cmd(
     if csv:
         res.to_csv(csv)
     if plot:
-        res.plot(plot)
+        from ..plotting import root_locus_plot
+
+        root_locus_plot(res, plot, unit=unit)
     if json_:
         print_json(res)
         return

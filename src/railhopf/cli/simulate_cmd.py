@@ -192,7 +192,7 @@ def simulate_cmd(
     if csv:
         tr.to_csv(csv)
     if plot:
-        tr.plot(plot)
+        tr.plot(plot, unit=unit)
     failed = not tr.status.ok
     if failed:
         warn(f"the run stopped early: {tr.message} at t = {tr.t_end_s:.4g} s of {duration:g} s (exit code 3)")

@@ -148,15 +148,21 @@ def _motion_counts(d) -> Counter:
     return Counter(p.motion for p in d.points)
 
 
-def _diagram_table(d) -> Table:
+def _speed_text(v_ms: float, unit: str, spec: str = ".2f") -> str:
+    """A speed [m/s] as the user asked for it (--unit)."""
+    u = normalise_unit(unit)
+    return fmt(from_ms(v_ms, u) if v_ms is not None else None, spec, "km/h" if u == "kmh" else "m/s")
+
+
+def _diagram_table(d, unit: str = "kmh") -> Table:
     s = d.summary()
     res = s["nonlinear_critical_resolution_kmh"]
+    res_text = f"  (resolution {_speed_text(res / 3.6, unit, '.3g')})" if res else ""
     rows = [
         ("status", d.message),
-        ("linear critical speed", fmt(s["linear_critical_speed_kmh"], ".2f", "km/h")),
-        ("hunting onset (up-sweep)", fmt(s["hunting_onset_kmh"], ".2f", "km/h")),
-        ("nonlinear critical speed (down-sweep)",
-         fmt(s["nonlinear_critical_speed_kmh"], ".2f", "km/h") + (f"  (resolution {res:.3g} km/h)" if res else "")),
+        ("linear critical speed", _speed_text(d.linear_critical_speed_ms, unit)),
+        ("hunting onset (up-sweep)", _speed_text(d.hunting_onset_ms, unit)),
+        ("nonlinear critical speed (down-sweep)", _speed_text(d.nonlinear_critical_speed_ms, unit) + res_text),
         ("loss of stability", {True: "subcritical (hysteresis)", False: "supercritical", None: "—"}[s["subcritical"]]),
         ("points", f"{s['n_points']} ({s['n_not_converged']} not converged)"),
         ("motion", ", ".join(f"{k} {n}" for k, n in _motion_counts(d).items()) or "—"),
@@ -232,10 +238,10 @@ def bifurcation_cmd(
     if csv:
         d.to_csv(csv)
     if plot:
-        d.plot(plot)
+        d.plot(plot, unit=unit)
     failed = _warn_diagram(d)
     if not json_:
-        console.print(_diagram_table(d))
+        console.print(_diagram_table(d, unit))
         for what, path in (("CSV", csv), ("figure", plot), ("results", out)):
             if path:
                 written(what, path)
@@ -281,7 +287,7 @@ def ramp_cmd(
     params = params_from_options(preset, config, set_, variant)
     r = sweep.ramp(params, v0, v1, to_ms(rate, unit), threshold_m=threshold)
     if plot:
-        r.plot(plot)
+        r.plot(plot, unit=unit)
     failed = not r.status.ok
     if failed:
         warn(f"no extinction speed: {r.message} (exit code 3)")
@@ -297,7 +303,7 @@ def ramp_cmd(
         ("status", r.message),
         ("ramp", f"{from_ms(r.speed_from_ms, unit):.4g} -> {from_ms(r.speed_to_ms, unit):.4g} {shown} at {rate:g} {shown}/s"),
         ("hunting amplitude at start", fmt(r.start_amplitude_m * 1e3, ".3f", "mm")),
-        ("extinction speed", fmt(r.extinction_speed_kmh, ".3f", "km/h")),
+        ("extinction speed", _speed_text(r.extinction_speed_ms, unit, ".3f")),
     ]))
     if plot:
         written("figure", plot)

@@ -235,10 +235,11 @@ class Trajectory:
         }
         return to_jsonable(d)
 
-    def plot(self, path=None, ax=None):
+    def plot(self, path=None, ax=None, unit="kmh"):
+        """Time histories and phase portrait; the speed in the title in ``unit`` ('kmh' or 'ms')."""
         from ..plotting import trajectory_plot
 
-        return trajectory_plot(self, path=path, ax=ax)
+        return trajectory_plot(self, path=path, ax=ax, unit=unit)
 
 
 @dataclass(frozen=True)
