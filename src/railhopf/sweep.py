@@ -670,7 +670,11 @@ def diagram_from_records(params, direction, records_by_dir: dict, options: Sweep
     notes = []
     if down:
         if not down[0].hunting:
-            notes.append(f"no hunting at the top speed {down[0].speed_kmh:.5g} km/h of the down-sweep")
+            note = f"no hunting at the top speed {down[0].speed_kmh:.5g} km/h of the down-sweep"
+            if np.isfinite(linear_vc_ms) and down[0].speed_ms < linear_vc_ms:
+                note += (f": it is below the linear critical speed {ms_to_kmh(linear_vc_ms):.5g} km/h, where the "
+                         "equilibrium is stable; start the down-sweep above it")
+            notes.append(note)
         else:
             j = 0
             while j + 1 < len(down) and down[j + 1].hunting:
@@ -902,11 +906,22 @@ def ramp(
     nan = float("nan")
     empty = np.empty(0)
     if not settle["hunting"] or settle["amplitude_y_m"] <= threshold_m:
-        why = settle["message"] if settle["status"] != "success" else (
-            f"no hunting at speed_from = {ms_to_kmh(v0):.5g} km/h (steady amplitude max|y - y_eq| = "
-            f"{settle['amplitude_y_m']:.3g} m)")
+        stats = {"wall_time_s": timer.elapsed_s, "start_hunting": False}
+        if settle["status"] != "success":
+            why = settle["message"]
+        else:
+            why = (f"no hunting at speed_from = {ms_to_kmh(v0):.5g} km/h (steady amplitude max|y - y_eq| = "
+                   f"{settle['amplitude_y_m']:.3g} m)")
+            from .linear import critical_speed
+
+            # the usual cause: a start below Vc, where only a subcritical cycle (if any) hunts
+            lin = critical_speed(params)
+            if lin.status.ok and v0 < lin.critical_speed_ms:
+                stats["linear_critical_speed_ms"] = lin.critical_speed_ms
+                why += (f"; speed_from is below the linear critical speed {lin.critical_speed_kmh:.5g} km/h: "
+                        "start the ramp above it, where the vehicle hunts")
         return RampResult(v0, v1, float(rate), threshold_m, nan, settle["amplitude_y_m"], empty, empty,
-                          Status.NOT_FOUND, why, prov, {"wall_time_s": timer.elapsed_s})
+                          Status.NOT_FOUND, why, prov, stats)
     x = np.asarray(settle["x_final"], float)
     duration = (v0 - v1) / rate
     t = 0.0

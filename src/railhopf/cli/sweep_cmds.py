@@ -240,6 +240,11 @@ def bifurcation_cmd(
     if plot:
         d.plot(plot, unit=unit)
     failed = _warn_diagram(d)
+    top = float(v.max())
+    if direction != "up" and math.isfinite(d.linear_critical_speed_ms) and top < d.linear_critical_speed_ms:
+        warn(f"the down-sweep starts at {_speed_text(top, unit, '.5g')}, below the linear critical speed "
+             f"{_speed_text(d.linear_critical_speed_ms, unit, '.5g')}: it can only follow a subcritical cycle; "
+             "start it above the linear critical speed")
     if not json_:
         console.print(_diagram_table(d, unit))
         for what, path in (("CSV", csv), ("figure", plot), ("results", out)):
@@ -254,7 +259,8 @@ def bifurcation_cmd(
 # --- ramp ----------------------------------------------------------------------------------------
 @handle_errors
 def ramp_cmd(
-    speed_from: float = typer.Option(..., "--from", help="Start speed (in --unit), where the vehicle hunts."),
+    speed_from: float = typer.Option(..., "--from", help="Start speed (in --unit), where the vehicle hunts: above "
+                                     "the linear critical speed (see 'railhopf critical-speed')."),
     speed_to: float = typer.Option(..., "--to", help="End speed (in --unit)."),
     rate: float = typer.Option(1.0, "--rate", help="Deceleration in --unit per second (e.g. km/h per s)."),
     unit: str = UnitOpt,
@@ -286,11 +292,24 @@ def ramp_cmd(
     _guard.check_figure(plot, force=force)
     params = params_from_options(preset, config, set_, variant)
     r = sweep.ramp(params, v0, v1, to_ms(rate, unit), threshold_m=threshold)
-    if plot:
-        r.plot(plot, unit=unit)
     failed = not r.status.ok
+    message = r.message
+    if not r.stats.get("start_hunting", True) and r.message.startswith("no hunting"):
+        # the API's reason, in the user's unit
+        message = (f"no hunting at --from {speed_from:g} {shown} (steady amplitude max|y - y_eq| = "
+                   f"{r.start_amplitude_m:.3g} m)")
+        vc = r.stats.get("linear_critical_speed_ms")
+        if vc is not None:
+            message += (f"; --from is below the linear critical speed {from_ms(vc, unit):.5g} {shown}: start the "
+                        "ramp above it, where the vehicle hunts")
+    # without a single peak the figure would be empty axes
+    drawn = plot is not None and r.peak_y_m.size > 0
+    if drawn:
+        r.plot(plot, unit=unit)
     if failed:
-        warn(f"no extinction speed: {r.message} (exit code 3)")
+        warn(f"no extinction speed: {message} (exit code 3)")
+        if plot is not None and not drawn:
+            warn(f"no figure written to {plot}: the ramp has no hunting peaks to draw")
     else:
         warn("at a finite rate the extinction speed lags below the fold of cycles (the nonlinear critical speed); "
              "repeat at --rate / 2 and / 4 to extrapolate")
@@ -300,12 +319,12 @@ def ramp_cmd(
             raise typer.Exit(code=_guard.EXIT_FAILED)
         return
     console.print(kv_table("Ramp method", [
-        ("status", r.message),
+        ("status", message),
         ("ramp", f"{from_ms(r.speed_from_ms, unit):.4g} -> {from_ms(r.speed_to_ms, unit):.4g} {shown} at {rate:g} {shown}/s"),
         ("hunting amplitude at start", fmt(r.start_amplitude_m * 1e3, ".3f", "mm")),
         ("extinction speed", _speed_text(r.extinction_speed_ms, unit, ".3f")),
     ]))
-    if plot:
+    if drawn:
         written("figure", plot)
     if failed:
         raise typer.Exit(code=_guard.EXIT_FAILED)
