@@ -86,8 +86,11 @@ def finish(fig, path):
     return fig
 
 
-def root_locus_plot(result, path=None, ax=None, unit="kmh"):
-    """Root locus of A(V): eigenvalues in the complex plane coloured by speed (in ``unit``)."""
+def root_locus_plot(result, path=None, ax=None, unit="kmh", lead=None, lead_name=None):
+    """Root locus of A(V): eigenvalues in the complex plane coloured by speed (in ``unit``).
+
+    The view is zoomed on ``lead`` (one eigenvalue per speed, named ``lead_name`` on the figure,
+    e.g. the hunting mode), by default on the least-damped eigenvalue of each speed."""
     k, label = speed_unit(unit)
     fig, ax = new_axes(ax)
     ev = result.eigenvalues
@@ -99,9 +102,12 @@ def root_locus_plot(result, path=None, ax=None, unit="kmh"):
     ax.set_xlabel("real part [1/s]")
     ax.set_ylabel("imaginary part / 2π [Hz]")
     ax.set_title(f"Root locus ({result.provenance.variant})")
-    # zoom on the hunting mode: the least-damped eigenvalue of each speed, near the imaginary axis;
-    # the fast, heavily damped modes lie far to the left and are clipped (said on the figure)
-    lead = ev[:, 0] if ev.ndim == 2 and ev.shape[1] else ev.ravel()
+    # zoom on one eigenvalue per speed near the imaginary axis; the fast, heavily damped modes
+    # lie far to the left and are clipped (said on the figure)
+    if lead is None:
+        lead = ev[:, 0] if ev.ndim == 2 and ev.shape[1] else ev.ravel()
+        lead_name = "least-damped eigenvalue of each speed"
+    lead = np.asarray(lead, complex)
     lr, lf = lead.real, np.abs(lead.imag) / (2 * np.pi)
     ok = np.isfinite(lr) & np.isfinite(lf)
     if ok.any():
@@ -112,9 +118,9 @@ def root_locus_plot(result, path=None, ax=None, unit="kmh"):
         ax.set_xlim(x0, x1)
         ax.set_ylim(-0.05 * y1 if not (f < 0).any() else -y1, y1)
         if n_out:
-            ax.text(0.01, 0.01, f"zoomed on the hunting mode;\n{n_out} eigenvalues of fast, damped modes\n"
-                    f"(Re < {x0:.3g} 1/s) are clipped", transform=ax.transAxes, fontsize=7, va="bottom",
-                    ha="left", color="0.3")
+            ax.text(0.01, 0.01, f"zoomed on the {lead_name};\n{n_out} eigenvalues outside the view\n"
+                    f"(Re < {x0:.3g} 1/s, or |f| > {y1:.3g} Hz) are clipped", transform=ax.transAxes, fontsize=7,
+                    va="bottom", ha="left", color="0.3")
     ax.grid(alpha=0.3)
     return finish(fig, path)
 

@@ -146,9 +146,62 @@ def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_):
         raise typer.Exit(code=_guard.EXIT_FAILED)
 
 
+#: a mode whose damping ratio stays below this at every speed is "undamped" (the Cooperrider frames'
+#: pitch, 7.93 Hz, has zeta ~ 1e-8: no creep force acts on it); the hunting mode's is ~1e-2
+_UNDAMPED_ZETA = 1e-6
+#: default speeds of eigen: this many, from 0.25 to 1.25 times the linear critical speed
+_EIGEN_POINTS, _EIGEN_SPAN = 41, (0.25, 1.25)
+
+
+def _undamped_everywhere(eigenvalues) -> list[float]:
+    """Angular frequencies [rad/s] of the modes undamped at every speed (|zeta| below
+    _UNDAMPED_ZETA, at the same frequency to 1e-3): they sit on the imaginary axis whatever the
+    speed, so the least-damped eigenvalue would show them and never the hunting mode."""
+    def neutral(row):
+        return [abs(lam.imag) for lam in row if abs(lam.real) <= _UNDAMPED_ZETA * abs(lam)]
+
+    rows = [neutral(row) for row in eigenvalues]
+    out = []
+    for w in sorted(set(rows[0])) if rows else ():
+        if all(any(abs(x - w) <= 1e-3 * w + 1e-9 for x in r) for r in rows) and \
+                not any(abs(w - o) <= 1e-3 * w + 1e-9 for o in out):
+            out.append(w)
+    return out
+
+
+def _least_damped(row, excluded) -> complex:
+    """The eigenvalue with the largest real part (Im >= 0 of a pair) that is not an undamped mode of ``excluded``."""
+    keep = [lam for lam in row if lam.imag >= 0 and not (
+        abs(lam.real) <= _UNDAMPED_ZETA * abs(lam) and any(abs(abs(lam.imag) - w) <= 1e-3 * w + 1e-9 for w in excluded))]
+    return max(keep or list(row), key=lambda lam: lam.real)
+
+
+def _followed(speeds, eigenvalues, lam_c: complex, vc: float) -> list:
+    """The eigenvalue of the mode that crosses at ``vc`` (``lam_c`` there) at each speed: from the
+    speed nearest vc outwards, at each speed the eigenvalue nearest the one at the previous speed."""
+    order = sorted(range(len(speeds)), key=lambda k: speeds[k])
+    start = min(range(len(order)), key=lambda i: abs(speeds[order[i]] - vc))
+    out = [None] * len(speeds)
+
+    def nearest(row, target):
+        upper = [lam for lam in row if lam.imag >= 0] or list(row)
+        return min(upper, key=lambda lam: abs(lam - target))
+
+    out[order[start]] = nearest(eigenvalues[order[start]], lam_c)
+    for step in (1, -1):
+        prev = out[order[start]]
+        i = start + step
+        while 0 <= i < len(order):
+            prev = out[order[i]] = nearest(eigenvalues[order[i]], prev)
+            i += step
+    return out
+
+
 @handle_errors
 def eigen_cmd(
-    speeds: str = typer.Option("50:250:5", "--speeds", help=f"Speeds: {RANGE_HELP} (in --unit)."),
+    speeds: Optional[str] = typer.Option(None, "--speeds", help=f"Speeds: {RANGE_HELP} (in --unit). Default: "
+                                         f"{_EIGEN_POINTS} speeds from {_EIGEN_SPAN[0]:g} to {_EIGEN_SPAN[1]:g} times "
+                                         "the model's linear critical speed."),
     unit: str = UnitOpt,
     preset: Optional[str] = PresetOpt,
     config: Optional[Path] = ConfigOpt,
@@ -160,31 +213,58 @@ def eigen_cmd(
     max_points: Optional[int] = MaxPointsOpt,
     json_: bool = JsonOpt,
 ):
-    """Eigenvalues of the linearised wheelset vs speed (root locus)."""
+    """Eigenvalues of the linearised model vs speed (root locus); the table follows the mode that
+    crosses at the linear critical speed (the hunting mode) when that speed is in range."""
+    import numpy as np
+
     _guard.check_limit_option(max_points, "--max-points")
     _guard.check_distinct(csv=csv, plot=plot)
     _guard.check_output_file(csv, "--csv", force=force)
     _guard.check_figure(plot, force=force)
     params = params_from_options(preset, config, set_, variant)
-    v = parse_speeds(speeds, unit, limit=max_points or _guard.MAX_EIGEN_POINTS)
+    u = normalise_unit(unit)
+    shown = "km/h" if u == "kmh" else "m/s"
+    lin = linear.critical_speed(params)
+    vc = lin.critical_speed_ms if lin.status.ok else math.nan
+    if speeds is not None:
+        v = parse_speeds(speeds, unit, limit=max_points or _guard.MAX_EIGEN_POINTS)
+    elif math.isfinite(vc):
+        # around the model's own critical speed: a fixed range misses the car's 392 km/h
+        v = np.linspace(_EIGEN_SPAN[0] * vc, _EIGEN_SPAN[1] * vc, _EIGEN_POINTS)
+    else:
+        lo, hi = lin.search_range_ms
+        v = np.linspace(lo, hi, _EIGEN_POINTS)
     res = linear.eigen(params, v)
+    in_range = math.isfinite(vc) and float(v.min()) <= vc <= float(v.max())
+    if not math.isfinite(vc):
+        warn(f"no eigenvalue crosses the imaginary axis in the speeds shown: {lin.message}")
+    elif not in_range:
+        warn(f"no eigenvalue crosses the imaginary axis in the speeds given: the linear critical speed is "
+             f"{from_ms(vc, u):.5g} {shown} (omit --speeds for a range around it)")
+    excluded = _undamped_everywhere(res.eigenvalues)
+    if in_range:
+        lead = _followed(list(res.speeds_ms), res.eigenvalues, lin.eigenvalue, vc)
+        what = f"hunting mode (the one that crosses at {from_ms(vc, u):.5g} {shown})"
+    else:
+        lead = [_least_damped(ev, excluded) for ev in res.eigenvalues]
+        what = "least-damped eigenvalue" + (
+            f", without {len(excluded)} mode(s) undamped at every speed "
+            f"({', '.join(f'{w / (2 * math.pi):.4g} Hz' for w in excluded)})" if excluded else "")
     if csv:
         res.to_csv(csv)
     if plot:
         from ..plotting import root_locus_plot
 
-        root_locus_plot(res, plot, unit=unit)
+        root_locus_plot(res, plot, unit=unit, lead=np.array(lead), lead_name=what.split(" (")[0].split(",")[0])
     if json_:
         print_json(res)
         return
-    u = normalise_unit(unit)
-    t = Table(title=f"Least-damped eigenvalue vs speed ({params.variant})")
-    t.add_column(f"speed [{'km/h' if u == 'kmh' else 'm/s'}]", justify="right")
+    t = Table(title=f"{what[0].upper() + what[1:]} vs speed ({params.variant})")
+    t.add_column(f"speed [{shown}]", justify="right")
     t.add_column("Re [1/s]", justify="right")
     t.add_column("f [Hz]", justify="right")
     t.add_column("damping ratio [-]", justify="right")
-    for v, ev in zip(res.speeds_ms, res.eigenvalues):
-        lam = ev[0]
+    for v, lam in zip(res.speeds_ms, lead):
         t.add_row(f"{from_ms(v, u):.2f}", f"{lam.real:+.4f}", f"{abs(lam.imag) / 6.283185307179586:.4f}",
                   f"{-lam.real / abs(lam):+.4f}" if abs(lam) > 0 else "—")
     console.print(t)
