@@ -69,7 +69,7 @@ def assess_cmd(
                                               "(docs/uncertainty.md): adds P(Vc < operating speed)."),
     tolerance_method: str = typer.Option("pce", "--tolerance-method", help="pce (default) or lhs."),
     samples: Optional[int] = typer.Option(None, "--samples", help="Model runs of the tolerance study "
-                                          "(default 64; --quick 24)."),
+                                          "(default 64; --quick 32; a power of two for pce)."),
     resolution: Optional[float] = typer.Option(None, "--resolution", help="Bracket width of the nonlinear critical "
                                                "speed [m/s] (default 0.1; --quick 0.5)."),
     quick: bool = typer.Option(False, "--quick", help="A preview: coarser speeds, fewer samples, resolution 0.5 m/s."),

@@ -47,9 +47,10 @@ N_LEAST_DAMPED = 6
 #: below this frequency [Hz] a complex pair is not an oscillation worth a damping ratio
 MIN_MODE_FREQUENCY_HZ = 0.05
 TOLERANCE_METHODS = ("pce", "lhs")
-#: samples of the tolerance study (PCE regression needs 1.5 per basis term at its degree)
+#: samples of the tolerance study (PCE regression needs 1.5 per basis term at its degree, and
+#: its Sobol' design a power of two)
 TOLERANCE_SAMPLES = 64
-QUICK_TOLERANCE_SAMPLES = 24
+QUICK_TOLERANCE_SAMPLES = 32
 OWNED = ("summary.json", "index.html", ".cache")
 
 
@@ -61,7 +62,7 @@ class AssessOptions:
     ``operating_speeds_ms`` : speeds [m/s] to give a verdict for (each finite and > 0).
     ``tolerances`` : a TOML file of uncertain parameters (docs/uncertainty.md) or None.
     ``tolerance_method`` : 'pce' (default) or 'lhs'; ``samples``: model runs of that study
-    (default 64, quick 24). ``quick`` : coarser speeds, fewer samples, resolution 0.5 m/s.
+    (default 64, quick 32; a power of two for 'pce'). ``quick`` : coarser speeds, fewer samples, resolution 0.5 m/s.
     ``resolution_ms`` : bracket width of the nonlinear critical speed (default 0.1, quick 0.5).
     ``use_cache=False`` recomputes every stage.
     """
@@ -85,6 +86,10 @@ class AssessOptions:
                                  f"{', '.join(TOLERANCE_METHODS)}")
         if self.samples is not None and (not isinstance(self.samples, int) or self.samples < 8):
             raise ParameterError(f"samples={self.samples!r} must be an integer >= 8")
+        if self.samples is not None and self.tolerance_method == "pce" and self.samples & (self.samples - 1):
+            lo = 1 << (self.samples.bit_length() - 1)
+            raise ParameterError(f"samples={self.samples} must be a power of two for tolerance_method='pce' (its "
+                                 f"Sobol' design is balanced only then): {lo} or {2 * lo}, or use 'lhs'")
         if self.resolution_ms is not None and not (math.isfinite(self.resolution_ms) and self.resolution_ms > 0):
             raise ParameterError(f"resolution_ms={self.resolution_ms!r} must be finite and > 0 m/s")
 
