@@ -112,6 +112,10 @@ def _track_overrides(params) -> dict:
         if not (math.isfinite(cant) and abs(cant) < 0.2):
             raise ParameterError(f"--cant {cant!r} is not allowed: a track cant is an angle in rad with |cant| < 0.2 "
                                  "(0.0734 rad is 110 mm on the standard gauge)")
+        # the radius of --radius, else of the parameter set (a --config may give a curve)
+        if cant != 0 and not out.get("curve_radius", params.curve_radius):
+            raise ParameterError(f"--cant {cant:g} rad needs a curve: on straight track (curve radius 0) a cant only "
+                                 "tilts the track sideways; give --radius (e.g. --radius 1600)")
         out["cant"] = float(cant)
     return out
 

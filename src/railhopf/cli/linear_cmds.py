@@ -83,7 +83,7 @@ def critical_speed_cmd(
         print_json(res)
         return
     rows = [
-        ("status", res.message),
+        ("status", _status_text(params, res)),
         ("critical speed", f"{fmt(res.critical_speed_kmh, '.4f', 'km/h')}  ({fmt(res.critical_speed_ms, '.5f', 'm/s')})"),
         ("hunting frequency", fmt(res.frequency_hz, ".4f", "Hz")),
         ("wavelength", fmt(res.wavelength_m, ".4f", "m")),
@@ -98,6 +98,36 @@ def critical_speed_cmd(
         rows.insert(0, ("variant", params.variant))
     console.print(kv_table(f"Linear critical speed — {params.model.name}, {params.source or 'custom parameters'}",
                            rows))
+
+
+#: below this damping ratio a mode whose real part changes sign is "almost undamped": its sign is a
+#: growth or decay over hours, not hunting (the Cooperrider frames' pitch in a canted curve: 1e-6)
+_NEUTRAL_ZETA = 1e-3
+
+
+def _status_text(params, res) -> str:
+    """The result's message, with the 'stable from V' of a search that starts unstable said for
+    what it is: which mode is unstable below V, and how weakly."""
+    vr = res.stats.get("stable_from_ms")
+    head, sep, _ = res.message.partition(" (stable from")
+    if vr is None or not sep:
+        return res.message
+    lo = 0.5 * (res.search_range_ms[0] + vr)
+    hi = 0.5 * (vr + res.critical_speed_ms)
+    below = linear.eigen(params, [lo]).eigenvalues[0]
+    lam = max(below, key=lambda z: (z.real, z.imag))
+    above = linear.eigen(params, [hi]).eigenvalues[0]
+    lam_hi = min(above, key=lambda z: abs(z - lam))
+    f = abs(lam.imag) / (2 * math.pi)
+    zeta = -lam.real / abs(lam) if abs(lam) > 0 else math.nan
+    mode = f"a {f:.4g} Hz mode" if f > 0 else "a non-oscillating mode"
+    if abs(zeta) < _NEUTRAL_ZETA:
+        return (f"{head}; stable from {vr * 3.6:.6g} km/h up to it only because an almost undamped {mode[2:]} "
+                f"(damping ratio {-lam_hi.real / abs(lam_hi):.1g} at {hi * 3.6:.4g} km/h) changes the sign of its "
+                f"real part at {vr * 3.6:.6g} km/h: below, its real part is {lam.real:+.2g} 1/s ({lo * 3.6:.4g} km/h; "
+                f"growth time {1 / lam.real:.3g} s), neutral in practice, not hunting")
+    return (f"{head}; below {vr * 3.6:.6g} km/h the equilibrium is unstable: {mode} has the real part "
+            f"{lam.real:+.3g} 1/s at {lo * 3.6:.4g} km/h")
 
 
 def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_):
@@ -296,11 +326,15 @@ def calibrate_cmd(
     if json_:
         print_json(res)
         return
+    spec = next((p for p in params.model.parameters if p.name == name), None)
+    si = f" {spec.unit}" if spec is not None and spec.unit not in ("", "-") else ""
+    u = normalise_unit(unit)
+    shown = "km/h" if u == "kmh" else "m/s"
     console.print(kv_table(f"Calibration of {name}", [
-        ("value", f"{res.value:.8g}"),
-        ("target critical speed", f"{res.target_speed_ms * 3.6:.6f} km/h"),
-        ("achieved critical speed", f"{res.achieved_speed_ms * 3.6:.6f} km/h"),
-        ("bounds searched", f"[{res.bounds[0]:.6g}, {res.bounds[1]:.6g}]"),
+        ("value", f"{res.value:.8g}{si}"),
+        ("target critical speed", f"{from_ms(res.target_speed_ms, u):.6f} {shown}"),
+        ("achieved critical speed", f"{from_ms(res.achieved_speed_ms, u):.6f} {shown}"),
+        ("bounds searched", f"[{res.bounds[0]:.6g}, {res.bounds[1]:.6g}]{si}"),
     ]))
 
 
