@@ -178,7 +178,7 @@ def car_on_profiles(tmp_path_factory):
 def _local_conicity(model, params) -> float:
     """lambda = (dr/dy at y = 0) of the table this parameter set runs on (the left wheel's r(y);
     Delta r = 2 lambda y): what the linear analysis linearises."""
-    b = model.validate.__defaults__[0]
+    b = model.validate.__self__  # the builder behind the model
     key = next(iter(b.profile_specs))
     t = b.table_at(key, {n: getattr(params, n) for n in model.parameter_names})
     return t.evaluate(0.0)["rolling_radius"][1]
@@ -238,7 +238,7 @@ def test_wheel_load_warning_fires_without_preloads_and_not_for_builtins():
     load = (p.m_f * k3 / (k3 + k5) + 2 * p.m_w) * p.g / 4
     row = builtin_contact_table("RSGEO_1o40", "spline").evaluate(0.0)
     expected = load / math.cos(row["contact_angle"][0]) / row["N0"][0]
-    ratio = wheel_loads(free.validate.__defaults__[0], p)[0]["ratio"]
+    ratio = wheel_loads(free.validate.__self__, p)[0]["ratio"]
     assert ratio == pytest.approx(expected, rel=1e-3)
     for name in ("cooperrider-car", "cooperrider-bogie"):
         for preset in ("dytsi", "physical"):
