@@ -50,7 +50,7 @@ def rhs_python(params: rh.WheelsetParams, V: float, x) -> np.ndarray:
 
 def engine_of(model_name: str):
     """The compiled engine of a built-in model (tests that call the kernels directly)."""
-    from railhopf.engines import engine
+    from railhopf.compiled.engines import engine
 
     return engine(rh.get_model(model_name))
 

@@ -7,7 +7,7 @@ import subprocess
 import sys
 import textwrap
 
-from railhopf import engines
+from railhopf.compiled import engines
 
 KERNEL = textwrap.dedent("""
     from numba import njit
@@ -26,7 +26,7 @@ def test_needs_compile_follows_the_process_and_the_disk_cache(tmp_path, monkeypa
     assert engines.needs_compile(notice_kernel.twice)       # nothing compiled, nothing on disk
     assert notice_kernel.twice(1.5) == 3.0
     assert not engines.needs_compile(notice_kernel.twice)   # compiled here (and saved)
-    probe = ("import sys; sys.path.insert(0, sys.argv[1]); import notice_kernel; from railhopf import engines; "
+    probe = ("import sys; sys.path.insert(0, sys.argv[1]); import notice_kernel; from railhopf.compiled import engines; "
              "print(engines.needs_compile(notice_kernel.twice))")
     r = subprocess.run([sys.executable, "-c", probe, str(tmp_path)], capture_output=True, text=True, timeout=120)
     assert r.stdout.strip() == "False", r.stderr[-500:]      # another process loads it from disk

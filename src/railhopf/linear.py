@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from . import _linear_kernels as K
-from .engines import engine
+from .compiled import linear as K
+from .compiled.engines import engine
 from .errors import ParameterError, closest
 from .models.params import model_of
 from .results import Provenance, Status

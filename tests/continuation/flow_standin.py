@@ -1,4 +1,4 @@
-"""A scipy stand-in for ``railhopf.simulate._loop.flow`` (tests only).
+"""A scipy stand-in for ``railhopf.compiled.integrator.flow`` (tests only).
 
 Takes the model instead of its compiled-argument block, otherwise the same signature and return
 convention as the compiled kernel (the extremes of tracked components other than the lateral

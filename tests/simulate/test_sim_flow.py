@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from railhopf.simulate import _loop as L
+from railhopf.compiled import integrator as L
 
 from helpers import flow_raw, hopf_normal_form, integrate_raw, pack, survey
 

@@ -11,7 +11,7 @@ time shift, x_ours(t) - x_ref(t_ref) - f(x_ref) (t - t_ref), which must vanish t
 import numpy as np
 from scipy.integrate import DOP853
 
-from railhopf.simulate import _loop as L
+from railhopf.compiled import integrator as L
 
 from helpers import integrate_raw, pack, rhs_python, survey
 

@@ -3,8 +3,8 @@
 import numpy as np
 from scipy.linalg import expm
 
-from railhopf.simulate import _loop as L
-from railhopf.simulate import _tableaux as T
+from railhopf.compiled import integrator as L
+from railhopf.compiled import tableaux as T
 
 from helpers import integrate_raw, survey
 

@@ -59,7 +59,7 @@ def _build_app():
                                            callback=_version, is_eager=True)):
         """Hunting of railway vehicles: critical speeds, limit cycles and bifurcations."""
 
-    from .. import engines
+    from ..compiled import engines
     from ._common import err_console
 
     # a first compilation takes about a minute with nothing else on the screen: a person at a

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._kernels import solve as _kernel_solve
+from ..compiled.linalg import solve as _kernel_solve
 from .shooting import IntegratorSettings, _flow
 
 

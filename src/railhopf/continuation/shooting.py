@@ -5,7 +5,7 @@ For z = (x0, T, lam) the residual is
     F(z) = [ phi(T; x0, lam) - x0 ;  x0[k] ]          (d + 1 equations, d + 2 unknowns)
 
 with phi the flow of the event-aware integrator (``flow`` of the model's engine,
-``railhopf.engines``) and the Poincaré phase condition x0[k] = 0 (k = ``problem.phase_index``,
+``railhopf.compiled.engines``) and the Poincaré phase condition x0[k] = 0 (k = ``problem.phase_index``,
 the velocity of the lateral channel: the orbit starts at an extremum of it). The Jacobian is assembled from the variational equations
 integrated alongside the orbit:
 
@@ -73,7 +73,7 @@ class ShootingEval:
 
 
 def _flow(problem, x0, T, lam, s: IntegratorSettings, variational: bool):
-    """The integrator's flow (a plain tuple with the fields of ``railhopf.simulate._loop.Flow``)."""
+    """The integrator's flow (a plain tuple with the fields of ``railhopf.compiled.integrator.Flow``)."""
     V, p = problem.evaluate_at(lam)
     c = _COUNTS
     if variational:
@@ -87,7 +87,7 @@ def _flow(problem, x0, T, lam, s: IntegratorSettings, variational: bool):
         return tuple(_FLOW(problem.model, x0, *rest))
     eng = problem.__dict__.get("_engine")
     if eng is None:
-        from ..engines import engine
+        from ..compiled.engines import engine
 
         eng = engine(problem.model)
         object.__setattr__(problem, "_engine", eng)

@@ -231,7 +231,7 @@ class Model:
         ``"generic"`` (one shared compiled engine; kernels called through function pointers) or
         ``"specialised"`` (an engine compiled for this model, its kernels inlined: ~20-30 % faster on
         linear analysis and continuation of a small model, one compile of ~30-60 s per machine;
-        see ``railhopf.engines``).
+        see ``railhopf.compiled.engines``).
     origin : str or None
         ``"package.module:ATTRIBUTE"`` from which a worker process re-imports the model.
     continuation_defaults : mapping
@@ -484,7 +484,7 @@ class Model:
     def equilibrium_packed(self, V: float, p: np.ndarray) -> tuple[bool, np.ndarray]:
         """(converged, x) of the equilibrium at speed V for the packed parameters p (the compiled
         Newton of the model's linear engine; x = 0 directly when ``zero_equilibrium``)."""
-        from ..engines import engine
+        from ..compiled.engines import engine
 
         eng = engine(self)
         return eng.linear.equilibrium_at(*eng.pointers[:2], self.zero_equilibrium, self.domain_limits(), self.dim,

@@ -552,7 +552,7 @@ def stage_sensitivity_uq(ctx: StageContext) -> dict:
 
 
 # ---------------------------------------------------------------------------------------------
-LINEAR_CODE = ("railhopf.linear", "railhopf._linear_kernels", "railhopf.engines", "railhopf.models")
+LINEAR_CODE = ("railhopf.linear", "railhopf.compiled.linear", "railhopf.compiled.engines", "railhopf.models")
 
 STAGES: tuple[Stage, ...] = (
     Stage("linear", "Linear critical speed, with and without the gyroscopic term", stage_linear,

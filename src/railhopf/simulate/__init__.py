@@ -18,7 +18,7 @@ measures                     max_abs_y, max_abs_psi, rms, dominant_frequency, po
                              is_converged_cycle (functions of a Trajectory)
 status_from_code             kernel status code -> railhopf.results.Status
 
-The compiled kernels are in ``railhopf.simulate._loop`` (``flow`` for shooting with the
+The compiled kernels are in ``railhopf.compiled.integrator`` (``flow`` for shooting with the
 variational equations, ``integrate`` for everything else); see docs/integrator.md.
 """
 

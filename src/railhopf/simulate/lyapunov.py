@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..engines import engine
+from ..compiled import integrator as L
+from ..compiled.engines import engine
 from ..errors import ParameterError
 from ..models.params import model_of
 from ..results import Provenance, Status, to_jsonable
-from . import _loop as L
 from .options import status_from_code
 
 __all__ = ["LyapunovResult", "lyapunov_exponents"]

@@ -7,9 +7,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
+from ..compiled import integrator as L
 from ..errors import ParameterError, closest
 from ..results import Status
-from . import _loop as L
 
 #: kernel status code -> Status, the one place where the integers are read (ST_BAD_SPEED cannot
 #: happen through the API, which validates the ramp first)

@@ -8,11 +8,11 @@ import time
 
 import numpy as np
 
-from ..engines import engine
+from ..compiled import integrator as L
+from ..compiled.engines import engine
 from ..errors import ParameterError
 from ..models.params import model_of
 from ..results import Provenance, Status
-from . import _loop as L
 from .options import IntegratorOptions, status_from_code
 from .trajectory import Crossing, IntegratorStats, SteadyState, Trajectory
 

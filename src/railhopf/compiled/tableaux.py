@@ -6,7 +6,7 @@ Coefficients as published by E. Hairer with his Fortran code DOP853 (Hairer, Nor
 *Solving Ordinary Differential Equations I*, 2nd ed., Sec. II.10) and as used by
 ``scipy.integrate._ivp.dop853_coefficients`` (same literals, so the two integrators can be
 stepped in lockstep). Kept alone in this module, like scipy does, so that the step kernel is a
-pure function of arrays. Identities checked in tests/simulate/test_tableaux.py.
+pure function of arrays. Identities checked in tests/simulate/test_sim_tableaux.py.
 
 Layout: ``A[s, :s]`` combine the stages for stage s (s = 1..11 for the step, 13..15 for the
 dense output); ``B = A[12, :12]`` are the 8th-order weights; ``E5``/``E3`` (length 13, the last
@@ -207,3 +207,6 @@ D[3, 12] = -0.43533456590011143754432175058e+2
 D[3, 13] = 0.96324553959188282948394950600e+2
 D[3, 14] = -0.39177261675615439165231486172e+2
 D[3, 15] = -0.14972683625798562581422125276e+3
+
+
+__all__ = ["N_STAGES", "N_STAGES_EXTENDED", "INTERPOLATOR_POWER", "C", "A", "B", "E3", "E5", "D"]

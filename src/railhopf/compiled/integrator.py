@@ -60,7 +60,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from railhopf.simulate import _tableaux as T  # absolute: this source is also a template (engines.py)
+from railhopf.compiled import tableaux as T  # absolute: this source is also a template (engines.py)
 
 # --- status codes and flags ------------------------------------------------------------------
 ST_SUCCESS = 0         # reached the end time (or v_stop)
@@ -134,7 +134,7 @@ PROJ_OFFSET = 1e-8
 
 
 # --- kernel binding: ``kf`` is what every helper receives, and the kernels are reached only
-# through _rhs(kf) ... _swv(kf). A specialised engine (railhopf.engines) replaces this block by
+# through _rhs(kf) ... _swv(kf). A specialised engine (railhopf.compiled.engines) replaces this block by
 # one in which kf is a tuple of plain ints and _rhs(kf) ... return the model's own compiled
 # functions as compile-time constants: the kernels inline, and no helper has a function-typed
 # argument (which would make its on-disk cache entry unusable in another process) ---------------
@@ -1051,3 +1051,7 @@ def flow(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, x0, T, V
         for i in range(d):
             dxdV[i] = zT[d + d * d + i]
     return (res[0], xT, Phi, dxdV, tail[0, TAIL_MAX], tail[0, TAIL_MIN], stats[0], stats[1], stats[2], stats[3], tail)
+
+
+__all__ = ["integrate", "flow", "Run", "Flow", "ST_SUCCESS", "ST_DIVERGED", "ST_MAX_STEPS", "ST_STEP_TOO_SMALL",
+           "ST_BAD_SPEED", "STOP_END_TIME", "STOP_V_STOP", "REC_NONE", "REC_STEPS", "REC_GRID"]

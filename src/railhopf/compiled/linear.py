@@ -1,4 +1,4 @@
-"""Compiled linear-stability kernels of any model (also a template: see railhopf.engines): the Jacobian at the equilibrium, its spectral
+"""Compiled linear-stability kernels of any model (also a template: see railhopf.compiled.engines): the Jacobian at the equilibrium, its spectral
 abscissa, the critical-speed search and its parallel batch over parameter sets.
 
 ``kf`` = (rhs, jac, zero_eq, lim): the model's kernels as first-class function values
@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 
-# BEGIN KERNEL BINDING (see simulate/_loop.py: helpers reach the kernels only through these)
+# BEGIN KERNEL BINDING (see compiled/integrator.py: helpers reach the kernels only through these)
 @njit(cache=True, inline="always")
 def _bind(rhs, jac, zero_eq, lim):
     return (rhs, jac, zero_eq, lim)
@@ -383,3 +383,7 @@ def search(rhs, jac, zero_eq, lim, d, p, vmin, vmax, n_grid, xtol):
 @njit(cache=True)
 def equilibrium_at(rhs, jac, zero_eq, lim, d, V, p):
     return equilibrium(_bind(rhs, jac, zero_eq, lim), d, V, p)
+
+
+__all__ = ["equilibrium", "linear_matrix", "spectral_abscissa", "char_poly", "hurwitz_unstable",
+           "critical_speed_search", "critical_speed_batch", "matrix_at", "abscissa_at", "search", "equilibrium_at"]
