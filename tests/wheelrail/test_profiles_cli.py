@@ -74,6 +74,9 @@ def test_contact_table_writes_what_the_vehicles_read(tmp_path):
         (["conicity", "--wheel", "missing.prw"], "the file does not exist"),
         (["contact-table", "--out", "t.txt"], "unsupported extension"),
         (["contact-table", "--out", "t.dat", "--points", "1"], "--points 1 is not allowed"),
+        # at 1.60 m the S1002 wheels stand beside the 60E1 heads: no conicity (it read 0.0000 at
+        # every amplitude, from the Delta r at the rail profile's data end)
+        (["conicity", "--gauge", "1.60"], "no displacement of the wheelset has a regular contact"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(args, message, tmp_path, monkeypatch):

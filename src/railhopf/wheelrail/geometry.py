@@ -399,7 +399,15 @@ class ContactGeometry:
         """EN 15302 tan(gamma_e) at ``amplitudes`` [m] from this geometry's Delta r (``conicity``)."""
         from .conicity import ConicityOptions, equivalent_conicity
 
-        good = np.isfinite(self.delta_r_m)
+        # only displacements with a regular contact: one at a profile's data end has a finite but
+        # meaningless Delta r (a wheel beside its rail gave tan(gamma_e) = 0 at every amplitude)
+        good = np.isfinite(self.delta_r_m) & np.array([st is Status.SUCCESS for st in self.status], dtype=bool)
+        if not good.any():
+            k = 0
+            raise ParameterError(
+                f"no displacement of the wheelset has a regular contact (at y = {self.y_m[k] * 1e3:.3f} mm: "
+                f"{self.reasons[k]}): check the gauge ({self.track.gauge:g} m), the flange-back spacing "
+                f"({self.wheelset.flange_back_spacing:g} m) and the profiles")
         return equivalent_conicity(self.y_m[good], self.delta_r_m[good], amplitudes,
                                    options=options or ConicityOptions())
 
