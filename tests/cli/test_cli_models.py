@@ -67,11 +67,14 @@ def test_user_model_by_file_path_gives_the_api_numbers(tmp_path):
 
     doc = (Path(__file__).resolve().parents[2] / "docs" / "models.md").read_text(encoding="utf-8")
     (block,) = re.findall(r"```python\n(.*?)```", doc, flags=re.S)
+    # the model as the page defines it, under a name of its own (the page's registered name is
+    # the docs example test's); what the page then runs with it is not needed here
+    block = block[:block.index("rh.register_model(MODEL)")].replace('"smooth-flange-wheelset"', '"by-file-path"')
     f = tmp_path / "my wheelset model.py"
     f.write_text(block, encoding="utf-8")
     r = run("critical-speed", "--model", f"{f}:MODEL", "--json")
     assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout[r.stdout.index("{"):])  # the example prints its own results on import
+    d = json.loads(r.stdout)
     model = rh.get_model(f"{f}:MODEL")
     assert model.origin == f"{f.resolve()}:MODEL"
     assert d["critical_speed_kmh"] == pytest.approx(rh.critical_speed(rh.load_preset(model=model)).critical_speed_kmh,
