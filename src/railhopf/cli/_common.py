@@ -37,10 +37,12 @@ err_console = Console(stderr=True, highlight=False, markup=False, emoji=False)
 # --- option declarations reused by every command (same names everywhere) -------------------
 ModelOpt = typer.Option(None, "--model", "-m", help="Model: a name from 'railhopf models' or package.module:ATTRIBUTE "
                         "(default survey-wheelset).")
-PresetOpt = typer.Option(None, "--preset", "-p", help="Built-in parameter preset (default survey2012).")
+PresetOpt = typer.Option(None, "--preset", "-p", help="Built-in parameter preset of the model (default: the model's "
+                         "own default preset, or its parameters' defaults; 'railhopf models NAME' lists them).")
 ConfigOpt = typer.Option(None, "--config", "-c", help="TOML parameter file (may name a base preset).")
 SetOpt = typer.Option(None, "--set", "-s", help="Override a parameter in SI units, e.g. --set Kx=1.2e6 (N/m; repeatable).")
-VariantOpt = typer.Option(None, "--variant", help="Model variant: gyroscopic (default) or yang-ahmadian.")
+VariantOpt = typer.Option(None, "--variant", help="Model variant, for a model that has several (the survey "
+                          "wheelset: gyroscopic, the default, or yang-ahmadian; 'railhopf models NAME' lists them).")
 JsonOpt = typer.Option(False, "--json", help="Print the result as JSON (result.to_dict()).")
 UnitOpt = typer.Option("kmh", "--unit", "-u", help="Unit of the speeds given: kmh (km/h) or ms (m/s).")
 ForceOpt = typer.Option(False, "--force", help="Overwrite output files that already exist.")
