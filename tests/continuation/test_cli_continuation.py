@@ -166,3 +166,19 @@ def test_continue_without_a_hopf_point_says_the_range_in_its_units():
     assert r.exit_code == 3, r.output
     assert "no Hopf point of the equilibrium in 100-150 km/h (27.7778-41.6667 m/s)" in r.output
     assert "nan" not in r.output and "— (no cycles)" in r.output
+
+
+def test_continue_in_kx_reports_its_fold_not_the_end_of_the_range():
+    """In Kx at 170 km/h the survey's branch runs from its Hopf point (1.0472 MN/m) to a fold at
+    1.1055 MN/m and on to the range's lower end, 0.5 MN/m: the nonlinear critical Kx is the fold
+    (the edge of the hunting cycles' region), not 0.5 MN/m (the lowest Kx on the branch, which the
+    JSON gave)."""
+    r = run("continue", "--param", "Kx", "--vmin", "0.5e6", "--vmax", "2e6", "--speed", "170", "--unit", "kmh",
+            "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert min(row["value"] for row in d["branch"]) == pytest.approx(0.5e6)
+    (fold,) = d["folds"]
+    assert d["nonlinear_critical_value"] == fold["value"] and 1.1e6 < fold["value"] < 1.11e6
+    text = run("continue", "--param", "Kx", "--vmin", "0.5e6", "--vmax", "2e6", "--speed", "170", "--unit", "kmh")
+    assert "nonlinear critical Kx" in text.output and "(first fold)" in text.output

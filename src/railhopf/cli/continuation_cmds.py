@@ -393,8 +393,10 @@ def continue_cmd(
             *([("switched at", f"{switched_from.kind} at {sv_(switched_from.value)}")] if switched_from else []),
             ("Hopf point", (sv_(br.hopf.value) + f"  ({br.hopf_type}, {br.hopf.frequency_hz:.4f} Hz)")
              if br.hopf is not None and br.hopf.status.ok else "—"),
-            ("nonlinear critical speed" if param == "V" else f"lowest {param} on the branch",
-             _lowest_text(br, sv_, failed) if param == "V" else sv_(br.nonlinear_critical_value)),
+            ("nonlinear critical speed" if param == "V" else f"nonlinear critical {param}",
+             _lowest_text(br, sv_, failed) if param == "V" else
+             (f"{sv_(br.nonlinear_critical_value)} ({'first fold' if br.folds else 'Hopf point'})"
+              if math.isfinite(br.nonlinear_critical_value) else "not found: no fold or Hopf point in the range")),
             ("cycles on the branch", f"{br.values.size} ({br.stats.get('equations', 'full-period')} equations, "
              f"{_shooting_text(br.stats)})" if br.values.size else "0"),
             *([("flange contact", _flange_text(br.flange_contact(), sv_))] if br.values.size else []),

@@ -217,9 +217,17 @@ class CycleBranch:
 
     @property
     def nonlinear_critical_value(self) -> float:
-        """Lowest parameter value on the branch (folds and the Hopf point included)."""
+        """In the speed: the lowest speed on the branch (folds and the Hopf point included), where
+        hunting that has started dies out. In another parameter, whose hunting side is not known
+        beforehand: the first fold along the branch (the edge of the region where the cycles
+        exist), else the Hopf point; nan when the branch only ends at the range (its lowest value
+        there would be the range's end, not a property of the vehicle)."""
         if self.values.size == 0:
             return float("nan")
+        if not self.is_speed:
+            if self.folds:
+                return float(self.folds[0].value)
+            return float(self.hopf.value) if self.hopf is not None and self.hopf.status.ok else float("nan")
         vals = list(self.values) + [s.value for s in self.folds]
         if self.hopf is not None and self.hopf.status.ok:
             vals.append(self.hopf.value)
