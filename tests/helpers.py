@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 
 import railhopf as rh
@@ -80,3 +83,17 @@ def pack(params) -> np.ndarray:
 def hopf_normal_form(omega: float = 1.0, c1: float = 2.0, c2: float = -1.0, d1: float = 0.0) -> np.ndarray:
     """Packed parameters of the Hopf normal form r' = r (mu + c1 r^2 + c2 r^4), theta' = omega + d1 r^2."""
     return packed("hopf-normal-form", omega=omega, c1=c1, c2=c2, d1=d1)
+
+
+DOCS_MODELS = Path(__file__).resolve().parents[1] / "docs" / "models.md"
+
+
+def docs_model_example(name: str | None = None) -> str:
+    """The one Python example of docs/models.md, as a user copies it. With ``name``: only the
+    model's definition (up to its registration; what the page then runs is left out), under that
+    model name instead of the page's, so that it can live beside the page's own in one process."""
+    (code,) = re.findall(r"```python\n(.*?)```", DOCS_MODELS.read_text(encoding="utf-8"), flags=re.S)
+    if name is None:
+        return code
+    return code[:code.index("rh.register_model(MODEL)")].replace('"smooth-flange-wheelset"', f'"{name}"')
+

@@ -62,14 +62,11 @@ def test_user_model_by_file_path_gives_the_api_numbers(tmp_path):
     """--model path/to/file.py:ATTRIBUTE imports the file itself (no package, no sys.path): the
     docs/models.md example saved under a name of its own gives the numbers of the same model
     imported as a module, and an absent file or attribute is a one-line error."""
-    import re
-    from pathlib import Path
+    from helpers import docs_model_example
 
-    doc = (Path(__file__).resolve().parents[2] / "docs" / "models.md").read_text(encoding="utf-8")
-    (block,) = re.findall(r"```python\n(.*?)```", doc, flags=re.S)
     # the model as the page defines it, under a name of its own (the page's registered name is
-    # the docs example test's); what the page then runs with it is not needed here
-    block = block[:block.index("rh.register_model(MODEL)")].replace('"smooth-flange-wheelset"', '"by-file-path"')
+    # the docs example test's)
+    block = docs_model_example("by-file-path")
     f = tmp_path / "my wheelset model.py"
     f.write_text(block, encoding="utf-8")
     r = run("critical-speed", "--model", f"{f}:MODEL", "--json")

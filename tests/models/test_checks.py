@@ -4,8 +4,6 @@ built-in models (right) and on the docs/models.md user model with a deliberately
 from __future__ import annotations
 
 import json
-import re
-from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -14,10 +12,10 @@ import railhopf as rh
 from railhopf.cli import app
 from railhopf.results import Status
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "models.md"
-(_DOC_EXAMPLE,) = re.findall(r"```python\n(.*?)```", DOC.read_text(encoding="utf-8"), flags=re.S)
-# the model as the page defines it; what the page then runs with it is not needed here
-EXAMPLE = _DOC_EXAMPLE[:_DOC_EXAMPLE.index("rh.register_model(MODEL)")]
+from helpers import docs_model_example
+
+# the model as docs/models.md defines it
+EXAMPLE = docs_model_example("checked")
 # the (1, 3) entry of the example's Jacobian with its sign flipped, as a slip of the pen would
 RIGHT = "out[1, 3] = -2 * f12 / (V * m)"
 WRONG = "out[1, 3] = 2 * f12 / (V * m)"
@@ -37,7 +35,7 @@ def test_built_in_derivatives_agree_with_central_differences(model, preset, spee
 
 def _write(tmp_path, text, name):
     f = tmp_path / f"{name}.py"
-    f.write_text(text.replace('"smooth-flange-wheelset"', f'"{name}"'), encoding="utf-8")
+    f.write_text(text.replace('"checked"', f'"{name}"'), encoding="utf-8")
     return f
 
 
