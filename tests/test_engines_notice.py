@@ -42,9 +42,8 @@ def test_notice_is_given_once_per_engine_and_only_before_a_compile(monkeypatch):
     said = []
     monkeypatch.setattr(engines, "compile_notice", said.append)
     monkeypatch.setattr(engines, "_NOTIFIED", set())
-    model = type("M", (), {"name": "m"})()
-    engines._notice_compile("generic", model, (Compiled(),))
+    engines._notice_compile("generic", "the shared engine", (Compiled(),))
     assert said == []
-    engines._notice_compile("generic", model, (Compiled(), Fresh()))
-    engines._notice_compile("generic", model, (Fresh(),))
+    engines._notice_compile("generic", "the shared engine", (Compiled(), Fresh()))
+    engines._notice_compile("generic", "the shared engine", (Fresh(),))
     assert len(said) == 1 and "compiling the shared engine (once per machine" in said[0]

@@ -53,12 +53,12 @@ def _check_within_limits(state, model, option: str, hint: str = "") -> None:
     """A start at or beyond a state's divergence limit (a wheelset past the end of its contact
     table, say) would only 'diverge at t = 0': it is refused as bad input."""
     lim = model.limits()
-    bad = [k for k, q in enumerate(state) if abs(q) >= lim[k]]
-    if bad:
-        st = model.states[bad[0]]
-        raise ParameterError(f"{option}: {st.name} = {state[bad[0]]:g} {st.unit} is at or beyond its limit "
-                             f"{lim[bad[0]]:g} {st.unit} (where the model ends, e.g. a contact table's last "
-                             f"entry); give |{st.name}| < {lim[bad[0]]:g} {st.unit}" + (f"; {hint}" if hint else ""))
+    k = next((k for k, q in enumerate(state) if abs(q) >= lim[k]), None)
+    if k is not None:
+        st = model.states[k]
+        raise ParameterError(f"{option}: {st.name} = {state[k]:g} {st.unit} is at or beyond its limit "
+                             f"{lim[k]:g} {st.unit} (where the model ends, e.g. a contact table's last "
+                             f"entry); give |{st.name}| < {lim[k]:g} {st.unit}" + (f"; {hint}" if hint else ""))
 
 
 def _state_text(state, model) -> str:

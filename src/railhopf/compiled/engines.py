@@ -129,11 +129,10 @@ def needs_compile(dispatcher) -> bool:
         return True
 
 
-def _notice_compile(kind: str, model, dispatchers) -> None:
+def _notice_compile(kind: str, what: str, dispatchers) -> None:
     if compile_notice is None or kind in _NOTIFIED or not any(needs_compile(d) for d in dispatchers):
         return
     _NOTIFIED.add(kind)
-    what = f"the {'specialised engine of ' + model.name if kind.startswith('specialised') else 'shared engine'}"
     compile_notice(f"compiling {what} (once per machine, about a minute on 2 cores; later runs load it from "
                    "numba's cache)")
 
@@ -157,8 +156,11 @@ def engine(model) -> SimpleNamespace:
             from . import linear
 
             ptrs = model.pointers
-        kind = f"specialised {model.name}" if model.engine == "specialised" else "generic"
-        _notice_compile(kind, model, (loop.integrate, loop.flow, linear.equilibrium_at))
+        if model.engine == "specialised":
+            kind, what = f"specialised {model.name}", f"the specialised engine of {model.name}"
+        else:
+            kind, what = "generic", "the shared engine"
+        _notice_compile(kind, what, (loop.integrate, loop.flow, linear.equilibrium_at))
         eng = SimpleNamespace(model=model, loop=loop, linear=linear, pointers=ptrs,
                               args=(*ptrs, model.surface_components, model.n_surfaces, model.tracked,
                                     model.speed_positive))

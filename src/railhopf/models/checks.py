@@ -76,6 +76,7 @@ def _test_states(model, params, V, x, n, seed):
         xe = np.zeros(model.dim)
     rng = np.random.default_rng(seed)
     lim = model.limits()
+    comp = [s.component for s in model.surfaces]
     states, tries = [], 0
     while len(states) < n and tries < 50 * n:
         tries += 1
@@ -83,7 +84,6 @@ def _test_states(model, params, V, x, n, seed):
         if np.any(np.abs(xs) >= 0.5 * lim):
             continue
         g = model.switch_values(params, xs)
-        comp = [s.component for s in model.surfaces]
         if g.size and np.any(np.abs(g) < 1e-3 * scale[comp]):
             continue
         states.append(xs)
