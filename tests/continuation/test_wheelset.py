@@ -402,9 +402,9 @@ def test_full_period_view_of_a_symmetric_cycle_equals_the_full_flow(branch):
     """The half-period corrector's full-period evaluation (monodromy H^2, d x(T)/dV and the
     extremes by the symmetry) against one variational flow over the whole period, on a
     flange-contact cycle of the branch (the flange's tracked extremes count there)."""
+    from railhopf.continuation.halfperiod import _half_flow, full_period_eval
     from railhopf.continuation.palc import settings_of
     from railhopf.continuation.shooting import evaluate
-    from railhopf.continuation.switching import _half_flow, full_period_eval
 
     problem, options = branch.context
     settings = settings_of(options)

@@ -25,20 +25,14 @@ fold_warm_start(params, *, vmin, vmax, options=FOLD_OPTIONS) -> FoldWarmStart
 """
 
 from .branch import CycleBranch, HopfPoint, SpecialPoint
-from .cycles import (
-    MAX_RAMP_S,
-    carried_state,
-    continue_cycles,
-    continue_hunting,
-    cycle_at,
-    cycle_at_hopf,
-    cycle_from_simulation,
-)
+from .driver import continue_cycles, continue_hunting
 from .equilibria import EquilibriumBranch, equilibrium_branch, find_hopf
 from .floquet import FloquetResult, floquet_multipliers
 from .fold import FOLD_OPTIONS, FoldResult, FoldWarmStart, fold_warm_start, nonlinear_critical_speed
 from .options import ContinuationOptions
 from .problem import CycleProblem, cycle_problem
+from .reasons import StartFailure, StopReason
+from .starts import MAX_RAMP_S, carried_state, cycle_at, cycle_at_hopf, cycle_from_simulation
 from .switching import switch_branch
 from .twoparam import StabilityMap, stability_map
 
@@ -47,5 +41,5 @@ __all__ = [
     "ContinuationOptions", "CycleBranch", "CycleProblem", "EquilibriumBranch", "FloquetResult", "HopfPoint",
     "SpecialPoint", "StabilityMap", "continue_cycles", "continue_hunting", "cycle_at", "cycle_at_hopf",
     "cycle_from_simulation", "cycle_problem", "equilibrium_branch", "find_hopf", "floquet_multipliers",
-    "stability_map", "switch_branch",
+    "stability_map", "switch_branch", "StopReason", "StartFailure",
 ]

@@ -36,8 +36,9 @@ import numpy as np
 
 from ..results import Status
 from . import floquet as FQ
-from .newton import newton_reuse
-from .palc import BranchPoint, correct, make_point, settings_of
+from .newton import NewtonResult, newton_reuse
+from .palc import BranchPoint, correct, make_point
+from .shooting import evaluate, settings_of
 
 
 def test_function(kind: str, pt: BranchPoint, problem, bound: float = float("nan")) -> float:
@@ -151,9 +152,6 @@ def _correct_plain(problem, a, b, s, s_hi, options):
 
 def _finish(problem, a, res, options):
     """The located point as a branch point: one variational evaluation (monodromy, tangent)."""
-    from .newton import NewtonResult
-    from .shooting import evaluate
-
     ev = evaluate(problem, res.z, settings_of(options), jacobian=True)
     if not ev.ok:
         return None

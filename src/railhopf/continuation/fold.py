@@ -56,13 +56,14 @@ from ..errors import ParameterError
 from ..results import Status, to_jsonable
 from ..units import ms_to_kmh
 from . import equilibria
-from .cycles import cycle_at_hopf
 from .detection import changes_sign, locate
 from .newton import _solve, newton, newton_reuse, scaled_jacobian
 from .options import ContinuationOptions
 from .palc import run, settings_of
 from .problem import cycle_problem
+from .reasons import StopReason
 from .shooting import _flow, flow_counts
+from .starts import cycle_at_hopf
 
 #: the options of a fold search: large steps, only fold and grazing detection
 FOLD_OPTIONS = ContinuationOptions(ds=0.2, ds_max=1.0, detect=("fold", "grazing"))
@@ -230,7 +231,7 @@ def _from_hopf(problem, vmin, vmax, options, clock, out: dict | None = None) -> 
     eq_stable = equilibria.spectral_abscissa(problem, first.lam()) < 0
     hopf_type = "subcritical" if eq_stable else "supercritical"
     i = problem.lateral_index
-    amin = min(options.amplitude_floor * problem.x_scale[i], 0.5 * first.amplitude_y())  # as cycles._bounds_stop
+    amin = min(options.amplitude_floor * problem.x_scale[i], 0.5 * first.amplitude_y())  # as stops.bounds_stop
     st = problem.model.states[i]
     amax = min(options.max_amplitude * problem.x_scale[i], float(st.limit))
     # the remedy depends on which bound ends the search: the option, or the model's own limit
@@ -242,19 +243,19 @@ def _from_hopf(problem, vmin, vmax, options, clock, out: dict | None = None) -> 
     def stop(pt):
         lowest[0] = min(lowest[0], pt.lam())
         if pt.t[-1] * direction < 0:
-            return "fold"
+            return StopReason.FOLD
         if pt.lam() > vmax or pt.lam() < vmin:
-            return "range"
+            return StopReason.RANGE
         if pt.amplitude_y() < amin or pt.max_abs_y() > amax:
-            return "amplitude"
+            return StopReason.AMPLITUDE
         if pt.floquet.max_modulus > options.multiplier_cap(problem, pt):
-            return "multiplier_cap"
+            return StopReason.MULTIPLIER_CAP
         return None
 
     r = run(problem, first, options, stop)
     n_cycles = len(r.points)
     base = {"start": "hopf", "n_cycles": n_cycles, "n_newton_iterations": r.n_newton, "n_rejected_steps": r.n_rejected}
-    if r.reason != "fold":
+    if r.stop is not StopReason.FOLD:
         if r.status is not Status.SUCCESS:
             last = r.points[-1]
             return FoldResult(r.status, f"the continuation from the Hopf point stopped at {at(last.lam())}, "

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiled.linalg import solve as _kernel_solve
-from .shooting import IntegratorSettings, _flow
+from .shooting import IntegratorSettings, ShootingEval, _flow
 
 
 @dataclass
@@ -110,8 +110,6 @@ def as_single(problem, Z, m: int, mev: MultiEval):
     """The single-shooting evaluation (shooting.ShootingEval) of the cycle x0 = Z[:d] assembled
     from the segments: monodromy = product of the segments', dphi/dlam chained through them,
     f at the end of the last segment; residual = the last segment's mismatch."""
-    from .shooting import ShootingEval
-
     d = problem.dim
     n = m * d
     lam = float(Z[n + 1])

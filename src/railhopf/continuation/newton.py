@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiled.linalg import solve as _kernel_solve
+from ..simulate.options import status_from_code
 from .floquet import floquet_multipliers
 from .shooting import ShootingEval, evaluate
 
@@ -393,8 +394,6 @@ def _flow_message(code: int) -> str:
     """The message of an integrator status code (-1: the shooting unknowns themselves were invalid)."""
     if code < 0:
         return "non-finite unknowns or a period <= 0"
-    from ..simulate.options import status_from_code
-
     return status_from_code(code).value
 
 

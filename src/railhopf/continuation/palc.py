@@ -24,8 +24,11 @@ import numpy as np
 
 from ..results import Status
 from .floquet import FloquetResult, floquet_multipliers
+from .halfperiod import symmetric_solve
+from .multishoot import as_single, newton_multi, split
 from .newton import NewtonResult, newton, newton_reuse, tangent
-from .shooting import IntegratorSettings, ShootingEval
+from .reasons import StopReason
+from .shooting import ShootingEval, settings_of
 
 
 @dataclass
@@ -56,10 +59,6 @@ class BranchPoint:
         max|y| for a cycle symmetric about 0; in a curve the wheelsets' offset is no amplitude
         (an equilibrium there has max|y| = the offset and amplitude 0)."""
         return 0.5 * (self.ev.y_max - self.ev.y_min)
-
-
-def settings_of(options) -> IntegratorSettings:
-    return IntegratorSettings(rtol=options.rtol, atol=options.atol)
 
 
 def jacobian_of(res: NewtonResult) -> np.ndarray:
@@ -112,8 +111,6 @@ def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess
         J0 = J0 + (ds / s_prev) * (J0 - prev.ev.jacobian)
     c = base.t / S
     if base.half_map is not None:
-        from .switching import symmetric_solve
-
         return symmetric_solve(problem, z_pred, c, float(c @ base.z + ds), options, settings=settings,
                                J0=base.half_jacobian if reuse else None)
     if options.multiple_shooting_applies(problem, base) and base.floquet.max_modulus > options.multiple_shooting_above:
@@ -131,8 +128,6 @@ def correct_multiple(problem, z_pred, c, b, max_modulus, options, settings) -> N
     """The corrector by multiple shooting (exact Newton on the segments' equations), for a cycle
     whose monodromy amplifies errors too much for one flow; returns the single-shooting view of
     the converged cycle (monodromy = product of the segments')."""
-    from .multishoot import as_single, newton_multi, split
-
     d = problem.dim
     m = int(min(16, max(2, math.ceil(math.log10(max_modulus)) + 1)))
     Z0 = split(problem, z_pred, m, settings)
@@ -149,16 +144,33 @@ def correct_multiple(problem, z_pred, c, b, max_modulus, options, settings) -> N
     return res
 
 
-@dataclass
+@dataclass(frozen=True)
 class PalcRun:
+    """One run of the continuation: its cycles and how it ended.
+
+    ``stop`` is the stop condition that ended it (status SUCCESS); None when no stop condition
+    did: the step fell below ds_min (STEP_TOO_SMALL) or max_points cycles were reached
+    (MAX_STEPS), and ``detail`` says where and why (or, for a run the grazing bridge joined, its
+    note)."""
+
     points: list
-    status: Status  # SUCCESS (a stop condition), MAX_STEPS (max_points cycles) or STEP_TOO_SMALL
-    reason: str
+    status: Status
+    stop: StopReason | None
+    detail: str
     n_rejected: int
     n_newton: int
     n_rhs: int
     n_multiple: int = 0   # cycles accepted from the multiple-shooting corrector
     max_segments: int = 0
+
+    @property
+    def reason(self) -> str:
+        """The run's end as ``CycleBranch.stats['end']`` records it: the stop's code, else the detail."""
+        return self.stop.code if self.stop is not None else self.detail
+
+    def message(self, lateral: str) -> str:
+        """The run's end in words (``lateral``: see :meth:`StopReason.message`)."""
+        return self.stop.message(lateral) if self.stop is not None else self.detail
 
 
 def _stuck_message(problem, base: BranchPoint, res: NewtonResult, options) -> str:
@@ -210,7 +222,7 @@ def _jumped(problem, base: BranchPoint, z_new: np.ndarray, t_new: np.ndarray, ds
 
 
 def run(problem, first: BranchPoint, options, stop) -> PalcRun:
-    """Follow the branch from ``first`` along ``first.t`` until ``stop(point) -> str | None``
+    """Follow the branch from ``first`` along ``first.t`` until ``stop(point) -> StopReason | None``
     returns a reason, the step falls below ``ds_min`` or ``max_points`` cycles are on the branch."""
     settings = settings_of(options)
     pts = [first]
@@ -261,7 +273,7 @@ def run(problem, first: BranchPoint, options, stop) -> PalcRun:
                 if g0 < 0 < g1:
                     ds = min(ds, ds_try * g0 / (g0 - g1) + 1e-4)
             if ds < options.ds_min:
-                return PalcRun(pts, Status.STEP_TOO_SMALL, _stuck_message(problem, base, res, options),
+                return PalcRun(pts, Status.STEP_TOO_SMALL, None, _stuck_message(problem, base, res, options),
                                n_rej, n_newton, n_rhs, n_multi, max_seg)
             continue
         pt = make_point(problem, res, base.t, t_new)
@@ -271,12 +283,13 @@ def run(problem, first: BranchPoint, options, stop) -> PalcRun:
             n_multi += 1
             max_seg = max(max_seg, seg)
         why = stop(pt)
-        if why:
-            return PalcRun(pts, Status.SUCCESS, why, n_rej, n_newton, n_rhs, n_multi, max_seg)
+        if why is not None:
+            return PalcRun(pts, Status.SUCCESS, why, "", n_rej, n_newton, n_rhs, n_multi, max_seg)
         if options.max_folds is not None and t_new[-1] * base.t[-1] < 0:
             n_folds += 1
             if n_folds >= options.max_folds:
-                return PalcRun(pts, Status.SUCCESS, "fold_limit", n_rej, n_newton, n_rhs, n_multi, max_seg)
+                return PalcRun(pts, Status.SUCCESS, StopReason.FOLD_LIMIT, "", n_rej, n_newton, n_rhs, n_multi,
+                               max_seg)
         # the quasi-Newton corrector spends one more (cheap) flow than exact Newton would; the
         # tangent angle sets the step where the branch curves (aim at half the largest angle)
         target = options.target_iterations + 1
@@ -289,8 +302,8 @@ def run(problem, first: BranchPoint, options, stop) -> PalcRun:
             factor = min(factor, 1.0)
         just_rejected = False
         ds = min(options.ds_max, ds * max(0.5, factor))
-    return PalcRun(pts, Status.MAX_STEPS, f"max_points={options.max_points} cycles reached", n_rej, n_newton, n_rhs,
-                   n_multi, max_seg)
+    return PalcRun(pts, Status.MAX_STEPS, None, f"max_points={options.max_points} cycles reached", n_rej, n_newton,
+                   n_rhs, n_multi, max_seg)
 
 
 __all__ = [

@@ -54,6 +54,11 @@ class IntegratorSettings:
     max_steps: int = 200_000
 
 
+def settings_of(options) -> IntegratorSettings:
+    """The flow tolerances of ``ContinuationOptions`` (its ``rtol``, ``atol``)."""
+    return IntegratorSettings(rtol=options.rtol, atol=options.atol)
+
+
 @dataclass
 class ShootingEval:
     """One evaluation of the shooting residual at z = (x0, T, lam)."""
@@ -143,5 +148,5 @@ def integrate(problem, x0, duration: float, lam: float, settings: IntegratorSett
 
 
 __all__ = [
-    "set_flow", "flow_counts", "IntegratorSettings", "ShootingEval", "evaluate", "integrate",
+    "set_flow", "flow_counts", "IntegratorSettings", "settings_of", "ShootingEval", "evaluate", "integrate",
 ]

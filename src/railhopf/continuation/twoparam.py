@@ -28,7 +28,7 @@ from ..errors import ParameterError, closest
 from ..models.params import model_of
 from ..results import Provenance, Status, to_jsonable
 from ..units import ms_to_kmh
-from .cycles import continue_hunting
+from .driver import continue_hunting
 from .options import ContinuationOptions
 
 
