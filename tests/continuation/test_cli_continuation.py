@@ -182,3 +182,96 @@ def test_continue_in_kx_reports_its_fold_not_the_end_of_the_range():
     assert d["nonlinear_critical_value"] == fold["value"] and 1.1e6 < fold["value"] < 1.11e6
     text = run("continue", "--param", "Kx", "--vmin", "0.5e6", "--vmax", "2e6", "--speed", "170", "--unit", "kmh")
     assert "nonlinear critical Kx" in text.output and "(first fold)" in text.output
+
+
+def _first_cycles_equal(d, full, n):
+    """The branch rows of the JSON ``d`` are the first n cycles of ``full``, exactly (JSON keeps
+    every bit of a float)."""
+    rows = d["branch"]
+    assert len(rows) == n
+    assert [r["speed_kmh"] for r in rows] == list(full.speed_kmh[:n])
+    assert [r["max_abs_y_m"] for r in rows] == list(full.max_abs_y_m[:n])
+    assert [r["period_s"] for r in rows] == list(full.period_s[:n])
+
+
+def test_continue_ctrl_c_keeps_the_cycles_computed(tmp_path, monkeypatch):
+    """Ctrl-C while the cycles come (here after the fifth): exit code 130, and --out, --csv and the
+    --json on stdout hold those cycles, status 'interrupted'."""
+    from railhopf import continuation as C
+
+    real = C.continue_hunting
+
+    def stopped_after_five(*args, checkpoint=None, **kw):
+        seen = []
+
+        def checkpoint_then_ctrl_c(branch):
+            checkpoint(branch)
+            seen.append(branch)
+            if len(seen) == 5:
+                raise KeyboardInterrupt
+
+        return real(*args, checkpoint=checkpoint_then_ctrl_c, **kw)
+
+    monkeypatch.setattr(C, "continue_hunting", stopped_after_five)
+    out, csv = tmp_path / "b.json", tmp_path / "b.csv"
+    r = run("continue", "--json", "--out", str(out), "--csv", str(csv))
+    assert r.exit_code == 130, r.output
+    d = json.loads(r.stdout)
+    assert d == json.loads(out.read_text())
+    assert d["status"] == "interrupted" and d["folds"] == [] and d["grazing"] == []
+    full = real(rh.load_preset("survey2012"), vmin=100 / 3.6, vmax=260 / 3.6)
+    _first_cycles_equal(d, full, 5)
+    assert len(csv.read_text().splitlines()) == 1 + 5
+    assert "interrupted: 5 cycles computed" in r.stderr
+
+
+#: the child process of the SIGTERM test: ``railhopf`` with every corrector 0.2 s slower, so
+#: that the signal arrives while the cycles come (survey2012's branch takes 0.3 s otherwise)
+_SLOW_CLI = """
+import sys, time
+import railhopf.continuation.palc as palc
+correct = palc.correct
+def slow(*a, **k):
+    time.sleep(0.2)
+    return correct(*a, **k)
+palc.correct = slow
+from railhopf.cli import main
+sys.argv = ["railhopf"] + sys.argv[1:]
+main()
+"""
+
+
+def test_continue_killed_by_sigterm_leaves_a_readable_partial_branch(tmp_path):
+    """SIGTERM (a job scheduler's stop) once --out holds a few cycles: the process exits with 130
+    and --out is a valid branch, status 'interrupted', whose cycles are the first ones of the
+    complete branch, bit for bit."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "b.json"
+    proc = subprocess.Popen([sys.executable, "-c", _SLOW_CLI, "continue", "--preset", "survey2012", "--out", str(out)],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60.0
+        n = 0
+        # the file is rewritten at most once a second: the second version holds several cycles
+        while n < 3 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+            if out.exists():
+                n = len(json.loads(out.read_text())["branch"])
+        assert proc.poll() is None, "the run ended before it could be interrupted"
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    d = json.loads(out.read_text())
+    assert d["status"] == "interrupted" and d["stats"]["end"] == "interrupted"
+    full = continue_hunting(rh.load_preset("survey2012"), vmin=100 / 3.6, vmax=260 / 3.6)
+    n = len(d["branch"])
+    assert 3 <= n < full.values.size - 1
+    _first_cycles_equal(d, full, n)
+    assert f"interrupted: {n} cycles computed, written to {out}" in err

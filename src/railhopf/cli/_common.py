@@ -7,12 +7,14 @@ one-line error with exit code 2, never a traceback.
 
 from __future__ import annotations
 
+import contextlib
 import contextvars
 import functools
 import inspect
 import json
 import math
 import os
+import signal
 import sys
 import warnings
 from pathlib import Path
@@ -267,6 +269,29 @@ def params_title(params) -> str:
     return f"{model.name}, {params.source or 'custom parameters'}{variant}"
 
 
+def is_interrupt(exc: BaseException) -> bool:
+    """Ctrl-C (or SIGTERM under :func:`sigterm_as_interrupt`): a KeyboardInterrupt, or the
+    SystemError CPython reports for one that compiled code returned with."""
+    if isinstance(exc, KeyboardInterrupt):
+        return True
+    return isinstance(exc, SystemError) and isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt)
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """SIGTERM (a job scheduler's stop, ``kill``) raises KeyboardInterrupt as Ctrl-C does, so that
+    a long run ends the way Ctrl-C ends it: runners cancel their queued work, and what was
+    computed is kept."""
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
 def handle_errors(func):
     """Turn bad input into a one-line message and exit code 2 (no traceback); a file-system error
     names the path; Ctrl-C exits 130. An unexpected exception is one line too (exit 1), with the
@@ -298,7 +323,7 @@ def handle_errors(func):
         except SystemError as exc:
             # Ctrl-C while compiled code runs: CPython reports the KeyboardInterrupt that numba's
             # function returned with as "returned a result with an exception set", its cause
-            if isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+            if is_interrupt(exc):
                 err_console.print("interrupted")
                 raise typer.Exit(code=EXIT_INTERRUPTED)
             return _internal_error(exc)
@@ -338,4 +363,5 @@ def _error_line(kind: str, message: str) -> None:
 __all__ = [
     "RANGE_HELP", "CURRENT_MODEL", "with_model_option", "params_from_options", "parse_range", "parse_speeds",
     "speed_arg", "parse_values", "warn", "written", "print_json", "kv_table", "fmt", "handle_errors", "params_title",
+    "is_interrupt", "sigterm_as_interrupt",
 ]

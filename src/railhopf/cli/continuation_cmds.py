@@ -27,10 +27,12 @@ from ._common import (
     err_console,
     fmt,
     handle_errors,
+    is_interrupt,
     kv_table,
     params_from_options,
     parse_speeds,
     print_json,
+    sigterm_as_interrupt,
     speed_arg,
     warn,
     written,
@@ -109,6 +111,50 @@ class _BranchProgress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.stop()
+
+
+class _BranchFile:
+    """The branch so far (``checkpoint`` of the continuation), kept for an interrupted run and,
+    with --out, written there at most every ``EVERY_S`` seconds while the cycles come: a run
+    that is killed leaves a readable branch with status 'interrupted'."""
+
+    EVERY_S = 1.0
+
+    def __init__(self, path: Optional[Path]):
+        import time
+
+        self.path, self.latest = path, None
+        self._clock, self._written = time.monotonic, -math.inf
+
+    def __call__(self, branch) -> None:
+        self.latest = branch
+        if self.path is not None and self._clock() - self._written >= self.EVERY_S:
+            self.write(branch)
+
+    def write(self, branch) -> None:
+        from ..io import write_json
+
+        write_json(self.path, branch)
+        self._written = self._clock()
+
+
+def _keep_interrupted(saved: _BranchFile, csv: Optional[Path], json_: bool):
+    """Ctrl-C or SIGTERM during the continuation: the cycles computed so far go to --out and --csv
+    (and stdout with --json), status 'interrupted'; exit code 130."""
+    br = saved.latest
+    if br is None:
+        err_console.print("interrupted before the first cycle: no branch to write")
+        raise typer.Exit(code=_guard.EXIT_INTERRUPTED)
+    kept = [str(path) for path in (saved.path, csv) if path is not None]
+    if saved.path is not None:
+        saved.write(br)
+    if csv is not None:
+        br.to_csv(csv)
+    if json_:
+        print_json(br)
+    err_console.print(f"interrupted: {br.values.size} cycles computed"
+                      + (f", written to {' and '.join(kept)} (status interrupted)" if kept else ""), soft_wrap=True)
+    raise typer.Exit(code=_guard.EXIT_INTERRUPTED)
 
 
 def _multiplier_note(s) -> str:
@@ -214,6 +260,9 @@ def continue_cmd(
     plot: Optional[Path] = typer.Option(None, "--plot", help="Branch figure (.png/.svg/.pdf)."),
     floquet_plot: Optional[Path] = typer.Option(None, "--floquet-plot", help="Floquet multipliers figure."),
     csv: Optional[Path] = typer.Option(None, "--csv", help="Branch as CSV."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Branch as JSON (as --json prints it), rewritten while "
+                                       "the cycles come: a run stopped by Ctrl-C, SIGTERM or a kill leaves the "
+                                       "cycles computed so far there, with status 'interrupted'."),
     brute_force: Optional[str] = typer.Option(
         None, "--brute-force", help=f"Speeds (in --unit; {RANGE_HELP}) to simulate from a "
         "flange-touching disturbance (y = 2 delta, 10 s; the last quarter is measured) and overlay on --plot."),
@@ -234,11 +283,11 @@ def continue_cmd(
     """Branch of hunting limit cycles (pseudo-arclength continuation): folds, grazing, Hopf type.
 
     Exit code 3 when the continuation stopped early (step too small, point cap) or --switch found
-    no point to switch at."""
-    import math
-
-    _guard.check_distinct(csv=csv, plot=plot, floquet_plot=floquet_plot)
+    no point to switch at; 130 when interrupted (the cycles computed so far are written to --out
+    and --csv)."""
+    _guard.check_distinct(csv=csv, plot=plot, floquet_plot=floquet_plot, out=out)
     _guard.check_output_file(csv, "--csv", force=force)
+    _guard.check_output_file(out, "--out", force=force, suffixes=(".json",))
     _guard.check_figure(plot, force=force)
     _guard.check_figure(floquet_plot, "--floquet-plot", force=force)
     overlay_speeds = None
@@ -309,41 +358,23 @@ def continue_cmd(
         if param != "V" or not params.model.speed_positive:
             raise ParameterError("--ramp-from ramps the speed: only with --param V")
         ramp = dict(ramp_from=speed_arg(ramp_from, unit, "--ramp-from"), ramp_rate=float(to_ms(ramp_rate, unit)))
-    shown = _BranchProgress(param, unit, param == "V" and params.model.speed_positive)
     options = None
     overrides = {**({"max_folds": int(max_folds)} if max_folds is not None else {}),
                  **({"symmetric": True} if symmetric else {}),
                  **({"shooting": shooting} if shooting is not None else {})}
     if overrides:
         options = C.ContinuationOptions(**{**dict(params.model.continuation_defaults), **overrides})
-    try:
-        br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv,
-                                options=options, progress=shown, **ramp)
-    finally:
-        shown.close()
-    if auto_start and start == "simulation" and br.status is Status.NOT_FOUND:
-        warn(f"{br.message}; continuing from the Hopf point instead")
-        shown = _BranchProgress(param, unit, True)
+    saved = _BranchFile(out)
+    with sigterm_as_interrupt():
         try:
-            hopf_options = (C.ContinuationOptions(**{**dict(params.model.continuation_defaults), "symmetric": True})
-                            if symmetric else None)
-            br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start="hopf",
-                                    options=hopf_options, progress=shown)
-        finally:
-            shown.close()
-    switched_from = None
-    if switch is not None:
-        kind = SWITCH_KINDS[switch]
-        located = [s for s in br.points(kind) if s.status.ok]
-        if not located:
-            warn(f"--switch {switch}: no located {kind.replace('_', ' ')} on the branch ({br.message}); "
-                 "nothing to switch at (exit code 3)")
-            if json_:
-                print_json(br)
-            raise typer.Exit(code=_guard.EXIT_FAILED)
-        switched_from = located[0]
-        br = C.switch_branch(br, switched_from)
-        br.stats["switched_from"] = switched_from.to_dict()
+            br, switched_from = _compute(params, lo, hi, param, unit, sp, start, sv, options, ramp, auto_start,
+                                         symmetric, switch, json_, saved)
+        except (KeyboardInterrupt, SystemError) as exc:
+            if not is_interrupt(exc):
+                raise
+            _keep_interrupted(saved, csv, json_)
+    if out:
+        saved.write(br)
     if csv:
         br.to_csv(csv)
     if plot:
@@ -415,11 +446,49 @@ def continue_cmd(
             t.add_row(s.kind, sv_(s.value), f"{s.max_abs_y_m * 1e3:.4f}", f"{s.period_s:.6f}", s.status.code,
                       _multiplier_note(s))
         console.print(t)
-    for what, path in (("CSV", csv), ("figure", plot), ("figure", floquet_plot)):
+    for what, path in (("CSV", csv), ("JSON", out), ("figure", plot), ("figure", floquet_plot)):
         if path:
             written(what, path)
     if failed:
         raise typer.Exit(code=_guard.EXIT_FAILED)
+
+
+def _compute(params, lo, hi, param, unit, sp, start, sv, options, ramp, auto_start, symmetric, switch, json_,
+             saved: _BranchFile):
+    """The branch of ``continue`` (and, with --switch, the one switched to) with every
+    intermediate branch handed to ``saved``; returns (branch, the point switched at or None)."""
+    shown = _BranchProgress(param, unit, param == "V" and params.model.speed_positive)
+    try:
+        br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv,
+                                options=options, progress=shown, checkpoint=saved, **ramp)
+    finally:
+        shown.close()
+    if auto_start and start == "simulation" and br.status is Status.NOT_FOUND:
+        warn(f"{br.message}; continuing from the Hopf point instead")
+        shown = _BranchProgress(param, unit, True)
+        try:
+            hopf_options = (C.ContinuationOptions(**{**dict(params.model.continuation_defaults), "symmetric": True})
+                            if symmetric else None)
+            br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start="hopf",
+                                    options=hopf_options, progress=shown, checkpoint=saved)
+        finally:
+            shown.close()
+    if switch is None:
+        return br, None
+    kind = SWITCH_KINDS[switch]
+    located = [s for s in br.points(kind) if s.status.ok]
+    if not located:
+        warn(f"--switch {switch}: no located {kind.replace('_', ' ')} on the branch ({br.message}); "
+             "nothing to switch at (exit code 3)")
+        if saved.path is not None:
+            saved.write(br)
+        if json_:
+            print_json(br)
+        raise typer.Exit(code=_guard.EXIT_FAILED)
+    switched_from = located[0]
+    br = C.switch_branch(br, switched_from, checkpoint=saved)
+    br.stats["switched_from"] = switched_from.to_dict()
+    return br, switched_from
 
 
 @handle_errors

@@ -1,5 +1,6 @@
 """The result of a continuation: the special points located between the cycles of its runs, the
-status and message, the statistics, and the ``CycleBranch`` that holds them."""
+status and message, the statistics, and the ``CycleBranch`` that holds them; and the branch so
+far, handed out while the runs go on (``checkpoint``), for a long run that may be stopped."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from .branch import CycleBranch, SpecialPoint
 from .detection import changes_sign, crossing_multiplier, locate, tracked_multiplier
 from .halfperiod import cycle_symmetry, symmetric_corrector
 from .shooting import flow_counts, settings_of
-from .stops import clip_end
+from .stops import backwards, clip_end
 
 
 def provenance(problem, options, **extra) -> Provenance:
@@ -127,8 +128,6 @@ def assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, cou
     lateral = lateral_text(problem)
     msg = msg_head + "; ".join(r.message(lateral) for r in runs)
 
-    fl = [p.floquet for p in pts]
-    flanges = [problem.nearest_flange(p.ev.tail) for p in pts]  # (overlap [m], surface) per cycle
     stats = {
         "time_s": time.perf_counter() - t_start,
         "n_cycles": len(pts),
@@ -148,6 +147,16 @@ def assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, cou
         "n_flows_variational": flow_counts()[1] - counts0[1],
         "end": why_end,
     }
+    return _branch_of(problem, options, pts, specials, hopf, start, status, msg, prov, stats, (vmin, vmax))
+
+
+def _branch_of(problem, options, pts, specials, hopf, start, status, msg, prov, stats, value_range,
+               flanges=None) -> CycleBranch:
+    """The CycleBranch of the cycles ``pts`` (arclength order). ``flanges``: the (overlap [m],
+    surface) of each cycle where already known."""
+    fl = [p.floquet for p in pts]
+    if flanges is None:
+        flanges = [problem.nearest_flange(p.ev.tail) for p in pts]
     return CycleBranch(
         problem.param,
         np.array([p.lam() for p in pts]),
@@ -160,10 +169,57 @@ def assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, cou
         np.array([f.stable for f in fl]),
         np.array([p.iterations for p in pts]),
         tuple(specials), hopf, start, status, msg, prov, stats, problem.speed, problem.grazing_level,
-        (vmin, vmax), (problem, options),
+        value_range, (problem, options),
         flange_overlap_m=np.array([g for g, _ in flanges], dtype=float),
         flange_surface=tuple(name for _, name in flanges),
     )
 
 
-__all__ = ["provenance", "empty_branch", "special_points", "lateral_text", "assemble_branch"]
+class Checkpoints:
+    """The branch so far, handed to ``checkpoint(branch)`` when a run starts and after every cycle
+    it keeps: a ``CycleBranch`` with status INTERRUPTED (what a run stopped there would hold), the
+    cycles in arclength order, no special points located (that needs correctors between them).
+
+    ``begin(head, first, against)`` starts a run from ``first`` after the cycles ``head``
+    (arclength order); ``against`` for a run that goes against the arclength (the first of two
+    runs from a start cycle: its cycles come before the start)."""
+
+    def __init__(self, checkpoint, problem, options, hopf, start, prov, t_start, counts0, value_range):
+        self._emit = checkpoint
+        self._args = (problem, options, hopf, start, prov, t_start, counts0, value_range)
+        self._head, self._run, self._against = [], [], False
+        self._flanges = {}  # per cycle (keyed by its evaluation, which backwards() keeps)
+
+    def begin(self, head, first, against: bool = False) -> None:
+        self._head, self._run, self._against = list(head), [first], against
+        self._send()
+
+    def kept(self, pt) -> None:
+        self._run.append(pt)
+        self._send()
+
+    def _send(self) -> None:
+        if self._emit is None:
+            return
+        pts = self._head + (backwards(self._run) if self._against else self._run)
+        self._emit(self.branch(pts))
+
+    def branch(self, pts) -> CycleBranch:
+        problem, options, hopf, start, prov, t_start, counts0, value_range = self._args
+        flanges = []
+        for p in pts:
+            key = id(p.ev)
+            if key not in self._flanges:
+                self._flanges[key] = (p.ev, problem.nearest_flange(p.ev.tail))  # the ev keeps its id unique
+            flanges.append(self._flanges[key][1])
+        n = len(pts)
+        msg = (f"interrupted: the {n} cycle{'s' if n != 1 else ''} computed before the run was stopped, in "
+               "arclength order; the special points between them are not located")
+        stats = {"time_s": time.perf_counter() - t_start, "n_cycles": n,
+                 "n_flows_plain": flow_counts()[0] - counts0[0],
+                 "n_flows_variational": flow_counts()[1] - counts0[1], "end": "interrupted"}
+        return _branch_of(problem, options, pts, (), hopf, start, Status.INTERRUPTED, msg, prov, stats, value_range,
+                          flanges)
+
+
+__all__ = ["provenance", "empty_branch", "special_points", "lateral_text", "assemble_branch", "Checkpoints"]

@@ -20,7 +20,7 @@ from ..errors import ParameterError
 from ..models.params import model_of
 from ..results import Status
 from . import equilibria
-from .assemble import assemble_branch, empty_branch, provenance
+from .assemble import Checkpoints, assemble_branch, empty_branch, provenance
 from .branch import CycleBranch, HopfPoint
 from .bridge import bridge_grazing
 from .options import ContinuationOptions
@@ -45,7 +45,8 @@ def _classify_hopf(problem, hopf: HopfPoint, small: BranchPoint) -> HopfPoint:
 
 def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="hopf", start_value=None, x0=None,
                     period: float | None = None, ramp_from: float | None = None, ramp_rate: float = 1.0,
-                    options: ContinuationOptions = ContinuationOptions(), progress=None) -> CycleBranch:
+                    options: ContinuationOptions = ContinuationOptions(), progress=None,
+                    checkpoint=None) -> CycleBranch:
     """Branch of periodic orbits of ``problem`` for the parameter in [vmin, vmax].
 
     Parameters
@@ -68,6 +69,12 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
     progress : callable or None
         ``progress(n_cycles, lam, max_abs_y)`` after every accepted cycle (a progress display;
         the continuation of a vehicle takes minutes).
+    checkpoint : callable or None
+        ``checkpoint(branch)`` with the branch so far, once the start cycle is found and after
+        every cycle kept: a CycleBranch with status INTERRUPTED, the cycles computed in arclength
+        order and no special points located. What a run stopped there (Ctrl-C, a killed job)
+        would hold; ``railhopf continue --out`` writes it. While the grazing bridge runs it
+        stays at the cycles up to the grazing point.
 
     Returns
     -------
@@ -128,6 +135,9 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
     def failed(status, msg, hopf_=hopf):
         return empty_branch(problem, options, hopf_, start, status, msg, prov, t_start, (vmin, vmax))
 
+    def checkpoints(hopf_):
+        return Checkpoints(checkpoint, problem, options, hopf_, start, prov, t_start, counts0, (vmin, vmax))
+
     runs = []
     if start == "hopf":
         if not hopf.status.ok:
@@ -137,7 +147,10 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
             return failed(Status.NEWTON_FAILED, why)
         hopf = _classify_hopf(problem, hopf, first)
         first, note = on_half_period(problem, first, options)
-        runs.append(trim(run(problem, first, options, bounds_stop(problem, options, vmin, vmax, first, progress))))
+        saved = checkpoints(hopf)
+        saved.begin((), first)
+        runs.append(trim(run(problem, first, options,
+                             bounds_stop(problem, options, vmin, vmax, first, progress, saved.kept))))
         pts = runs[0].points
         why_end = runs[0].reason
         bridge = bridge_grazing(problem, options, runs[0], vmin, vmax, progress)
@@ -156,7 +169,7 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         if first is None:
             return failed(Status.NOT_FOUND if start == "simulation" else Status.NEWTON_FAILED, why)
         first, note = on_half_period(problem, first, options)
-        r1, r2 = both_ways(problem, first, options, vmin, vmax, progress)
+        r1, r2 = both_ways(problem, first, options, vmin, vmax, progress, checkpoints(hopf))
         runs = [r1, r2]
         r1_pts = clip_end(problem, r1.points, r1.stop, options, vmin, vmax)
         pts = backwards(r1_pts[1:]) + r2.points
@@ -175,7 +188,7 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
 def continue_hunting(params, *, vmin: float, vmax: float, param: str = "V", speed: float | None = None,
                      start: str = "hopf", start_value: float | None = None, x0=None,
                      ramp_from: float | None = None, ramp_rate: float = 1.0,
-                     options: ContinuationOptions | None = None, progress=None) -> CycleBranch:
+                     options: ContinuationOptions | None = None, progress=None, checkpoint=None) -> CycleBranch:
     """Branch of hunting cycles of the model of ``params`` between vmin and vmax.
 
     ``param='V'``: vmin/vmax are speeds [m/s]; otherwise the range of the named parameter (SI) at
@@ -203,7 +216,8 @@ def continue_hunting(params, *, vmin: float, vmax: float, param: str = "V", spee
         options = ContinuationOptions(**dict(model_of(params).continuation_defaults))
     problem = cycle_problem(params, param, speed=speed)
     return continue_cycles(problem, vmin=vmin, vmax=vmax, start=start, start_value=start_value, x0=x0,
-                           ramp_from=ramp_from, ramp_rate=ramp_rate, options=options, progress=progress)
+                           ramp_from=ramp_from, ramp_rate=ramp_rate, options=options, progress=progress,
+                           checkpoint=checkpoint)
 
 
 __all__ = ["continue_cycles", "continue_hunting"]

@@ -66,8 +66,10 @@ _STOP_MESSAGES = {
 }
 
 #: the stops whose last point is not kept: past the range bound (replaced by the cycle at the
-#: bound), through the Hopf point, or beyond the model's limit on the lateral state
-DROPPED = frozenset({StopReason.UPPER, StopReason.LOWER, StopReason.AMPLITUDE_FLOOR, StopReason.STATE_LIMIT})
+#: bound), through the Hopf point, beyond the model's limit on the lateral state, or past the
+#: symmetric cycle where a switched branch of asymmetric ones rejoins the symmetric branch
+DROPPED = frozenset({StopReason.UPPER, StopReason.LOWER, StopReason.AMPLITUDE_FLOOR, StopReason.STATE_LIMIT,
+                     StopReason.SYMMETRIC})
 
 
 class StartFailure(enum.Enum):

@@ -15,11 +15,11 @@ from .reasons import DROPPED, StopReason
 from .shooting import settings_of
 
 
-def bounds_stop(problem, options, lmin, lmax, first: BranchPoint, progress=None):
+def bounds_stop(problem, options, lmin, lmax, first: BranchPoint, progress=None, kept=None):
     """The stop condition ``stop(point) -> StopReason | None`` of a branch in [lmin, lmax] from
     ``first``: the range, the amplitude floor (or the branch through the Hopf point), the model's
     limit on the lateral state, the amplitude, period and multiplier caps. ``progress(n, lam,
-    max_abs_y)`` is called for every cycle the branch keeps."""
+    max_abs_y)`` and ``kept(point)`` are called for every cycle the branch keeps."""
     i = problem.lateral_index
     # at most half the first cycle's own amplitude: a Hopf mode with little of the lateral channel
     # in it (the car's in a curve) starts below the floor in y-scale units
@@ -37,9 +37,12 @@ def bounds_stop(problem, options, lmin, lmax, first: BranchPoint, progress=None)
         why = _why(pt)
         # a point past the range bound is replaced by the cycle at the bound, one past the floor
         # or the state limit dropped: the progress shows the cycles the branch keeps
-        if progress is not None and why not in DROPPED:
-            count[0] += 1
-            progress(count[0], pt.lam(), pt.max_abs_y())
+        if why not in DROPPED:
+            if progress is not None:
+                count[0] += 1
+                progress(count[0], pt.lam(), pt.max_abs_y())
+            if kept is not None:
+                kept(pt)
         return why
 
     def _why(pt: BranchPoint):
@@ -101,11 +104,17 @@ def backwards(points: list) -> list:
     return [dataclasses.replace(p, t=-p.t) for p in reversed(points)]
 
 
-def both_ways(problem, first: BranchPoint, options, vmin, vmax, progress):
+def both_ways(problem, first: BranchPoint, options, vmin, vmax, progress, checkpoints=None):
     """The runs from ``first`` against and along its tangent (each with the amplitude-floor
-    point dropped)."""
-    stop = bounds_stop(problem, options, vmin, vmax, first, progress)
+    point dropped). ``checkpoints`` (``assemble.Checkpoints``) is told where each run starts and
+    every cycle kept."""
+    stop = bounds_stop(problem, options, vmin, vmax, first, progress,
+                       checkpoints.kept if checkpoints is not None else None)
+    if checkpoints is not None:
+        checkpoints.begin((), first, against=True)
     back = trim(run(problem, dataclasses.replace(first, t=-first.t), options, stop))
+    if checkpoints is not None:
+        checkpoints.begin(backwards(back.points[1:]), first)
     return back, trim(run(problem, first, options, stop))
 
 

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import Provenance, Status
-from .assemble import assemble_branch, empty_branch
+from .assemble import Checkpoints, assemble_branch, empty_branch
 from .halfperiod import (
     SYMMETRY_TOL,
     cycle_symmetry,
@@ -50,7 +50,7 @@ from .halfperiod import (
 )
 from .newton import newton, tangent
 from .palc import make_point, run
-from .reasons import StopReason
+from .reasons import DROPPED, StopReason
 from .shooting import _flow, evaluate, flow_counts, settings_of
 from .stops import bounds_stop, trim
 
@@ -139,7 +139,7 @@ def doubling_direction(problem, z, settings):
 
 
 def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | None = None, ds: float | None = None,
-                  options=None):
+                  options=None, checkpoint=None):
     """Follow the branch that bifurcates at ``point`` of ``branch``.
 
     Parameters
@@ -150,6 +150,8 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
     ds : float             the first step from the point (scaled arclength; default 0.1 options.ds;
                            retried 4 and 16 times shorter if the corrector fails)
     options : ContinuationOptions (default: the branch's)
+    checkpoint : callable or None  ``checkpoint(branch)`` with the new branch so far (as
+                           :func:`continue_cycles`)
 
     Returns
     -------
@@ -236,21 +238,24 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
     except np.linalg.LinAlgError:
         return failed("the tangent at the first cycle of the new branch is singular; not tried: another ds")
     first = make_point(problem, res, dw, t)
+    saved = Checkpoints(checkpoint, problem, options, None, start, prov, t_start, counts0, (vmin, vmax))
+    saved.begin((), first)
     bounds = bounds_stop(problem, options, vmin, vmax, first)
-    stop = bounds
-    if point.kind == "branch_point" and stats["symmetry"] in ("spatio-temporal", "pointwise"):
-        sym = stats["symmetry"]
-        m_first = asymmetry(problem, first.z, sym, settings)
+    sym = stats.get("symmetry") if point.kind == "branch_point" else None
+    m_first = asymmetry(problem, first.z, sym, settings) if sym in ("spatio-temporal", "pointwise") else None
 
-        def stop(pt):
+    def stop(pt):
+        why = bounds(pt)
+        if why is None and m_first is not None:
             # the asymmetric cycles end where they rejoin the symmetric branch: the asymmetry
             # vector vanishes there, and beyond it the continuation would go on along the mirror
             # image (the branches cross at a branch point)
-            why = bounds(pt)
-            if why is not None:
-                return why
             m = asymmetry(problem, pt.z, sym, settings)
-            return StopReason.SYMMETRIC if not float(m @ m_first) > 0 else None
+            why = StopReason.SYMMETRIC if not float(m @ m_first) > 0 else None
+        if why not in DROPPED:
+            saved.kept(pt)
+        return why
+
     r = trim(run(problem, first, options, stop))
     if r.stop is StopReason.SYMMETRIC and len(r.points) > 1:
         r = dataclasses.replace(r, points=r.points[:-1])  # past the symmetric cycle, on the mirror image
