@@ -107,7 +107,7 @@ def test_flow_extremes_endpoints_and_interior():
     T = 0.5
     st, xT, _, _, ymax, ymin, *_ = _flow("survey-wheelset", x0, T, 45.0, p, variational=False)
     res = integrate_raw("survey-wheelset", x0.copy(), 4, False, 0.0, T, 45.0, 0.0, 0.0, p, 1e-12, 1e-14, 0.0, 0.0,
-                      10**6, True, np.full(4, np.inf), L.REC_GRID, 1e-6, 0.0)
+                      10**6, True, np.full(4, np.inf), L.REC_GRID, 1e-6, 0.0, L.METHOD_DOP853)
     ys = res[6][:, 0]
     assert ys.size == 500001
     assert 0.0 <= ymax - ys.max() < 1e-10 and 0.0 <= ys.min() - ymin < 1e-10

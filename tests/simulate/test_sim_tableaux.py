@@ -20,13 +20,29 @@ def test_tableau_row_sums_and_order_conditions():
     assert abs(T.E5.sum()) < 1e-14 and abs(T.E3.sum()) < 1e-14
 
 
+def test_rk45_tableau_order_conditions():
+    """Dormand-Prince 5(4): consistent rows, the quadrature conditions of order 5 for the
+    solution and of order 4 for the embedded one (b - e), the error weights and the dense
+    output's correction summing to zero."""
+    c = T.RK45_C
+    np.testing.assert_allclose(T.RK45_A.sum(axis=1), c, atol=2e-15)
+    b = np.r_[T.RK45_B, 0.0]
+    for k in range(1, 6):
+        assert abs(np.dot(b, c ** (k - 1)) - 1.0 / k) < 1e-14
+    bhat = b - T.RK45_E
+    for k in range(1, 5):
+        assert abs(np.dot(bhat, c ** (k - 1)) - 1.0 / k) < 1e-14
+    assert abs(np.dot(bhat, c ** 4) - 1.0 / 5) > 1e-4  # and only of order 4: the estimate is not zero
+    assert abs(T.RK45_E.sum()) < 1e-15 and abs(T.RK45_D.sum()) < 1e-13
+
+
 def test_dense_output_matches_matrix_exponential():
     """Samples on a 1 ms grid come from the 7th-order interpolant; x' = A x is known exactly."""
     rng = np.random.default_rng(7)
     A = rng.normal(size=(4, 4)) - 0.3 * np.eye(4)
     x0 = rng.normal(size=4)
     res = integrate_raw("linear", x0.copy(), 4, False, 0.0, 2.0, 0.0, 0.0, 0.0, A.ravel().copy(), 1e-12, 1e-14,
-                      0.0, 0.0, 10**6, True, np.full(4, np.inf), L.REC_GRID, 1e-3, 0.0)
+                      0.0, 0.0, 10**6, True, np.full(4, np.inf), L.REC_GRID, 1e-3, 0.0, L.METHOD_DOP853)
     ts, xs = res[5], res[6]
     assert ts.size == 2001 and res[4][0] < 500  # far fewer steps than samples: most come from the interpolant
     exact = np.array([expm(A * t) @ x0 for t in ts])

@@ -112,11 +112,19 @@ _FM = {"reassoc", "contract"}
 # with ~20 arrays cost ~0.3 us, half of a 20 s run when it was made on every step).
 _NST = 12           # stages of the step
 _NEXT = 16          # stages including the dense-output extension
+_C45 = np.ascontiguousarray(T.RK45_C, dtype=np.float64)
+_A45 = np.ascontiguousarray(T.RK45_A, dtype=np.float64)
+_E45 = np.ascontiguousarray(T.RK45_E, dtype=np.float64)
+_D45 = np.ascontiguousarray(T.RK45_D, dtype=np.float64)
+_NST45 = 6          # stages of an RK45 step (the seventh, f(t + h, y_new), is the next step's first)
+
+METHOD_DOP853 = 0   # the ``method`` argument of integrate
+METHOD_RK45 = 1
 
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
-ERR_EXP = -1.0 / 8.0          # -1 / (error estimator order 7 + 1)
+ERR_EXP = -1.0 / 8.0          # -1 / (error estimator order 7 + 1); RK45: -1 / (4 + 1)
 T_ROOT_TOL = 1e-13            # [s] absolute tolerance of the crossing/extremum times
 T_ZERO_LEN = 1e-12            # [s] a crossing this close to the step start is taken at the start
 T_LAND = 2e-12                # [s] an aimed step ending this close before the surface switches there
@@ -126,7 +134,7 @@ TOUCH_SAMPLES = 16            # interior points at which an unbracketed crossing
 T_TOUCH_MIN = 1e-9            # [s] a touch shorter than the sample spacing is resolved down to this
 # A trial whose error estimate is beyond this (1.7e5, where the controller cuts the step by its
 # largest factor) is rejected before anything is located on its interpolant (see the step loop)
-ERR_LOCATE = (SAFETY / MIN_FACTOR) ** 8
+ERR_LOCATE = (SAFETY / MIN_FACTOR) ** 8   # RK45: (SAFETY / MIN_FACTOR) ** 5
 # A stage closer than this (relative) to a surface, or beyond it, is evaluated in the current mode
 # at this distance on the mode's side; it exceeds the 1e-9 delta window in which the wheelset's
 # flange_stiffness picks the side from the direction of motion.
@@ -246,11 +254,28 @@ def _speed(t, V0, dVdt, t0):
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
-def _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw, swc, gc):
-    """One DOP853 step of length h from (t, z) with f = f(z); stages into Kst[0:13]."""
+def _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw, swc, gc,
+             meth):
+    """One step of length h from (t, z) with f = f(z); stages into Kst[0:13] (DOP853) or
+    Kst[0:7] (RK45, the last one f(t + h, znew))."""
     n = z.shape[0]
     for i in range(n):
         Kst[0, i] = f[i]
+    if meth == METHOD_RK45:
+        for s in range(1, _NST45 + 1):
+            for i in range(n):
+                acc = 0.0
+                for j in range(s):
+                    acc += _A45[s, j] * Kst[j, i]
+                tmp[i] = z[i] + h * acc
+            if s == _NST45:
+                for i in range(n):
+                    znew[i] = tmp[i]
+            _fz(kf, d, variational, tmp, _speed(t + _C45[s] * h, V0, dVdt, t0), p, fnew, J, mode, fv, xw, side, gw,
+                swc, gc)
+            for i in range(n):
+                Kst[s, i] = fnew[i]
+        return
     for s in range(1, _NST):
         for i in range(n):
             acc = 0.0
@@ -272,8 +297,18 @@ def _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, t
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _error_norm(Kst, h, z, znew, rtol, atol, m):
-    """scipy's DOP853 error norm over the first m components."""
+def _error_norm(Kst, h, z, znew, rtol, atol, m, meth):
+    """scipy's DOP853 (or RK45) error norm over the first m components."""
+    if meth == METHOD_RK45:
+        e = 0.0
+        for i in range(m):
+            sc = atol + max(abs(z[i]), abs(znew[i])) * rtol
+            a = 0.0
+            for j in range(_NST45 + 1):
+                a += _E45[j] * Kst[j, i]
+            a *= h / sc
+            e += a * a
+        return math.sqrt(e / m)
     e5 = 0.0
     e3 = 0.0
     for i in range(m):
@@ -293,9 +328,25 @@ def _error_norm(Kst, h, z, znew, rtol, atol, m):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc, gc):
-    """Coefficients F (7 x n) of the 7th-order interpolant on the step just taken."""
+def _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc, gc,
+                 meth):
+    """Coefficients F (7 x n) of the interpolant on the step just taken (DOP853: 7th order from
+    three extra stages; RK45: 4th order from the step's own stages, F[4:] = 0). Returns the
+    number of right-hand-side evaluations it made."""
     n = z.shape[0]
+    if meth == METHOD_RK45:
+        for i in range(n):
+            dy = znew[i] - z[i]
+            F[0, i] = dy
+            F[1, i] = h * f[i] - dy
+            F[2, i] = 2.0 * dy - h * (fnew[i] + f[i])
+            acc = 0.0
+            for j in range(_NST45 + 1):
+                acc += _D45[j] * Kst[j, i]
+            F[3, i] = h * acc
+            for r in range(4, 7):
+                F[r, i] = 0.0
+        return 0
     for s in range(_NST + 1, _NEXT):
         for i in range(n):
             acc = 0.0
@@ -313,6 +364,7 @@ def _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Ks
             for j in range(_NEXT):
                 acc += _D[r, j] * Kst[j, i]
             F[3 + r, i] = h * acc
+    return _NEXT - _NST - 1
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -427,8 +479,10 @@ def _rms_scaled(v, z, rtol, atol, m):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _initial_step(kf, d, variational, t0, z0, f0, t1, hmax, rtol, atol, V0, dVdt, p, tmp, f1, J, mode, fv, xw, side, gw, swc, gc, m):
-    """First step size of Hairer et al. (Sec. II.4), as scipy's select_initial_step."""
+def _initial_step(kf, d, variational, t0, z0, f0, t1, hmax, rtol, atol, V0, dVdt, p, tmp, f1, J, mode, fv, xw, side, gw, swc, gc, m,
+                  order):
+    """First step size of Hairer et al. (Sec. II.4), as scipy's select_initial_step; ``order``
+    that of the error estimator (7 for DOP853, 4 for RK45)."""
     n = z0.shape[0]
     interval = abs(t1 - t0)
     d0 = _rms_scaled(z0, z0, rtol, atol, m)
@@ -447,7 +501,7 @@ def _initial_step(kf, d, variational, t0, z0, f0, t1, hmax, rtol, atol, V0, dVdt
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1.0))
     return min(100.0 * h0, h1, interval, hmax)
 
 
@@ -496,7 +550,7 @@ def _record_crossing(ct, ck, cdir, n_cr, t, k, side):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw,
-                   swc, gc, ns, ilat, gnew, gv, gext, xs_buf):
+                   swc, gc, ns, ilat, gnew, gv, gext, xs_buf, meth):
     """Earliest crossing of a switching surface in the trial step [t, t + h].
 
     A surface k is crossed when its value at the step end is on the other side than ``side[k]``,
@@ -506,15 +560,16 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, 
     crossed (-1, 2.0 if none), a surface whose crossing could not be bracketed (a touch and
     return; -1 if none) with the fraction of the step that was sampled for it and how far beyond
     the surface the step went (|g| at the end or at the extremum), and the RHS evaluations spent
-    on the dense output (0 if it was not needed; F is valid when > 0).
+    on the dense output and whether F was built.
     """
     nr = 0
+    built = False
     _swv(kf)(znew, p, gnew)
     theta_e = -1.0
     if _sign_change(f[ilat], fnew[ilat]):
-        _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side,
-                     gw, swc, gc)
-        nr = 3
+        nr = _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
+                          side, gw, swc, gc, meth)
+        built = True
         theta_e = _brent(1, ilat, 1.0, 0.0, 1.0, T_ROOT_TOL / h, kf, d, p, F, z, xs_buf, gv)
         _dense_eval(F, z, theta_e, d, xs_buf)
         _swv(kf)(xs_buf, p, gext)
@@ -534,10 +589,10 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, 
             far = abs(gext[k])
         if hi < 0.0:
             continue
-        if nr == 0:
-            _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
-                         side, gw, swc, gc)
-            nr = 3
+        if not built:
+            nr = _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
+                              xw, side, gw, swc, gc, meth)
+            built = True
         lo = 0.0
         glo = _event_value(0, k, side[k], 0.0, kf, d, p, F, z, xs_buf, gv)
         if glo <= 0.0:
@@ -559,12 +614,12 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, 
         if root < theta_star:
             theta_star = root
             k_star = k
-    return k_star, theta_star, touch_k, touch_hi, touch_g, nr
+    return k_star, theta_star, touch_k, touch_hi, touch_g, nr, built
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _extrema(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc, gc,
-             dense_ok, track, t_tail, tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc):
+             dense_ok, track, t_tail, tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc, meth):
     """Locate every interior extremum of the tracked components in the committed step [t, t+h].
 
     The maxima of the lateral channel (track[0]) with a positive value are Poincare points
@@ -576,9 +631,8 @@ def _extrema(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F
         if not _sign_change(f[c], fnew[c]):
             continue
         if not dense_ok:
-            _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
-                         side, gw, swc, gc)
-            nr += 3
+            nr += _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
+                               xw, side, gw, swc, gc, meth)
             dense_ok = True
         th = _brent(1, c, 1.0, 0.0, 1.0, T_ROOT_TOL / h, kf, d, p, F, z, xs_buf, gv)
         te = t + th * h
@@ -619,8 +673,8 @@ def _out_of_bounds(z, n, d, xlim):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0, d, variational, t0, t1, V0, dVdt,
-              v_stop, p, rtol, atol, h0, hmax, max_steps, switching, xlim, record, save_dt, t_tail):
-    """Integrate z' = f(z; V(t)) from t0 to t1 with DOP853 (see the module docstring).
+              v_stop, p, rtol, atol, h0, hmax, max_steps, switching, xlim, record, save_dt, t_tail, method):
+    """Integrate z' = f(z; V(t)) from t0 to t1 with DOP853 or RK45 (see the module docstring).
 
     Parameters (all SI): rhs, jac, dfdV, switch_values the model's kernels (function values of
     the types of ``railhopf.models.kernels``); swc (>= 1,) int64 the component of each surface
@@ -632,7 +686,7 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     automatic); hmax maximum step (<= 0: none); max_steps cap on accepted steps; switching
     locate the switches; xlim (d,) divergence limits on |x_i| (inf: none); record
     REC_NONE/REC_STEPS/REC_GRID; save_dt grid spacing for REC_GRID [s]; t_tail start of the
-    window of the tail statistics.
+    window of the tail statistics; method METHOD_DOP853 or METHOD_RK45.
 
     Returns the fields of :data:`Run`, as a tuple. A state, first derivative or step size that is not finite ends the
     run at once as ST_DIVERGED (at t0 when x0 itself overflows f).
@@ -640,6 +694,17 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     kf = _bind(rhs, jac, dfdV, switch_values)
     n = z0.shape[0]
     m = d  # components in the error norm and the first-step heuristic
+    meth = METHOD_RK45 if method == METHOD_RK45 else METHOD_DOP853
+    if meth == METHOD_RK45:
+        est_order = 4
+        n_stage_rhs = _NST45
+        dense_rhs = 0
+    else:
+        est_order = 7
+        n_stage_rhs = _NST
+        dense_rhs = _NEXT - _NST - 1
+    err_exp = -1.0 / (est_order + 1.0)
+    err_locate = (SAFETY / MIN_FACTOR) ** (est_order + 1)
     nt = track.shape[0]
     ilat = track[0]
     status = ST_SUCCESS
@@ -735,7 +800,7 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
         h_abs = min(h0, hmax_eff)
     else:
         h_abs = _initial_step(kf, d, variational, t0, z, f, t1, hmax_eff, rtol, atol, V0, dVdt, p, tmp,
-                              fnew, J, mode, fv, xw, side, gw, swc, gc, m)
+                              fnew, J, mode, fv, xw, side, gw, swc, gc, m, est_order)
         n_rhs += 1
 
     # side of each surface at the start (a zero value takes the side the flow moves into)
@@ -817,9 +882,9 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                 h = t_new - t
                 h_abs = abs(h)
                 _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side,
-                         gw, swc, gc)
-                n_rhs += 12
-                err = _error_norm(Kst, h, z, znew, rtol, atol, m)
+                         gw, swc, gc, meth)
+                n_rhs += n_stage_rhs
+                err = _error_norm(Kst, h, z, znew, rtol, atol, m, meth)
                 dense_ok = False
                 k_star = -1
                 # The stages beyond a surface use the current mode's extension, so a trial is one
@@ -827,12 +892,11 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                 # flange mode entered with the free motion's step: err ~1e13) has an interpolant
                 # that places crossings anywhere: it used to aim at 98 % of each retry until
                 # MAX_AIMS, and the step then went across the exit. The step control cuts it first.
-                if ns > 0 and switching and n_aim < MAX_AIMS and err <= ERR_LOCATE:
-                    k_star, theta_star, touch_k, touch_hi, touch_g, nr = _locate_switch(
+                if ns > 0 and switching and n_aim < MAX_AIMS and err <= err_locate:
+                    k_star, theta_star, touch_k, touch_hi, touch_g, nr, dense_ok = _locate_switch(
                         kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
-                        side, gw, swc, gc, ns, ilat, gnew, gv, gext, xs_buf)
+                        side, gw, swc, gc, ns, ilat, gnew, gv, gext, xs_buf, meth)
                     n_rhs += nr
-                    dense_ok = nr > 0
                     k_now = touch_k
                     frac = touch_hi
                     far = touch_g
@@ -880,14 +944,14 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                     if err == 0.0:
                         factor = MAX_FACTOR
                     else:
-                        factor = min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
+                        factor = min(MAX_FACTOR, SAFETY * err ** err_exp)
                     if rejected:
                         factor = min(1.0, factor)
                     h_next = h_abs * factor
                     ok = True
                     break
                 if math.isfinite(err):
-                    h_abs *= max(MIN_FACTOR, SAFETY * err ** ERR_EXP)
+                    h_abs *= max(MIN_FACTOR, SAFETY * err ** err_exp)
                 else:
                     h_abs *= MIN_FACTOR
                 rejected = True
@@ -922,7 +986,7 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
             if any_extremum:
                 dense_ok, n_e, n_pc, nr = _extrema(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst,
                                                    F, tmp, J, mode, fv, xw, side, gw, swc, gc, dense_ok, track, t_tail,
-                                                   tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc)
+                                                   tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc, meth)
                 n_rhs += nr
             # crossings recorded without step control (switching off)
             if ns > 0 and not switching:
@@ -931,8 +995,8 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                     if side[k] * gnew[k] < 0.0:
                         if not dense_ok:
                             _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
-                                         J, mode, fv, xw, side, gw, swc, gc)
-                            n_rhs += 3
+                                         J, mode, fv, xw, side, gw, swc, gc, meth)
+                            n_rhs += dense_rhs
                             dense_ok = True
                         glo = _event_value(0, k, side[k], 0.0, kf, d, p, F, z, xs_buf, gv)
                         th = 0.0
@@ -943,8 +1007,8 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
             if t < t_tail and t_tail < t_new:
                 if not dense_ok:
                     _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
-                                 xw, side, gw, swc, gc)
-                    n_rhs += 3
+                                 xw, side, gw, swc, gc, meth)
+                    n_rhs += dense_rhs
                     dense_ok = True
                 _dense_eval(F, z, (t_tail - t) / h, d, xs_buf)
                 _tail_update(tail, xs_buf, track)
@@ -966,8 +1030,8 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                     else:
                         if not dense_ok:
                             _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J,
-                                         mode, fv, xw, side, gw, swc, gc)
-                            n_rhs += 3
+                                         mode, fv, xw, side, gw, swc, gc, meth)
+                            n_rhs += dense_rhs
                             dense_ok = True
                         _dense_eval(F, z, max(0.0, (tg - t) / h), d, xs_buf)
                         for i in range(d):
@@ -1037,7 +1101,7 @@ def flow(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, x0, T, V
             z0[d + j * d + j] = 1.0
     xlim = np.full(d, 1e10)
     res = integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0, d, variational, 0.0, T, V, 0.0,
-                    0.0, p, rtol, atol, h0, hmax, max_steps, switching, xlim, REC_NONE, 0.0, 0.0)
+                    0.0, p, rtol, atol, h0, hmax, max_steps, switching, xlim, REC_NONE, 0.0, 0.0, METHOD_DOP853)
     zT = res[3]
     stats = res[4]
     tail = res[12]

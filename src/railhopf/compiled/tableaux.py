@@ -1,4 +1,6 @@
-"""Butcher tableau of Dormand and Prince's DOP853: an explicit 12-stage Runge-Kutta method of
+"""Butcher tableaux of the two explicit Runge-Kutta pairs of the compiled integrator.
+
+DOP853 (the default): an explicit 12-stage Runge-Kutta method of
 order 8 with an embedded 5th- and 3rd-order error estimate ("8(5,3)") and a 7th-order dense output
 that needs three extra stages (rows 13-15 of ``A``).
 
@@ -12,6 +14,15 @@ Layout: ``A[s, :s]`` combine the stages for stage s (s = 1..11 for the step, 13.
 dense output); ``B = A[12, :12]`` are the 8th-order weights; ``E5``/``E3`` (length 13, the last
 entry multiplies f(t+h, y_new)) give the two error estimates; ``D`` (4 x 16) the coefficients of
 the dense-output polynomial beyond the three Hermite terms.
+
+RK45 (``RK45_*``): Dormand and Prince's 5(4) pair, 6 stages plus the first-same-as-last stage
+f(t + h, y_new), the coefficients of ``scipy.integrate.RK45`` (so the two can be stepped in
+lockstep), with Hairer's 4th-order continuous extension of DOPRI5 (``RK45_D``, the coefficients
+d1..d7 of his ``dopri5.f``), which needs no extra stage. Its interpolant has the nested form of
+DOP853's, y0 + th (F0 + (1-th) (F1 + th (F2 + (1-th) F3))), with F0 = y1 - y0,
+F1 = h f0 - F0, F2 = 2 F0 - h (f0 + f1) and F3 = h sum_j D_j K_j. Fewer stages pay where the
+step is held small by features of the vector field that no order resolves faster (the steps
+of a tabulated contact geometry, the switches): docs/integrator.md.
 """
 
 import numpy as np
@@ -209,4 +220,24 @@ D[3, 14] = -0.39177261675615439165231486172e+2
 D[3, 15] = -0.14972683625798562581422125276e+3
 
 
-__all__ = ["N_STAGES", "N_STAGES_EXTENDED", "INTERPOLATOR_POWER", "C", "A", "B", "E3", "E5", "D"]
+# --- RK45: Dormand-Prince 5(4) ----------------------------------------------------------------
+RK45_N_STAGES = 6
+RK45_C = np.array([0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0])
+RK45_A = np.zeros((7, 7))
+RK45_A[1, :1] = [1.0 / 5.0]
+RK45_A[2, :2] = [3.0 / 40.0, 9.0 / 40.0]
+RK45_A[3, :3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0]
+RK45_A[4, :4] = [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0]
+RK45_A[5, :5] = [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0]
+RK45_B = np.array([35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0])
+RK45_A[6, :6] = RK45_B
+#: y_new minus the embedded 4th-order solution, per h (the last entry multiplies f(t + h, y_new))
+RK45_E = np.array([-71.0 / 57600.0, 0.0, 71.0 / 16695.0, -71.0 / 1920.0, 17253.0 / 339200.0, -22.0 / 525.0,
+                   1.0 / 40.0])
+RK45_D = np.array([-12715105075.0 / 11282082432.0, 0.0, 87487479700.0 / 32700410799.0,
+                   -10690763975.0 / 1880347072.0, 701980252875.0 / 199316789632.0,
+                   -1453857185.0 / 822651844.0, 69997945.0 / 29380423.0])
+
+
+__all__ = ["N_STAGES", "N_STAGES_EXTENDED", "INTERPOLATOR_POWER", "C", "A", "B", "E3", "E5", "D",
+           "RK45_N_STAGES", "RK45_C", "RK45_A", "RK45_B", "RK45_E", "RK45_D"]

@@ -21,6 +21,10 @@ _STATUS = {
     L.ST_BAD_SPEED: Status.DIVERGED,
 }
 
+#: the explicit Runge-Kutta pairs of the compiled integrator, by the names scipy gives them
+METHODS = {"DOP853": L.METHOD_DOP853, "RK45": L.METHOD_RK45}
+
+
 def status_from_code(code: int) -> Status:
     """The ``railhopf.results.Status`` of a kernel status code (``_loop.ST_*``)."""
     return _STATUS[int(code)]
@@ -28,10 +32,19 @@ def status_from_code(code: int) -> Status:
 
 @dataclass(frozen=True)
 class IntegratorOptions:
-    """How the DOP853 integrator runs. Change with ``dataclasses.replace(opts, rtol=...)``.
+    """How the compiled integrator runs. Change with ``dataclasses.replace(opts, rtol=...)``.
 
     Attributes
     ----------
+    method : {"DOP853", "RK45"}
+        The explicit Runge-Kutta pair: ``"DOP853"`` (default; order 8, 12 stages, the method
+        every validation in the docs was made with) or ``"RK45"`` (Dormand-Prince 5(4), 6
+        stages, as ``scipy.integrate.RK45``, with a 4th-order dense output that costs nothing).
+        At the same tolerances RK45 takes more but cheaper steps: it pays where the step is held
+        small by features of the vector field rather than by accuracy on a smooth motion -- a
+        vehicle hunting on a tabulated contact geometry (docs/integrator.md); on smooth models
+        and at tight tolerances DOP853 is cheaper. The continuation's shooting always uses
+        DOP853.
     rtol, atol : float
         Relative and absolute local error tolerances on the state (y [m], yd [m/s], psi [rad],
         psid [rad/s]). Defaults 1e-9 / 1e-12: with the state scale ~1e-2 the global error over
@@ -73,8 +86,14 @@ class IntegratorOptions:
     divergence_limits: Mapping[str, float] = field(default_factory=dict)
     max_wall_s: float | None = None
     save_dt: float | None = 1e-3
+    method: str = "DOP853"
 
     def __post_init__(self):
+        if not isinstance(self.method, str) or self.method.upper() not in METHODS:
+            hint = closest(self.method, METHODS) if isinstance(self.method, str) else ""
+            raise ParameterError(f"method={self.method!r} is not an integrator of railhopf{hint}; allowed: "
+                                 f"{', '.join(METHODS)}")
+        object.__setattr__(self, "method", self.method.upper())
         def positive(name, allow_none=False, upper=None):
             v = getattr(self, name)
             if v is None and allow_none:
@@ -127,4 +146,10 @@ class IntegratorOptions:
         return dataclasses.asdict(self)
 
 
-__all__ = ["IntegratorOptions", "status_from_code"]
+    @property
+    def method_code(self) -> int:
+        """The compiled integrator's code of ``method``."""
+        return METHODS[self.method]
+
+
+__all__ = ["IntegratorOptions", "METHODS", "status_from_code"]

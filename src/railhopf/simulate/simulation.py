@@ -71,7 +71,8 @@ def _call(params, V0, x, T, rate, t0, vs, options, switching, record, t_tail):
     eng = engine(model)
     return L.Run._make(eng.loop.integrate(*eng.args, x.copy(), model.dim, False, float(t0), float(t0 + T), float(V0),
                        float(rate), float(vs), model.pack(params), float(options.rtol), float(options.atol), h0, hmax,
-                       int(options.max_steps), bool(switching), xlim, int(record), save_dt, float(t_tail)))
+                       int(options.max_steps), bool(switching), xlim, int(record), save_dt, float(t_tail),
+                       options.method_code))
 
 
 def _stop_reason(code, stop):

@@ -1,0 +1,140 @@
+"""Where a vehicle simulation's time goes, and which integrator pays: the Cooperrider car.
+
+    python benchmarks/bench_vehicle_integrators.py            # ~3 min on 2 cores
+    python benchmarks/bench_vehicle_integrators.py --quick    # ours only, ~20 s
+
+The car (``cooperrider-car --preset dytsi``, 66 states, DYTSI's tabulated contact) in the two
+regimes of a speed sweep, at DYTSI's tolerances (rtol 1e-6, atol 1e-8), 10 s from the
+equilibrium plus a 1e-4 m lateral offset of the leading wheelset (``bench_dytsi.py``'s protocol):
+a decaying run below the linear critical speed (100 m/s) and hunting (120 and 126 m/s).
+
+Printed, side by side in one run:
+
+1. the fastest modes of the linearisation (what bounds an explicit step by stability);
+2. railhopf's DOP853 and RK45: CPU, accepted and rejected steps, right-hand-side evaluations
+   and the evaluation rate; also on the same car with the table interpolated by PCHIP (the
+   default of a user's table), whose second derivative jumps at every node;
+3. the same window integrated by scipy's implicit BDF and Radau with the analytic Jacobian
+   (step counts only: their CPU is Python's), and by scipy's DOP853 with the wheelsets'
+   vertical and roll states left out of the error control (atol 1e-2 there): the steps an
+   explicit method would take if the 250-270 Hz wheel bounce were damped away or constrained
+   (a contact damping element, a quasi-static normal contact).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from _machine import machine  # benchmarks/, beside this script
+
+RTOL, ATOL = 1e-6, 1e-8
+Y0 = 1e-4
+
+
+def _pchip_car() -> str:
+    """The built-in car's description with its table interpolated by PCHIP (a temporary file)."""
+    src = resources.files("railhopf.models.vehicle").joinpath("vehicles/cooperrider_car.toml").read_text()
+    text = src.replace('interpolation = "spline"', 'interpolation = "pchip"')
+    text = text.replace('name = "cooperrider-car"', 'name = "cooperrider-car-pchip"', 1)
+    path = Path(tempfile.mkdtemp()) / "cooperrider_car_pchip.toml"
+    path.write_text(text)
+    return str(path)
+
+
+def ours(rh, name: str, speeds, duration: float) -> None:
+    from railhopf.simulate import IntegratorOptions, simulate
+
+    model = rh.get_model(name)
+    params = rh.load_preset("dytsi", model=name)
+    print(f"\n{model.name}: railhopf, {duration:g} s per run (CPU: best of 2)")
+    print("| V [m/s] | method | CPU [s] | accepted | rejected | RHS evaluations | RHS / s of CPU | max\\|y\\| last 2 s [m] |")
+    print("|---:|---|---:|---:|---:|---:|---:|---:|")
+    for v in speeds:
+        x0 = model.equilibrium_state(params, v) + model.lateral_state(Y0)
+        for method in ("DOP853", "RK45"):
+            opts = IntegratorOptions(rtol=RTOL, atol=ATOL, save_dt=0.01, method=method)
+            simulate(params, v, x0, 0.05, options=opts)  # compile or load
+            best = np.inf
+            for _ in range(2):
+                c = time.process_time()
+                tr = simulate(params, v, x0, duration, options=opts)
+                best = min(best, time.process_time() - c)
+            s = tr.stats
+            y = tr.states[tr.t_s >= duration - 2.0, model.lateral_index]
+            print(f"| {v:g} | {method} | {best:.3f} | {s.n_accepted} | {s.n_rejected} | {s.n_rhs} | "
+                  f"{s.n_rhs / best:.3g} | {np.abs(y).max():.4e} |", flush=True)
+
+
+def modes(rh, v: float) -> None:
+    model = rh.get_model("cooperrider-car")
+    params = rh.load_preset("dytsi", model="cooperrider-car")
+    J = model.jacobian(params, v, model.equilibrium_state(params, v))
+    w, vec = np.linalg.eig(J)
+    names = [s.name for s in model.states]
+    order = np.argsort(-np.abs(w))
+    print(f"\nfastest modes at {v:g} m/s (|lambda| [1/s], the state that dominates the mode):")
+    seen = set()
+    for k in order:
+        key = (round(w[k].real, 1), round(abs(w[k].imag), 1))
+        if key in seen:
+            continue
+        seen.add(key)
+        print(f"  lambda = {w[k].real:9.2f} {abs(w[k].imag):+9.2f}i  |lambda| {abs(w[k]):7.1f}  "
+              f"({abs(w[k].imag) / 2 / np.pi:5.1f} Hz)  {names[int(np.argmax(np.abs(vec[:, k])))]}")
+        if len(seen) >= 5:
+            break
+
+
+def scipy_side(rh, v: float, window: float) -> None:
+    from scipy.integrate import solve_ivp
+
+    from railhopf.simulate import IntegratorOptions, simulate
+
+    model = rh.get_model("cooperrider-car")
+    params = rh.load_preset("dytsi", model="cooperrider-car")
+    x0 = model.equilibrium_state(params, v) + model.lateral_state(Y0)
+    xs = simulate(params, v, x0, 8.0, options=IntegratorOptions(rtol=RTOL, atol=ATOL)).final_state
+    f = lambda t, x: model.rhs(params, v, x)  # noqa: E731
+    jac = lambda t, x: model.jacobian(params, v, x)  # noqa: E731
+    loose = np.full(model.dim, ATOL)
+    for i, st in enumerate(model.states):
+        body, _, coord = st.name.partition(".")
+        if body.startswith("ws") and coord in ("z", "zd", "phi", "phid"):
+            loose[i] = 1e-2
+    tr = simulate(params, v, xs, window, options=IntegratorOptions(rtol=RTOL, atol=ATOL, save_dt=None))
+    print(f"\n{v:g} m/s, hunting, {window:g} s from the state reached after 8 s: steps (accepted + rejected for ours)")
+    print("| integrator | steps | RHS evaluations |")
+    print("|---|---:|---:|")
+    print(f"| railhopf DOP853 | {tr.stats.n_accepted} + {tr.stats.n_rejected} | {tr.stats.n_rhs} |")
+    runs = [("scipy DOP853", "DOP853", ATOL, None), ("scipy RK45", "RK45", ATOL, None),
+            ("scipy DOP853, bounce out of the error control", "DOP853", loose, None),
+            ("scipy RK45, bounce out of the error control", "RK45", loose, None),
+            ("scipy BDF, analytic Jacobian", "BDF", ATOL, jac), ("scipy Radau, analytic Jacobian", "Radau", ATOL, jac)]
+    for label, method, atol, J in runs:
+        kw = {"jac": J} if J is not None else {}
+        sol = solve_ivp(f, (0.0, window), xs, method=method, rtol=RTOL, atol=atol, **kw)
+        print(f"| {label} | {len(sol.t) - 1} | {sol.nfev} |", flush=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="railhopf's runs only, 126 m/s and 100 m/s")
+    ap.add_argument("--window", type=float, default=0.25, help="scipy's hunting window [s] (default 0.25)")
+    args = ap.parse_args()
+    import railhopf as rh
+
+    print(f"machine: {machine()}; rtol {RTOL:g}, atol {ATOL:g}")
+    modes(rh, 100.0)
+    ours(rh, "cooperrider-car", (100.0, 126.0) if args.quick else (100.0, 120.0, 126.0), 10.01)
+    if not args.quick:
+        ours(rh, _pchip_car(), (100.0, 120.0, 126.0), 10.01)
+        scipy_side(rh, 120.0, args.window)
+
+
+if __name__ == "__main__":
+    main()
