@@ -156,10 +156,14 @@ def _table_contact(x, V, p, c, FM):
     omega = V / p[w + B_R0] + beta
     psi_c = psi0 + p[c + C_XT] * kappa        # yaw relative to the radial position in a curve
     law = int(p[c + C_LAW])
+    # sines and cosines once per wheelset and wheel: those of delta +- phi follow from them (the
+    # contact kernel is most of a vehicle's right-hand side, and trigonometry most of the kernel)
+    sin_phi = np.sin(phi)
+    cps = np.cos(phi)
     for side in range(2):
         sg = 1.0 if side == 0 else -1.0       # +1 left wheel (table at y), -1 right wheel (at -y)
         ys = sg * y
-        phis = sg * phi
+        sps = sg * sin_phi                    # sin(sg phi); cos(sg phi) = cps
         base, tc = _cell(p, c, ys)
         N0 = _col(p, base, tc, T_N0)
         if not N0.real > 1.0:                 # no contact point in the table here
@@ -169,36 +173,37 @@ def _table_contact(x, V, p, c, FM):
         r = _col(p, base, tc, T_R)
         q0 = _col(p, base, tc, T_Q0)
         # lateral position of the contact point on the rail, from the rolled wheelset
-        at = (r - np.tan(phis) * aw) * np.sin(phis) + aw / np.cos(phis) + ys
+        at = (r - sps / cps * aw) * sps + aw / cps + ys
+        cd = np.cos(delta)
+        sd = np.sin(delta)
+        sa = sd * cps + cd * sps              # sin(delta + sg phi)
+        ca = cd * cps - sd * sps              # cos(delta + sg phi)
         if side == 0:
-            dq = -(at - y - aw - phi * r) * np.sin(delta + phi) + (-z - phi * aw) * np.cos(delta + phi)
+            dq = -(at - y - aw - phi * r) * sa + (-z - phi * aw) * ca
         else:
-            dq = (-at - y + aw - phi * r) * np.sin(delta - phi) + (-z + phi * aw) * np.cos(delta - phi)
+            dq = (-at - y + aw - phi * r) * sa + (-z + phi * aw) * ca
         s = 1.0 + dq / q0
         if not s.real > 0.0:                  # the wheel lifts off
             continue
-        N = N0 * s * np.sqrt(s)
+        scale = np.sqrt(s)                    # the semi-axes' (N / N0)^(1/3) = s^(1/2)
+        N = N0 * s * scale
         if not N.real > N_MIN:                # DYTSI's cut-off: no force from a wheel below 1 N
             continue
-        scale = (N / N0) ** (1.0 / 3.0)
         ea = _col(p, base, tc, T_A) * scale
         eb = _col(p, base, tc, T_B) * scale
         c11 = _col(p, base, tc, T_C11)
         c22 = _col(p, base, tc, T_C22)
         c23 = _col(p, base, tc, T_C23)
-        cd = np.cos(delta)
-        sd = np.sin(delta)
         xi_x = (V + psi_c * yd + r * (psi_c * phid - omega) - sg * aw * psid + sg * half * V * cos_cant * kappa) / V
         xi_y = ((-V * psi_c * (1.0 + sg * half * cos_cant * kappa) + phi * zd + yd + phid * r) * cd
                 + sg * (-phi * yd + zd + sg * aw * phid) * sd) / V
         xi_s = (-sg * (omega - psi_c * phid) * sd + psid * cd) / V * spin
         fcx, fcy = _creep(p, c, law, xi_x, xi_y, xi_s, ea, eb, c11, c22, c23, N, V)
-        ang = delta + sg * phi
         fx = fcx - fcy * psi0 * cd
-        fy = fcx * psi0 + fcy * np.cos(ang)
-        fz = sg * fcy * np.sin(ang)
-        ny = -sg * N * np.sin(ang)
-        nz = N * np.cos(ang)
+        fy = fcx * psi0 + fcy * ca
+        fz = sg * fcy * sa
+        ny = -sg * N * sa
+        nz = N * ca
         FM[bi, 0] += fx
         FM[bi, 1] += fy + ny
         FM[bi, 2] += fz + nz
