@@ -78,6 +78,32 @@ def test_report_is_self_contained(report):
     assert "calibrated" in text  # Kx's provenance is shown
 
 
+def test_figure_numbers_and_claim_counts_agree(report):
+    """The page numbers its figures 1, 2, ... as summary.json does, names the survey's own figure
+    numbers as the survey's, and prints the verdict tally of summary.json, which counts the claims
+    and their statements."""
+    out, res = report
+    text = (out / "report.html").read_text(encoding="utf-8")
+    shown = [(stem, int(n)) for stem, n in re.findall(r"<figure id='fig-([^']+)'>.*?<b>Figure (\d+)\.</b>", text)]
+    listed = [(f["path"].rsplit("/", 1)[-1][:-4], f["number"]) for f in res.summary["figures"]]
+    assert shown == listed and [n for _, n in listed] == list(range(1, len(listed) + 1))
+    assert not re.search(r"<b>Figure \d+\.</b> Figs? \d", text)  # a bare "Fig 5" would read as the report's
+    assert "The survey&#x27;s Fig 5:" in text
+    claims = res.summary["claims"]
+    cc = res.summary["claim_counts"]
+    statements = [v for c in claims for v in c["part_verdicts"].values()]
+    assert cc["n_claims"] == len(claims) == sum(cc["claims"].values())
+    assert cc["n_statements"] == len(statements) == sum(cc["statements"].values())
+    for v, n in cc["statements"].items():
+        assert statements.count(v) == n
+    tally = (f"{cc['n_claims']} claims: " + ", ".join(f"{n} {v}" for v, n in cc["claims"].items())
+             + f"; {cc['n_statements']} statements: " + ", ".join(f"{n} {v}" for v, n in cc["statements"].items()))
+    assert f"Verdicts: {tally} " in text
+    # the report's own cross-check has a table of its own, outside the survey's claims
+    assert [c["id"] for c in res.summary["checks"]] == ["vnl_fold_vs_bruteforce"]
+    assert "<table id='checks'>" in text and "<tr id='check-vnl_fold_vs_bruteforce'>" in text
+
+
 def _chromium():
     for name in ("chromium", "chromium-browser", "google-chrome"):
         path = shutil.which(name)

@@ -97,6 +97,23 @@ def test_quick_run_methods_agree(quick_run):
         assert s["amplitude_m_at_kmh"][v] == pytest.approx(s["continuation_amplitude_m_at_kmh"][v], rel=5e-3)
 
 
+def test_quick_run_fold_and_counts(quick_run):
+    """The fold study ran and agrees with the brute-force studies within their (coarse) step; the
+    command line's tally of a rerun (every stage cached) is summary.json's."""
+    out, res, _ = quick_run
+    s = json.loads((out / "summary.json").read_text())
+    check, = s["checks"]
+    assert check["id"] == "vnl_fold_vs_bruteforce"
+    assert check["part_verdicts"] == {"fig5": "supported", "studies": "supported"}
+    assert "change not resolved" not in {c["id"]: c for c in s["claims"]}["cy_raises_vc"]["evidence"]
+    rerun = CliRunner().invoke(app, ["reproduce", "--quick", "--out", str(out)])
+    assert rerun.exit_code == 0, rerun.output
+    cc = s["claim_counts"]
+    line = (f"summary: {cc['n_claims']} claims ({cc['n_statements']} statements: "
+            + ", ".join(f"{n} {v}" for v, n in cc["statements"].items()) + ")")
+    assert line in rerun.output.replace("\n", " ")
+
+
 def test_claims_without_their_stage_are_not_checked(tmp_path):
     """Only the linear stages run: every amplitude claim says 'not checked' and no nonlinear number
     appears (null), while the purely linear claims are decided."""

@@ -6,12 +6,13 @@ writes figures, CSV data, ``summary.json`` and a self-contained ``report.html``.
 >>> res.key_numbers["linear_critical_speed_kmh"]                    # doctest: +SKIP
 """
 
-from .claims import VERDICTS, Claim, check_claims, clearance_verdict, key_numbers
+from .claims import VERDICTS, Claim, check_claims, check_consistency, claim_counts, clearance_verdict, key_numbers
 from .engine import CACHED, COMPUTED, FAILED, NOT_AVAILABLE, Progress, Stage, StageOutcome
 from .reproduce import ReproduceOptions, ReproduceResult, reproduce, software_versions
 
 __all__ = [
-    "VERDICTS", "Claim", "check_claims", "clearance_verdict", "key_numbers", "CACHED", "COMPUTED", "FAILED",
+    "VERDICTS", "Claim", "check_claims", "check_consistency", "claim_counts", "clearance_verdict", "key_numbers",
+    "CACHED", "COMPUTED", "FAILED",
     "NOT_AVAILABLE", "Progress", "ReproduceOptions", "ReproduceResult", "Stage", "StageOutcome", "reproduce",
     "software_versions",
 ]

@@ -17,16 +17,26 @@ holds — never as "partly supported".
 The evidence text carries the numbers. Thresholds (written once, here): a critical speed that
 moves by less than ``VC_NEGLIGIBLE`` (2 %) over the studied range has "no significant effect";
 a direction ("raises", "lowers") needs a change above the resolution: ``VC_RESOLUTION`` (0.2 %)
-for the linear Vc (exact to 1e-9), the speed step for a brute-force nonlinear Vc, and
-``AMP_RESOLUTION`` (0.5 %) for an amplitude (five times the brute-force convergence rtol 1e-3).
-The amplitude evidence is the brute-force study (what the survey did) when it ran, else the
-averaging study, labelled as such.
+for the linear Vc (exact to 1e-9) and for the nonlinear Vc from the located fold of cycles
+(exact to 1e-6 km/h), the speed step for a brute-force nonlinear Vc, and ``AMP_RESOLUTION``
+(0.5 %) for an amplitude (five times the brute-force convergence rtol 1e-3).
+
+The nonlinear Vc of a parameter trend is the fold of cycles of each value (stage
+``fold_studies``) when it ran; a value whose fold was not located takes the brute-force value
+at the same value, and the evidence says which and why. The brute-force and averaging values are
+shown beside it for comparison, and the cross-check ``vnl_fold_vs_bruteforce``
+(``check_consistency``, not a claim of the survey) checks that the fold and the brute-force
+down-sweeps agree within the sweeps' speed step. Without the fold study the
+first of brute force and averaging that resolves the change decides. The amplitude evidence is the
+brute-force study (what the survey did) when it ran, else the averaging study, labelled as such.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+from .stages import FOLD_METHOD
 
 SUPPORTED, CONTRADICTED, NOT_CHECKED = "supported", "contradicted", "not checked"
 VERDICTS = (SUPPORTED, CONTRADICTED, NOT_CHECKED)
@@ -141,64 +151,172 @@ def _nl_study(outcomes, name):
     return (src[0][1], src[0][2], src[0][0]) if src else None
 
 
+def _x(factor) -> str:
+    return f"×{factor:g}"
+
+
+def _factor_range(factors) -> str:
+    return f"×{min(factors):g}–{max(factors):g}"
+
+
 def _series(pairs, fmt_y) -> str:
-    """'x → y' for each pair; first, middle and last only when there are more than three."""
+    """'×factor → y' for each (factor, y); first, middle and last only when there are more than three."""
     pairs = list(pairs)
     if len(pairs) > 3:
         k = len(pairs) // 2
-        shown = [pairs[0], pairs[k], pairs[-1]]
-        return ", ".join(f"{x:.4g} → {fmt_y(y)}" for x, y in shown[:1]) + ", …, " + \
-            f"{shown[1][0]:.4g} → {fmt_y(shown[1][1])}, …, {shown[2][0]:.4g} → {fmt_y(shown[2][1])}"
-    return ", ".join(f"{x:.4g} → {fmt_y(y)}" for x, y in pairs)
+        pairs = [pairs[0], None, pairs[k], None, pairs[-1]]
+    return ", ".join("…" if p is None else f"{_x(p[0])} → {fmt_y(p[1])}" for p in pairs)
 
 
 def _amp_text(st, vref, unit_scale=1e3):
-    pairs = zip(st["values"], st["amplitude_m"])
+    pairs = zip(st["factors"], st["amplitude_m"])
     return _series(pairs, lambda a: _f(a * unit_scale if a is not None else None, '.2f')) + \
         f" mm at {_f(vref, '.0f')} km/h"
 
 
+SHORT_LABEL = {FOLD_METHOD: "fold", "brute force": "brute force", "averaging": "averaging"}
+
+
+def _bf_at(study, factor):
+    """(V_nl, step below it) of a brute-force study at ``factor``; the step is None where hunting
+    survives down to the lowest speed of the grid (V_nl is then only an upper bound)."""
+    if not study:
+        return None
+    for i, f in enumerate(study.get("factors", [])):
+        if abs(f - factor) <= 1e-9 * max(1.0, abs(factor)):
+            v = (study.get("nonlinear_critical_speed_kmh") or [None] * (i + 1))[i]
+            steps = study.get("nonlinear_critical_resolution_kmh")
+            step = steps[i] if steps is not None else study.get("resolution_kmh")
+            return None if v is None else (v, step)
+    return None
+
+
+def _fold_series(outcomes, name):
+    """(label, [(factor, V_nl)], resolution, notes, how) from the fold study of ``name``, or None when it
+    did not run. A value without a located fold takes the brute-force value at the same factor
+    (the resolution becomes that study's step) and the note says why; a supercritical Hopf point
+    whose cycles do not fold back below it has V_nl = the Hopf speed, and the note says so."""
+    r = _res(outcomes, "fold_studies")
+    if r is None or name not in r.get("studies", {}):
+        return None
+    st = r["studies"][name]
+    bf = (_res(outcomes, "studies") or {}).get("studies", {}).get(name)
+    res = fold_res = float(st.get("resolution_kmh") or 0.0)
+    pairs, notes = [], []
+    for i, f in enumerate(st["factors"]):
+        v = st["nonlinear_critical_speed_kmh"][i]
+        if v is not None:
+            pairs.append((f, v))
+            if st["kind"][i] == "hopf":
+                notes.append(f"{_x(f)}: no fold below the {st['hopf_type'][i]} Hopf point, V_nl is the Hopf speed")
+            continue
+        why = f"{_x(f)}: fold not located ({st['status'][i]}: {st['reason'][i]})"
+        b = _bf_at(bf, f)
+        if b is None:
+            notes.append(why + "; no brute-force value to use instead")
+        elif b[1] is None:
+            notes.append(why + f"; the brute-force {b[0]:.1f} km/h is only an upper bound (hunting down to the lowest "
+                               "speed of its grid), not used")
+        else:
+            pairs.append((f, b[0]))
+            res = max(res, float(b[1]))
+            notes.append(why + f"; the brute-force {b[0]:.1f} km/h (step {b[1]:g} km/h) is used instead")
+    how = f", located to {fold_res:g} km/h"
+    if res > fold_res:
+        how += f"; resolution {res:g} km/h with the brute-force values"
+    return FOLD_METHOD, pairs, res, notes, how
+
+
+def _nl_vc_sources(outcomes, name):
+    """[(label, [(factor, V_nl)], resolution km/h, notes, how)] of every nonlinear critical speed of
+    ``name`` that was computed: the fold study first, then brute force, then averaging."""
+    out = []
+    fold = _fold_series(outcomes, name)
+    if fold is not None:
+        out.append(fold)
+    for label, st, _ in _nl_sources(outcomes, name):
+        nvc = st.get("nonlinear_critical_speed_kmh") or []
+        res = float(st.get("resolution_kmh") or 0.0)
+        out.append((label, [(f, x) for f, x in zip(st["factors"], nvc) if x is not None], res, [],
+                    f", step {res:g} km/h" if res else ""))
+    return out
+
+
 def _vc_part(outcomes, name, expect):
-    """Part 'Vc <expect>' ('flat', 'up', 'down'): the linear Vc, and the nonlinear Vc of each
-    nonlinear study where its change is resolved (larger than the speed step of the diagrams)."""
+    """Part 'Vc <expect>' ('flat', 'up', 'down'): the linear Vc, and the nonlinear Vc. The first
+    nonlinear source that resolves the change decides with the linear Vc (the fold of cycles,
+    located exactly, when it ran; a brute-force trend below the speed step is 'not resolved');
+    the others are shown for comparison."""
     lin = _lin_study(outcomes, name)
     if lin is None:
         return None, f"Vc: not checked ({_why(outcomes, 'linear_sensitivity')})"
     factors, vcs, e = lin
     t = trend(factors, vcs, VC_NEGLIGIBLE if expect == "flat" else VC_RESOLUTION)
     spread = _rel_spread(vcs)
-    txt = (f"linear Vc {_f(min(vcs))}-{_f(max(vcs))} km/h for {name} × {factors[0]:g}-{factors[-1]:g} "
+    txt = (f"linear Vc {_f(min(vcs))}–{_f(max(vcs))} km/h for {name} {_factor_range(factors)} "
            f"({WORD.get(t, t)}; spread {_f(100 * spread if spread is not None else None, '.2f')} %, elasticity "
            f"{_f(e, '+.3f')})")
     if name in ("Kr", "delta"):
         txt += " — the flange acts only for |y| > δ, outside the linearisation"
-    cont = _res(outcomes, "continuation")
-    if name == "Kr" and cont and cont.get("folds") and cont.get("grazing_speed_kmh") is not None:
-        fold = min(f["speed_kmh"] for f in cont["folds"])
-        if abs(fold - cont["grazing_speed_kmh"]) < 0.05:
-            txt += (f"; the fold of cycles sits at the grazing point (fold {fold:.3f} km/h, grazing "
-                    f"{cont['grazing_speed_kmh']:.3f} km/h), where the flange force is still zero, so Kr cannot "
-                    "move the nonlinear critical speed either")
+    txt += _kr_note(outcomes, name)
     ok = t == expect
-    short = f"linear Vc {_f(vcs[0])} → {_f(vcs[-1])} km/h for {name} × {factors[0]:g}–{factors[-1]:g}"
-    for label, st, _ in _nl_sources(outcomes, name):
-        nvc = st.get("nonlinear_critical_speed_kmh")
-        pairs = [(v, x) for v, x in zip(st["values"], nvc or []) if x is not None]
+    short = f"linear Vc {_f(vcs[0])} → {_f(vcs[-1])} km/h for {name} {_factor_range(factors)}"
+    base_tol = VC_NEGLIGIBLE if expect == "flat" else VC_RESOLUTION
+    decided = None  # (label, trend) of the source that decided
+    for label, pairs, res, notes, how in _nl_vc_sources(outcomes, name):
         if len(pairs) < 2:
+            if notes:
+                txt += f"; nonlinear Vc ({label}): fewer than two values (" + "; ".join(notes) + ")"
             continue
-        res = float(st.get("resolution_kmh") or 0.0)
         xs = [x for _, x in pairs]
         scale = max(abs(x) for x in xs)
-        tol = max(VC_NEGLIGIBLE if expect == "flat" else VC_RESOLUTION, res / scale if scale else 0.0)
-        tn = trend([v for v, _ in pairs], xs, tol)
-        txt += (f"; nonlinear Vc ({label}) " + _series(pairs, _f) + " km/h"
-                + (f" (resolution {res:g} km/h)" if res else ""))
-        if tn == "flat" and expect != "flat":
-            txt += " — change not resolved"
-            continue
-        txt += f" ({WORD.get(tn, tn)})"
-        ok = ok and tn == expect
+        tol = max(base_tol, res / scale if scale else 0.0)
+        tn = trend([f for f, _ in pairs], xs, tol)
+        fmt = (lambda y: _f(y, ".3f")) if label == FOLD_METHOD else _f
+        role = "" if decided is None else ", for comparison"
+        txt += f"; nonlinear Vc ({label}{how}{role}) " + _series(pairs, fmt) + " km/h"
+        # the grid, not the model, hides a change below the step
+        unresolved = tn == "flat" and expect != "flat" and res / scale > base_tol
+        sp = _rel_spread(xs)
+        if decided is None:
+            if unresolved:
+                txt += " — change not resolved"
+            else:
+                txt += f" ({WORD.get(tn, tn)}; spread {_f(100 * sp if sp is not None else None, '.2f')} %)"
+                ok = ok and tn == expect
+                decided = (label, tn)
+                short += f"; V_nl ({SHORT_LABEL.get(label, label)}) {fmt(pairs[0][1])} → {fmt(pairs[-1][1])} km/h " \
+                         f"({_factor_range([f for f, _ in pairs])})"
+        elif unresolved:
+            txt += f" (the change is below its {res:g} km/h step)"
+        else:
+            txt += f" ({WORD.get(tn, tn)}" + ("" if tn == decided[1] else f"; unlike the {decided[0]}") + ")"
+        if notes:
+            txt += " [" + "; ".join(notes) + "]"
     return ok, txt, short
+
+
+def _kr_note(outcomes, name) -> str:
+    """Why Kr cannot move the nonlinear critical speed: the fold sits at the grazing point."""
+    if name != "Kr":
+        return ""
+    fs = _res(outcomes, "fold_studies")
+    st = (fs or {}).get("studies", {}).get("Kr")
+    if st:
+        gaps = [abs(g - v) for v, g in zip(st["nonlinear_critical_speed_kmh"], st["grazing_speed_kmh"])
+                if v is not None and g is not None]
+        if gaps and len(gaps) == len(st["factors"]) and max(gaps) < 0.05:
+            return (f"; at every Kr the fold of cycles sits at the grazing point (within {max(gaps):.1g} km/h of it), "
+                    "where the flange force is still zero, so Kr hardly moves the nonlinear critical speed either")
+        return ""
+    cont = _res(outcomes, "continuation")
+    if cont and cont.get("folds") and cont.get("grazing_speed_kmh") is not None:
+        fold = min(f["speed_kmh"] for f in cont["folds"])
+        if abs(fold - cont["grazing_speed_kmh"]) < 0.05:
+            return (f"; the fold of cycles sits at the grazing point (fold {fold:.3f} km/h, grazing "
+                    f"{cont['grazing_speed_kmh']:.3f} km/h), where the flange force is still zero, so Kr cannot "
+                    "move the nonlinear critical speed either")
+    return ""
 
 
 def _amp_part(outcomes, name, expect):
@@ -355,8 +473,18 @@ def check_claims(params, outcomes: dict) -> list[Claim]:
         e = {k: v for k, v in ls["elasticity"].items() if v is not None and math.isfinite(v)}
         top = max(e, key=lambda k: abs(e[k])) if e else None
         order = ", ".join(f"{k} {e[k]:+.3f}" for k in sorted(e, key=lambda k: -abs(e[k])))
-        parts = {"vc": (top == "conicity", f"elasticity of the linear Vc, largest first: {order}",
-                        f"largest Vc elasticity: {top} {e[top]:+.3f}" if top else "no elasticity")}
+        ok = top == "conicity"
+        txt = f"elasticity of the linear Vc, largest first: {order}"
+        head = f"largest Vc elasticity: {top} {e[top]:+.3f}" if top else "no elasticity"
+        fe = _fold_elasticities(outcomes)
+        if fe:
+            el, rng = fe
+            ftop = max(el, key=lambda k: abs(el[k]))
+            txt += (f"; elasticity d ln V_nl/d ln p of the nonlinear Vc ({FOLD_METHOD}) over {rng}, largest first: "
+                    + ", ".join(f"{k} {el[k]:+.3f}" for k in sorted(el, key=lambda k: -abs(el[k]))))
+            head += f"; of V_nl (fold): {ftop} {el[ftop]:+.3f}"
+            ok = ok and ftop == "conicity"
+        parts = {"vc": (ok, txt, head)}
     amp_el = _amp_elasticities(outcomes)
     if amp_el is None:
         parts["amplitude"] = (None, f"amplitude sensitivity: not checked ({_why(outcomes, 'studies')})")
@@ -401,6 +529,131 @@ def check_claims(params, outcomes: dict) -> list[Claim]:
     out.append(_claim("fig4_averaging", "The averaging (Bogoliubov-Mitropolsky) limit cycle agrees with the "
                                         "numerical one (Fig 4).", "Sect. 3, Fig 4", parts))
     return out
+
+
+def check_consistency(params, outcomes: dict) -> list[Claim]:
+    """The report's own cross-checks (not statements of the survey), in the form of claims: the
+    nonlinear critical speed of the located fold of cycles against the brute-force down-sweeps."""
+    return [_claim("vnl_fold_vs_bruteforce", "The nonlinear critical speed from the located fold of cycles agrees "
+                                             "with the brute-force down-sweeps within their speed step.",
+                   "cross-check of this report: Fig 5, Figs 6-11",
+                   {"fig5": _agree_fig5(outcomes), "studies": _agree_studies(outcomes)},
+                   {"fig5": "the fold and the brute-force diagram (Fig 5) agree within its speed step",
+                    "studies": "the fold and the brute-force studies (Figs 6-11) agree within their speed step "
+                               "at every value"})]
+
+
+def _fold_elasticities(outcomes):
+    """({name: d ln V_nl / d ln p between the smallest and largest studied value}, factor range)
+    from the fold study, or None when it did not run."""
+    r = _res(outcomes, "fold_studies")
+    if r is None:
+        return None
+    el, fs = {}, []
+    for n in r.get("studies", {}):
+        src = _fold_series(outcomes, n)
+        pts = [(f, v) for f, v in src[1] if f > 0 and v is not None and v > 0] if src else []
+        if len(pts) >= 2:
+            (f0, v0), (f1, v1) = min(pts), max(pts)
+            if f1 != f0:
+                el[n] = math.log(v1 / v0) / math.log(f1 / f0)
+                fs += [f0, f1]
+    return (el, _factor_range(fs)) if el else None
+
+
+def _compare(v_fold, v_bf, step, grid_step):
+    """Where the fold lies against the brute-force down-sweep's lowest hunting speed v_bf and the
+    step below it (None: hunting down to the lowest speed, v_bf only an upper bound):
+    'bracket' (v_bf - step < v_fold <= v_bf, as expected), 'near' (above v_bf but by less than the
+    step: the down-sweep still counted hunting just below the fold, where the vanished cycle's
+    ghost decays slowly), 'bound' (below v_bf, which is only an upper bound), or 'disagree'."""
+    if step is None:
+        if v_fold <= v_bf:
+            return "bound"
+        return "near" if grid_step and v_fold < v_bf + grid_step else "disagree"
+    if v_bf - step < v_fold <= v_bf:
+        return "bracket"
+    return "near" if v_bf < v_fold < v_bf + step else "disagree"
+
+
+def _agree_fig5(outcomes):
+    cont, bif = _res(outcomes, "continuation"), _res(outcomes, "bifurcation")
+    if cont is None or bif is None:
+        missing = "continuation" if cont is None else "bifurcation"
+        return None, f"Fig 5: not checked ({_why(outcomes, missing)})"
+    vf, vb = cont.get("nonlinear_critical_speed_kmh"), bif.get("nonlinear_critical_speed_kmh")
+    if vf is None or vb is None:
+        return None, (f"Fig 5: not checked (fold {_f(vf, '.3f')} km/h, brute force {_f(vb)} km/h)")
+    lo = ((bif.get("summary") or {}).get("nonlinear_critical_interval_kmh") or [None])[0]
+    step = vb - lo if lo is not None else None
+    where = _compare(vf, vb, step, bif.get("speed_step_kmh"))
+    txt = (f"Fig 5: the located fold of cycles at {vf:.3f} km/h; the brute-force down-sweep hunts down to "
+           f"{vb:.1f} km/h " + (f"and not at {lo:.1f} km/h (step {step:g} km/h)" if step is not None
+                                 else "(the lowest speed of its grid)"))
+    txt += {"bracket": ": the fold lies in between", "near": f": the fold lies {vf - vb:+.3f} km/h above the "
+            "down-sweep's last hunting speed, within the step (the slow decay next to a vanished cycle)",
+            "bound": ": the fold lies below it", "disagree": ": they disagree"}[where]
+    head = f"fold {vf:.3f} km/h, brute force {vb:.1f} km/h" + (f" (step {step:g} km/h)" if step is not None else "")
+    return where != "disagree", txt, head
+
+
+def _agree_studies(outcomes):
+    fs, bs = _res(outcomes, "fold_studies"), _res(outcomes, "studies")
+    if fs is None or bs is None:
+        missing = "fold_studies" if fs is None else "studies"
+        return None, f"Figs 6-11: not checked ({_why(outcomes, missing)})"
+    count = {"bracket": 0, "near": 0, "bound": 0, "disagree": 0}
+    near, bad, skipped, diffs, steps = [], [], [], [], set()
+    for n, st in fs.get("studies", {}).items():
+        for f, vf in zip(st["factors"], st["nonlinear_critical_speed_kmh"]):
+            b = _bf_at(bs.get("studies", {}).get(n), f)
+            if vf is None or b is None:
+                skipped.append(f"{n} {_x(f)}")
+                continue
+            vb, step = b
+            where = _compare(vf, vb, step, bs["studies"][n].get("resolution_kmh"))
+            count[where] += 1
+            diffs.append((abs(vf - vb), n, f))
+            if step is not None:
+                steps.add(round(step, 6))  # the grid's steps differ by rounding only
+            if where == "near":
+                near.append(f"{n} {_x(f)} (fold {vf:.3f}, brute force {vb:.1f} km/h: {vf - vb:+.3f} km/h)")
+            elif where == "disagree":
+                bad.append(f"{n} {_x(f)} (fold {vf:.3f}, brute force {vb:.1f} km/h, step "
+                           f"{'—' if step is None else format(step, 'g')} km/h)")
+    n = sum(count.values())
+    if n == 0:
+        return None, "Figs 6-11: not checked (no value with both a located fold and a brute-force value)"
+    step_txt = "/".join(f"{x:g}" for x in sorted(steps)) or "—"
+    big = max(diffs)
+    txt = (f"Figs 6-11, {n} values: the located fold of cycles lies in (V_bf - step, V_bf] at {count['bracket']}, "
+           "V_bf being the brute-force down-sweep's lowest hunting speed and step the step to the next lower speed of "
+           f"its grid ({step_txt} km/h)")
+    if near:
+        txt += (f"; above V_bf by less than the step at {len(near)}, where the down-sweep still counted hunting just "
+                "below the fold (the cycle that has vanished there decays slowly): " + ", ".join(near))
+    if count["bound"]:
+        txt += f"; below V_bf at {count['bound']}, where hunting survived down to the lowest speed of the grid"
+    if bad:
+        txt += f"; they disagree at {len(bad)}: " + ", ".join(bad)
+    txt += f"; largest |V_fold - V_bf| {big[0]:.3f} km/h ({big[1]} {_x(big[2])})"
+    if skipped:
+        txt += "; not compared (no located fold or no brute-force value): " + ", ".join(skipped)
+    head = (f"{n - len(bad)} of {n} values within the step ({step_txt} km/h); largest |V_fold - V_bf| "
+            f"{big[0]:.2f} km/h")
+    return not bad, txt, head
+
+
+def claim_counts(claims) -> dict:
+    """How many claims, and how many of their statements (parts), have each verdict (in the order
+    of VERDICTS, verdicts that occur only): the one tally of summary.json, report.html and the
+    command line."""
+    def tally(verdicts: list):
+        return {v: n for v in VERDICTS if (n := verdicts.count(v))}
+
+    statements = [v for c in claims for v in (c.part_verdicts.values() if c.part_verdicts else [c.verdict])]
+    return {"n_claims": len(claims), "claims": tally([c.verdict for c in claims]),
+            "n_statements": len(statements), "statements": tally(statements)}
 
 
 def _amp_elasticities(outcomes):
@@ -504,5 +757,5 @@ def key_numbers(params, outcomes: dict) -> dict:
 __all__ = [
     "SUPPORTED", "CONTRADICTED", "NOT_CHECKED", "VERDICTS", "VC_NEGLIGIBLE", "VC_RESOLUTION", "AMP_RESOLUTION",
     "VC_TARGET_KMH", "VC_TOL_KMH", "Claim", "part_verdict", "verdict_of", "trend", "NL_SOURCES", "WORD",
-    "check_claims", "clearance_verdict", "key_numbers",
+    "check_claims", "check_consistency", "clearance_verdict", "key_numbers", "claim_counts", "FOLD_METHOD",
 ]

@@ -138,7 +138,38 @@ def study_summary_plot(studies: dict, reference_speed_kmh: float, method: str, p
     return finish(fig, path)
 
 
+def fold_study_plot(studies: dict, brute_force: dict | None = None, path=None, ax=None):
+    """Nonlinear critical speed over p/p0 for each studied parameter: the located fold of cycles
+    (lines, ``studies`` of the fold stage) and, when given, the brute-force down-sweeps' lowest
+    hunting speed (markers) with a bar down to the next lower grid speed (where hunting had died:
+    the fold lies in between, up to the slow passage past a vanished cycle)."""
+    fig, ax = new_axes(ax)
+    allf = []
+    for n, st in studies.items():
+        f = np.asarray(st["factors"], float)
+        v = np.array([np.nan if x is None else x for x in st["nonlinear_critical_speed_kmh"]], float)
+        line, = ax.plot(f, v, marker="o", ms=3, lw=1.2, label=STUDY_LABELS.get(n, n))
+        allf += list(f)
+        bf = (brute_force or {}).get(n)
+        if bf and bf.get("nonlinear_critical_speed_kmh"):
+            fb = np.asarray(bf["factors"], float)
+            vb = np.array([np.nan if x is None else x for x in bf["nonlinear_critical_speed_kmh"]], float)
+            res = bf.get("nonlinear_critical_resolution_kmh") or [bf.get("resolution_kmh")] * len(vb)
+            lo = np.array([0.0 if r is None else r for r in res], float)
+            ax.errorbar(fb, vb, yerr=[lo, np.zeros_like(lo)], fmt="s", ms=4, mfc="none", color=line.get_color(),
+                        capsize=2, lw=0.8)
+    if allf:
+        _factor_axis(ax, allf)
+    ax.set_xlabel("parameter / preset value")
+    ax.set_ylabel("nonlinear critical speed [km/h]")
+    ax.set_title("Nonlinear critical speed: fold of cycles (lines)"
+                 + (", brute force (squares)" if brute_force else ""))
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    return finish(fig, path)
+
+
 __all__ = [
     "STUDY_LABELS", "spectral_abscissa_plot", "linear_sensitivity_plot", "elasticity_plot",
-    "study_overlay_plot", "study_summary_plot",
+    "study_overlay_plot", "study_summary_plot", "fold_study_plot",
 ]

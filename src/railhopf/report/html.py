@@ -10,7 +10,7 @@ import html
 import math
 from pathlib import Path
 
-from .claims import clearance_verdict
+from .claims import claim_counts, clearance_verdict
 
 CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,Helvetica,Arial,sans-serif;margin:2em auto;max-width:1100px;
@@ -77,7 +77,7 @@ def _key_rows(summary: dict) -> str:
     return "\n".join(rows)
 
 
-def _claims_table(claims) -> str:
+def _claims_table(claims, table_id="claims", row_prefix="claim", first="Survey statement") -> str:
     rows = []
     for c in claims:
         cls = "v-" + c.verdict.replace(" ", "-")
@@ -87,15 +87,29 @@ def _claims_table(claims) -> str:
             items = "".join(f"<li><span class='verdict v-{_e(v.replace(' ', '-'))}'>{_e(v)}</span> "
                             f"{_e(c.statements.get(k, k))}</li>" for k, v in c.part_verdicts.items())
             parts = f"<ul class='parts'>{items}</ul>"
-        rows.append(f"<tr id='claim-{_e(c.id)}'><td>{_e(c.claim)}<div class='muted'>{_e(c.source)}</div>{parts}</td>"
+        rows.append(f"<tr id='{row_prefix}-{_e(c.id)}'><td>{_e(c.claim)}<div class='muted'>{_e(c.source)}</div>{parts}</td>"
                     f"<td><span class='verdict {cls}'>{_e(c.verdict)}</span></td><td>{_e(c.evidence)}</td></tr>")
-    return ("<table id='claims'><thead><tr><th>Survey statement</th><th>Verdict</th><th>Evidence (this run)</th>"
+    return (f"<table id='{table_id}'><thead><tr><th>{first}</th><th>Verdict</th><th>Evidence (this run)</th>"
             "</tr></thead><tbody>\n" + "\n".join(rows) + "\n</tbody></table>")
+
+
+def numbered_figures(outcomes):
+    """[(number, outcome, file record)] of every figure of the run, numbered 1, 2, ... in stage
+    order: the numbers of report.html and of summary.json's ``figures``."""
+    figs = [(o, f) for o in outcomes for f in o.files if f["kind"] == "figure"]
+    return [(k, o, f) for k, (o, f) in enumerate(figs, start=1)]
+
+
+def _checks(checks) -> str:
+    if not checks:
+        return ""
+    return ("<h3 id=\"cross-checks\">Cross-checks of this report</h3>\n<p>Not statements of the survey: two methods of "
+            "this report that must agree.</p>\n" + _claims_table(checks, "checks", "check", "Check"))
 
 
 def _figures(outcomes, out: Path) -> str:
     parts = []
-    n = 0
+    number = {id(f): k for k, _, f in numbered_figures(outcomes)}
     for o in outcomes:
         for f in o.files:
             if f["kind"] == "missing-figure":
@@ -103,11 +117,11 @@ def _figures(outcomes, out: Path) -> str:
                 continue
             if f["kind"] != "figure":
                 continue
+            n = number[id(f)]
             path = out / f["path"]
             if not path.is_file():
-                parts.append(f"<p class='note'>Figure {_e(f['path'])} is missing on disk.</p>")
+                parts.append(f"<p class='note'>Figure {n} ({_e(f['path'])}) is missing on disk.</p>")
                 continue
-            n += 1
             b64 = base64.b64encode(path.read_bytes()).decode("ascii")
             data = f" Data: <code>{_e(f['data'])}</code>." if f.get("data") else ""
             parts.append(f"<figure id='fig-{_e(Path(f['path']).stem)}'><img alt='{_e(f['caption'])}' "
@@ -150,16 +164,15 @@ def _cache_note(outcomes, summary) -> str:
             f"{summary.get('compute_time_s', 0):.1f} s)")
 
 
-def render_report(params, outcomes, claims, summary: dict, out) -> str:
+def render_report(params, outcomes, claims, summary: dict, out, checks=()) -> str:
     """The HTML text of report.html (figures read from ``out`` and embedded)."""
     out = Path(out)
     vers = summary.get("versions", {})
     vrows = "".join(f"<tr><td>{_e(k)}</td><td>{_e(v)}</td></tr>" for k, v in vers.items())
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    counts = {}
-    for c in claims:
-        counts[c.verdict] = counts.get(c.verdict, 0) + 1
-    tally = ", ".join(f"{v} {k}" for k, v in counts.items())
+    cc = summary.get("claim_counts") or claim_counts(claims)
+    tally = (f"{cc['n_claims']} claims: " + ", ".join(f"{n} {v}" for v, n in cc["claims"].items())
+             + f"; {cc['n_statements']} statements: " + ", ".join(f"{n} {v}" for v, n in cc["statements"].items()))
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
@@ -179,11 +192,14 @@ The survey prints no parameter table: the preset's values and where each comes f
 <tbody>{_key_rows(summary)}</tbody></table>
 
 <h2 id="claims-section">Claims of the survey</h2>
-<p>Verdicts: {_e(tally)}. “Not checked” means the computation behind the claim is not available in this run
-(see <a href="#stages">stages</a>); no number is invented for it.</p>
+<p>Verdicts: {_e(tally)} (a claim of two statements has one verdict per statement; the claim is supported
+only when both are). “Not checked” means the computation behind the claim is not available in this run
+(see <a href="#stages">stages</a>); no number is invented for it. “Fig n” in a claim or caption is the survey's
+figure n; the report's own figures are numbered “Figure n”.</p>
 {_claims_table(claims)}
 <h3>The flange-clearance contradiction</h3>
 <p class="note" id="clearance">{_e(clearance_verdict(list(claims), {o.name: o for o in outcomes}))}</p>
+{_checks(checks)}
 
 <h2 id="figures">Figures</h2>
 {_figures(outcomes, out)}
@@ -202,5 +218,5 @@ The survey prints no parameter table: the preset's values and where each comes f
 
 
 __all__ = [
-    "CSS", "KEY_LABELS", "render_report",
+    "CSS", "KEY_LABELS", "numbered_figures", "render_report",
 ]

@@ -41,7 +41,10 @@ class ReproduceOptions:
 
 @dataclass(frozen=True)
 class ReproduceResult:
-    """Everything one ``reproduce`` run produced; ``to_dict()`` is the content of summary.json."""
+    """Everything one ``reproduce`` run produced; ``to_dict()`` is the content of summary.json.
+
+    ``claims`` are the survey's statements checked; ``checks`` the report's own cross-checks
+    (the fold of cycles against the brute-force down-sweeps), in the same form."""
 
     params: WheelsetParams
     outcomes: tuple[StageOutcome, ...]
@@ -51,6 +54,7 @@ class ReproduceResult:
     out: Path
     run_time_s: float = 0.0
     files: dict = field(default_factory=dict)
+    checks: tuple = ()  # the report's own cross-checks (claims.check_consistency), not the survey's claims
 
     def outcome(self, name: str) -> StageOutcome | None:
         return next((o for o in self.outcomes if o.name == name), None)
@@ -108,7 +112,8 @@ def reproduce(params: WheelsetParams, out, *, options: ReproduceOptions = Reprod
     options : :class:`ReproduceOptions` (``quick`` grids, cache use, stage selection).
     progress : a :class:`Progress` sink (the CLI's shows a stage bar and an overall bar).
 
-    Returns a :class:`ReproduceResult`; ``to_dict()`` equals the written summary.json. A stage
+    Returns a :class:`ReproduceResult`; ``to_dict()`` equals the written summary.json (with
+    ``claim_counts``, the verdict tally of the claims and of their statements, and ``checks``). A stage
     that is not available or fails is reported in it with the reason; it does not raise.
     """
     from . import claims as claims_mod
@@ -158,28 +163,35 @@ def reproduce(params: WheelsetParams, out, *, options: ReproduceOptions = Reprod
         if "runner" in shared and hasattr(shared["runner"], "close"):
             shared["runner"].close()
     claim_list = claims_mod.check_claims(params, outcomes)
+    checks = claims_mod.check_consistency(params, outcomes)
     key_numbers = claims_mod.key_numbers(params, outcomes)
     run_time = time.perf_counter() - t0
-    summary = build_summary(params, list(outcomes.values()), claim_list, key_numbers, run_time, options)
+    summary = build_summary(params, list(outcomes.values()), claim_list, key_numbers, run_time, options, checks)
     write_json(out / "summary.json", summary)
-    html = html_mod.render_report(params, list(outcomes.values()), claim_list, summary, out)
+    html = html_mod.render_report(params, list(outcomes.values()), claim_list, summary, out, checks)
     atomic_write_bytes(out / "report.html", html.encode("utf-8"))
     return ReproduceResult(params, tuple(outcomes.values()), tuple(claim_list), key_numbers, summary, out, run_time,
-                           {"summary": str(out / "summary.json"), "report": str(out / "report.html")})
+                           {"summary": str(out / "summary.json"), "report": str(out / "report.html")}, tuple(checks))
 
 
-def build_summary(params, outcomes, claim_list, key_numbers, run_time, options) -> dict:
+def build_summary(params, outcomes, claim_list, key_numbers, run_time, options, checks=()) -> dict:
     summary = {
         "preset": params.source,
         "variant": params.variant,
         "quick": options.quick,
     }
+    from .claims import claim_counts
+    from .html import numbered_figures
+
     summary.update(key_numbers)
     summary["claims"] = [c.to_dict() for c in claim_list]
+    summary["claim_counts"] = claim_counts(claim_list)
+    summary["checks"] = [c.to_dict() for c in checks]
     summary["stages"] = [o.to_dict() for o in outcomes]
+    # "number" is the figure's number in report.html (the survey's own figure numbers are in the captions)
     summary["figures"] = [
-        {"path": f["path"], "caption": f["caption"], "data": f.get("data"), "stage": o.name}
-        for o in outcomes for f in o.files if f["kind"] == "figure"
+        {"number": k, "path": f["path"], "caption": f["caption"], "data": f.get("data"), "stage": o.name}
+        for k, o, f in numbered_figures(outcomes)
     ]
     summary["params"] = params.table()
     summary["versions"] = software_versions()

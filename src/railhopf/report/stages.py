@@ -19,6 +19,15 @@ STUDY_PARAMS = ("Kr", "delta", "Cy", "Ky", "Kx", "conicity")
 FIGURE_OF = {"Kr": 6, "delta": 7, "Cy": 8, "Ky": 9, "Kx": 10, "conicity": 11}
 
 
+#: the method of the fold study, as the claims name it
+FOLD_METHOD = "fold of cycles (continuation)"
+#: the accuracy claimed for a located fold [km/h]. On survey2012 (Cy x1 and x1.33, Kx x0.75,
+#: conicity x1.33) the fold search agrees with the fold on the full continued branch to 4e-10
+#: km/h and with a search at 100 times tighter integrator and Newton tolerances to 3e-9 km/h:
+#: 1e-6 km/h bounds both with a margin of 300 (tests/test_reproduce_fold.py checks the values
+#: against simulations on both sides of each fold)
+FOLD_RESOLUTION_KMH = 1e-6
+
 #: the small UQ of V_nl of the report: typical tolerances (the percentages apply to the preset)
 UQ_STAGE = {"vmin_kmh": 60.0, "vmax_kmh": 300.0, "tolerance_pct": 10.0, "parameters": ["Kx", "Ky", "Cy", "C1"],
             "conicity": [0.18, 0.22], "method": "pce", "n_samples": 64, "seed": 0, "operating_speed_kmh": 150.0}
@@ -56,7 +65,7 @@ def grids(quick: bool) -> dict:
         "sensitivity_uq": dict(UQ_STAGE),
     }
     if not quick:
-        return full
+        return _with_fold_studies(full)
     q = {
         "linear": {"speeds_kmh": _rng(40.0, 300.0, 20.0), "vmax_ms": 200.0},
         "linear_sensitivity": {"parameters": list(STUDY_PARAMS), "factors": [0.5, 1.0, 2.0], "log_step": 0.01},
@@ -74,7 +83,15 @@ def grids(quick: bool) -> dict:
         "stability_map": {"name": "Kx", "factors": [0.75, 1.33], "vmin_kmh": 60.0, "vmax_kmh": 400.0},
         "sensitivity_uq": dict(UQ_STAGE, method="lhs", n_samples=12),
     }
-    return q
+    return _with_fold_studies(q)
+
+
+def _with_fold_studies(g: dict) -> dict:
+    """The fold study takes the values of the brute-force studies, so that the two methods can be
+    compared value by value, and the speed range of the continuation stage."""
+    g["fold_studies"] = {"parameters": list(g["studies"]["parameters"]), "factors": list(g["studies"]["factors"]),
+                         "vmin_kmh": g["continuation"]["vmin_kmh"], "vmax_kmh": g["continuation"]["vmax_kmh"]}
+    return g
 
 
 def _figure(ctx: StageContext, name: str, make, caption: str, data: str | None = None) -> str | None:
@@ -236,7 +253,7 @@ def stage_averaging(ctx: StageContext) -> dict:
                       "psi_rad": float(x[2]), "psid_rads": float(x[3])})
     data4 = ctx.csv("fig4_limit_cycle", rows4, "one period of the averaging and the simulated limit cycle")
     _figure(ctx, "fig4_limit_cycle", lambda: cmp_.plot(),
-            f"Fig 4: averaging (symbols) vs numerical (line) limit cycle at {ms_to_kmh(v4):.1f} km/h "
+            f"The survey's Fig 4: averaging (symbols) vs numerical (line) limit cycle at {ms_to_kmh(v4):.1f} km/h "
             f"({cmp_.simulator}).", data4)
     amps = {}
     for vk in o["amplitude_speeds_kmh"]:
@@ -296,9 +313,9 @@ def stage_averaging_studies(ctx: StageContext) -> dict:
     from .figures import study_summary_plot
 
     _figure(ctx, "averaging_studies", lambda: study_summary_plot(out, ms_to_kmh(vref), "averaging"),
-            f"Figs 6-11 by averaging: amplitude of the stable hunting cycle at {ms_to_kmh(vref):.0f} km/h and the "
-            "averaging nonlinear critical speed, for each parameter scaled by " + ", ".join(f"{f:g}" for f in factors)
-            + ".", data)
+            f"The survey's Figs 6-11 by averaging: amplitude of the stable hunting cycle at {ms_to_kmh(vref):.0f} km/h "
+            "and the averaging nonlinear critical speed, for each parameter scaled by "
+            + ", ".join(f"{f:g}" for f in factors) + ".", data)
     return {"reference_speed_kmh": ms_to_kmh(vref), "studies": out, "method": "averaging (first order)"}
 
 
@@ -319,8 +336,8 @@ def stage_bifurcation(ctx: StageContext) -> dict:
     data = ctx.csv("fig5_bifurcation", rows, "brute-force diagram: one row per speed and sweep direction")
     s = d.summary()
     _figure(ctx, "fig5_bifurcation", lambda: d.plot(),
-            f"Fig 5: brute-force bifurcation diagram (up-sweep from a 1 mm disturbance, down-sweep from flange "
-            f"contact): hunting starts at {_fmt(s['hunting_onset_kmh'])} km/h and survives down to "
+            f"The survey's Fig 5: brute-force bifurcation diagram (up-sweep from a 1 mm disturbance, down-sweep from "
+            f"flange contact): hunting starts at {_fmt(s['hunting_onset_kmh'])} km/h and survives down to "
             f"{_fmt(s['nonlinear_critical_speed_kmh'])} km/h.", data)
     amps = {}
     for v in o["amplitude_speeds_kmh"]:
@@ -374,12 +391,15 @@ def stage_studies(ctx: StageContext) -> dict:
         amp = [(r["amplitude_at_reference_m"] if r["hunting_at_reference"] else 0.0)
                if r["amplitude_at_reference_m"] is not None else None for r in table]
         _figure(ctx, f"fig{FIGURE_OF.get(n, 0)}_study_{n}", lambda curves=curves, n=n: study_overlay_plot(n, curves),
-                f"Fig {FIGURE_OF.get(n, '')}: effect of {n} (× " + ", ".join(f"{f:g}" for f in factors)
-                + ") on the hunting amplitude (down-sweeps); at " + f"{ms_to_kmh(vref):.0f} km/h max|y| = "
+                (f"The survey's Fig {FIGURE_OF[n]}: effect" if n in FIGURE_OF else "Effect") + f" of {n} (× "
+                + ", ".join(f"{f:g}" for f in factors) + ") on the hunting amplitude (down-sweeps); at "
+                + f"{ms_to_kmh(vref):.0f} km/h max|y| = "
                 + ", ".join(_fmt(a * 1e3 if a is not None else None, ".2f") for a in amp) + " mm.", data)
         out[n] = {
             "values": vals, "factors": factors, "amplitude_m": amp,
             "nonlinear_critical_speed_kmh": [r["nonlinear_critical_speed_kmh"] for r in table],
+            # the step down to the first speed without hunting; None: hunting down to the lowest speed
+            "nonlinear_critical_resolution_kmh": [r["nonlinear_critical_resolution_kmh"] for r in table],
             "onset_speed_kmh": [r["hunting_onset_kmh"] for r in table],
             "linear_critical_speed_kmh": [r["linear_critical_speed_kmh"] for r in table],
             "resolution_kmh": float(np.max(np.diff(np.sort(ms_to_kmh(speeds))))) if len(speeds) > 1 else None,
@@ -388,11 +408,67 @@ def stage_studies(ctx: StageContext) -> dict:
     from .figures import study_summary_plot
 
     _figure(ctx, "studies_summary", lambda: study_summary_plot(out, ms_to_kmh(vref), "brute force"),
-            f"Summary of Figs 6-11 (brute force): hunting amplitude at {ms_to_kmh(vref):.0f} km/h on the down-sweep "
-            "and the lowest speed down to which hunting survives, for each parameter scaled by "
+            f"Summary of the survey's Figs 6-11 (brute force): hunting amplitude at {ms_to_kmh(vref):.0f} km/h on the "
+            "down-sweep and the lowest speed down to which hunting survives, for each parameter scaled by "
             + ", ".join(f"{f:g}" for f in factors) + ".", None)
     ctx.progress(1, 1)
     return {"reference_speed_kmh": ms_to_kmh(vref), "studies": out, "method": "brute force (down-sweep)"}
+
+
+def stage_fold_studies(ctx: StageContext) -> dict:
+    """Figs 6-11 by continuation: for each value of each studied parameter, the nonlinear critical
+    speed as the located fold of the branch of cycles from the Hopf point
+    (``railhopf.continuation.nonlinear_critical_speed``), not a stepped speed. A value without a
+    located fold keeps its status and reason and no number: the claims then say so and use the
+    brute-force value instead. A supercritical Hopf point whose cycles do not fold back below it
+    has V_nl = the Hopf speed (kind 'hopf'), which is what is recorded."""
+    from ..continuation import nonlinear_critical_speed
+    from .figures import fold_study_plot
+
+    p = ctx.params
+    o = ctx.options
+    names = list(o["parameters"])
+    factors = [float(f) for f in o["factors"]]
+    vmin, vmax = kmh_to_ms(float(o["vmin_kmh"])), kmh_to_ms(float(o["vmax_kmh"]))
+    out, rows = {}, []
+    for k, n in enumerate(names):
+        p0 = float(getattr(p, n))
+        st = {"values": [], "factors": factors, "nonlinear_critical_speed_kmh": [], "kind": [], "status": [],
+              "reason": [], "hopf_speed_kmh": [], "hopf_type": [], "grazing_speed_kmh": [], "fold_max_abs_y_m": [],
+              "time_s": []}
+        for f in factors:
+            r = nonlinear_critical_speed(p.replace(**{n: p0 * f}), vmin=vmin, vmax=vmax)
+            row = {"parameter": n, "factor": f, "value": p0 * f,
+                   "nonlinear_critical_speed_kmh": r.speed_kmh if r.status.ok else None,
+                   "kind": r.kind, "status": r.status.code, "reason": r.reason,
+                   "hopf_speed_kmh": _nan_none(r.hopf_speed_kmh), "hopf_type": r.hopf_type,
+                   "grazing_speed_kmh": _nan_none(ms_to_kmh(r.grazing_speed_ms)),
+                   "fold_max_abs_y_m": _nan_none(r.max_abs_y_m), "time_s": r.stats.get("time_s")}
+            rows.append(row)
+            st["values"].append(p0 * f)
+            for key in ("nonlinear_critical_speed_kmh", "kind", "status", "reason", "hopf_speed_kmh", "hopf_type",
+                        "grazing_speed_kmh", "fold_max_abs_y_m", "time_s"):
+                st[key].append(row[key])
+        st["resolution_kmh"] = FOLD_RESOLUTION_KMH
+        st["n_located"] = sum(v is not None for v in st["nonlinear_critical_speed_kmh"])
+        out[n] = st
+        ctx.progress(k + 1, len(names) + 1)
+    data = ctx.csv("studies_fold", rows, "nonlinear critical speed (located fold of cycles) per value of each "
+                   "studied parameter, with the Hopf point and the grazing speed")
+    bf = ctx.upstream.get("studies")
+    brute = bf.result.get("studies") if bf is not None and bf.ok else None
+    n_val = sum(len(st["values"]) for st in out.values())
+    n_loc = sum(st["n_located"] for st in out.values())
+    _figure(ctx, "studies_fold", lambda: fold_study_plot(out, brute),
+            f"The survey's Figs 6-11, nonlinear critical speed: the located fold of cycles (lines; found at {n_loc} of "
+            f"{n_val} values, to {FOLD_RESOLUTION_KMH:g} km/h) for each parameter scaled by "
+            + ", ".join(f"{f:g}" for f in factors)
+            + ("; the brute-force down-sweeps' lowest hunting speed (markers, the bar down to the next lower speed of "
+               "the grid, where hunting had died)" if brute else "; brute-force studies not available") + ".", data)
+    ctx.progress(1, 1)
+    return {"method": FOLD_METHOD, "resolution_kmh": FOLD_RESOLUTION_KMH, "vmin_kmh": float(o["vmin_kmh"]),
+            "vmax_kmh": float(o["vmax_kmh"]), "studies": out, "n_values": n_val, "n_located": n_loc,
+            "time_s": float(sum(t for st in out.values() for t in st["time_s"] if t is not None))}
 
 
 def stage_continuation(ctx: StageContext) -> dict:
@@ -572,6 +648,9 @@ STAGES: tuple[Stage, ...] = (
     Stage("studies", "Figs 6-11: parameter studies (Kr, δ, Cy, Ky, Kx, conicity)", stage_studies,
           code=LINEAR_CODE + ("railhopf.sweep", "railhopf.simulate", "railhopf.studies", "railhopf.execution", "railhopf.plotting"),
           weight=120.0),
+    Stage("fold_studies", "Figs 6-11 by continuation: the fold of cycles (nonlinear Vc) per value",
+          stage_fold_studies, code=LINEAR_CODE + ("railhopf.continuation", "railhopf.simulate", "railhopf.plotting"),
+          optional=("studies",), weight=2.0),
     Stage("continuation", "Continued limit-cycle branch: folds, grazing, nonlinear critical speed",
           stage_continuation, code=LINEAR_CODE + ("railhopf.continuation", "railhopf.simulate", "railhopf.plotting"),
           optional=("bifurcation",), weight=30.0),
@@ -589,6 +668,7 @@ STAGES: tuple[Stage, ...] = (
 
 __all__ = [
     "STUDY_PARAMS", "FIGURE_OF", "grids", "stage_linear", "stage_linear_sensitivity", "stage_linear_map",
-    "stage_averaging", "stage_averaging_studies", "stage_bifurcation", "stage_studies", "stage_continuation",
-    "stage_stability_map", "stage_comparison", "stage_sensitivity_uq", "UQ_STAGE", "LINEAR_CODE", "STAGES",
+    "stage_averaging", "stage_averaging_studies", "stage_bifurcation", "stage_studies", "stage_fold_studies",
+    "stage_continuation", "stage_stability_map", "stage_comparison", "stage_sensitivity_uq", "UQ_STAGE",
+    "LINEAR_CODE", "STAGES", "FOLD_METHOD", "FOLD_RESOLUTION_KMH",
 ]
