@@ -230,6 +230,31 @@ def test_a_process_pool_gives_the_thread_pools_table(survey, survey_fine):
     assert r.attractors == survey_fine.attractors and r.bracket_ms == survey_fine.bracket_ms
 
 
+
+def test_a_dask_cluster_gives_the_serial_table(survey):
+    # the same tasks on a dask.distributed worker: one worker thread, so the search bisects as the
+    # serial runner does and tests the same speeds from the same states: bitwise the same table
+    distributed = pytest.importorskip("distributed")
+    from railhopf.execution.runners import DaskRunner
+
+    serial = nonlinear_critical_speed(survey, resolution_ms=0.5, runner="serial")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        runner = DaskRunner(client)
+        r = nonlinear_critical_speed(survey, resolution_ms=0.5, runner=runner)
+        executed = sum(client.run(lambda dask_worker: dask_worker.state.executed_count).values())
+    assert r.status.ok and serial.status.ok, (r.message, serial.message)
+    assert r.cost["runner"]["runner"] == "dask" and r.cost["runner"]["workers"] == 1
+    # the work ran on the worker: one task per start, per chain's down-sweep, per ramp (no row)
+    # and per refinement test
+    refine = sum(row["stage"] == "refine" for row in r.attractors)
+    assert executed >= len(r.starts) + len(r.chains) + refine > len(r.starts)
+    assert r.attractors == serial.attractors and r.bracket_ms == serial.bracket_ms
+    assert r.nonlinear_critical_speed_ms == serial.nonlinear_critical_speed_ms and r.method == serial.method
+    # and the answer is survey2012's fold (the bracket, widened by the resolution, holds it)
+    lo, hi = r.bracket_ms
+    assert lo - 0.5 <= FOLD_KMH / 3.6 <= hi + 0.5
+
 # --- the kind of attractor -----------------------------------------------------------------------------
 def _roessler(c, opts):
     from railhopf.attractors.persistence import SpeedTask, run_speed
