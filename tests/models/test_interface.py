@@ -9,6 +9,7 @@ import re
 
 import numpy as np
 import pytest
+from numba import njit
 
 import railhopf as rh
 from railhopf.models import registry
@@ -161,3 +162,41 @@ def test_pack_returning_a_list_works_and_anything_else_is_named():
         m = dataclasses.replace(base, name="hopf-bad-pack", origin=None, pack=bad)
         with pytest.raises(rh.ConfigError, match=f"model 'hopf-bad-pack': pack\\(params\\) returned .*{re.escape(what)}"):
             m.rhs(p, 0.1, x)
+
+
+@njit
+def _rhs_leaves_one_unset(x, V, p, out):
+    out[0] = x[1]
+
+
+@njit(error_model="numpy")
+def _rhs_divides_by_a_zero_parameter(x, V, p, out):
+    out[0] = x[1]
+    out[1] = -x[0] / p[0]
+
+
+def test_kernels_are_probed_once_at_the_first_pack_with_a_clear_error():
+    """A right-hand side that leaves an entry unset or gives a non-finite value is a ConfigError
+    naming the kernel, the entry and its state at the first use -- not garbage in an engine. A
+    correct model passes, and is probed only once."""
+    import dataclasses
+
+    base = rh.get_model("hopf-normal-form")
+    p = rh.load_preset(model=base)
+    x = np.array([0.01, 0.0])
+    names = base.state_names
+    cases = ((_rhs_leaves_one_unset, f"rhs never writes out\\[1\\] \\({names[1]}\\) at the test state"),
+             (_rhs_divides_by_a_zero_parameter,
+              f"rhs gives (-?inf|nan) for out\\[1\\] \\({names[1]}\\) at the test state"))
+    for k, (fn, msg) in enumerate(cases):
+        kernels = dataclasses.replace(base.kernels, rhs=fn)
+        m = dataclasses.replace(base, name=f"probe-{k}", origin=None, kernels=kernels,
+                                pack=lambda q: np.zeros(len(base.pack(q))))
+        with pytest.raises(rh.ConfigError, match=f"model 'probe-{k}': {msg}"):
+            m.rhs(p, 0.1, x)
+    calls = []
+    good = dataclasses.replace(base, name="probe-good", origin=None,
+                               pack=lambda q: calls.append(1) or np.asarray(base.pack(q)))
+    assert np.array_equal(good.rhs(p, 0.1, x), base.rhs(p, 0.1, x))
+    good.rhs(p, 0.1, x)
+    assert len(calls) == 2  # two packs, and no probe error at either

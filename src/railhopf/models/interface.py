@@ -126,15 +126,23 @@ def check_parameter_value(spec: Parameter, val) -> float:
     return x
 
 
-def _checked_pack(pack, model_name: str):
+def _checked_pack(pack, model_name: str, probe=None):
     """``pack`` as the kernels need it: a C-contiguous 1-D float64 array. A list or tuple of
     numbers is converted (a plain ndarray passes untouched); anything else is a clear error here
-    instead of a numba type error at the first engine call."""
+    instead of a numba type error at the first engine call. ``probe(p)`` runs on the first
+    packed vector (the kernels' check, ``Model._probe_kernels``)."""
     if getattr(pack, "_railhopf_checked", False) or not callable(pack):
         return pack
+    pending = [probe] if probe is not None else []
 
     def checked(params):
-        v = pack(params)
+        v = _as_vector(pack(params))
+        if pending:
+            pending[0](v)  # raises on a faulty kernel, and then checks again next time
+            pending.clear()
+        return v
+
+    def _as_vector(v):
         if type(v) is np.ndarray and v.dtype == np.float64 and v.ndim == 1 and v.flags.c_contiguous:
             return v
         try:
@@ -150,6 +158,12 @@ def _checked_pack(pack, model_name: str):
     checked._railhopf_checked = True
     checked.__wrapped__ = pack
     return checked
+
+
+#: speed [m/s] at which a model's kernels are first probed (any V > 0 is allowed by every model)
+PROBE_SPEED_MS = 10.0
+#: two output fills, so that an entry a kernel never writes is told from one it writes
+_SENTINELS = (1.2345678e300, -8.765432e299)
 
 
 def _default_phase(states, lateral: str) -> str:
@@ -309,8 +323,46 @@ class Model:
             KS.compile_kernel(k.switch_values, KS.SWITCH_SIG, "switch_values", self.name),
         )
         object.__setattr__(self, "kernels", compiled)
-        object.__setattr__(self, "pack", _checked_pack(self.pack, self.name))
+        object.__setattr__(self, "pack", _checked_pack(self.pack, self.name, self._probe_kernels))
         object.__setattr__(self, "_pointers", None)
+
+    def _probe_kernels(self, p: np.ndarray) -> None:
+        """Call every kernel once, on the first parameter vector packed, at a test state (1 % of
+        each state's typical size, V = PROBE_SPEED_MS), with the outputs filled with two
+        different sentinels: an entry the kernel never writes, or a non-finite value, is a
+        ``ConfigError`` naming the kernel, the entry and its state, instead of garbage deep
+        inside an engine. (Writes beyond the outputs cannot be seen: a kernel may legitimately
+        fill its whole ``out``, so the buffers have exactly the model's size.)"""
+        d = self.dim
+        x = np.array([0.01 * (s.scale if math.isfinite(s.scale) and s.scale > 0 else 1.0) for s in self.states])
+        V = PROBE_SPEED_MS
+        names = self.state_names
+        surf = tuple(s.name for s in self.surfaces)
+        k = self.kernels
+        checks = (("rhs", lambda o: k.rhs(x, V, p, o), (d,), (names,)),
+                  ("jac", lambda o: k.jac(x, V, p, o), (d, d), (names, names)),
+                  ("dfdV", lambda o: k.dfdV(x, V, p, o), (d,), (names,)),
+                  ("switch_values", lambda o: k.switch_values(x, p, o), (len(surf),), (surf,)))
+        for role, call, shape, labels in checks:
+            runs = []
+            for sentinel in _SENTINELS:
+                out = np.full(shape, sentinel)
+                try:
+                    call(out)
+                except Exception as exc:  # a kernel must not raise: say which one did, and where
+                    raise ConfigError(f"model {self.name!r}: {role} raised {type(exc).__name__} ({exc}) at the test "
+                                      f"state x = 0.01 x each state's scale, V = {V:g} m/s; kernels must not raise "
+                                      "(compile them with error_model='numpy')") from None
+                runs.append(out)
+            unset = (runs[0] == _SENTINELS[0]) & (runs[1] == _SENTINELS[1])
+            bad = unset | ~np.isfinite(runs[0])
+            if np.any(bad):
+                idx = tuple(int(i) for i in np.argwhere(bad)[0])
+                label = " / ".join(lab[i] for lab, i in zip(labels, idx))
+                what = "never writes" if unset[idx] else f"gives {float(runs[0][idx])} for"
+                raise ConfigError(f"model {self.name!r}: {role} {what} out{list(idx)} ({label}) at the test state "
+                                  f"x = 0.01 x each state's scale, V = {V:g} m/s; every entry must be a finite "
+                                  "number (check the kernel's loops and the packed parameters)")
 
     # --- shapes and indices ------------------------------------------------------------------
     @property
