@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import dataclasses
 import functools
 import inspect
 import json
@@ -18,11 +19,12 @@ import signal
 import sys
 import warnings
 from pathlib import Path
-from typing import List, Optional
+from typing import List, Optional, get_type_hints
 
 import numpy as np
 import typer
 from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 from rich.text import Text
 
@@ -49,8 +51,111 @@ JsonOpt = typer.Option(False, "--json", help="Print the result as JSON (result.t
 UnitOpt = typer.Option("kmh", "--unit", "-u", help="Unit of the speeds given: kmh (km/h) or ms (m/s).")
 ForceOpt = typer.Option(False, "--force", help="Overwrite output files that already exist.")
 MaxPointsOpt = typer.Option(None, "--max-points", help="Raise the limit on the number of grid points.")
+NoProgressOpt = typer.Option(False, "--no-progress", help="Do not show the progress bar.")
 
 RANGE_HELP = "start:stop:step, start:stop/n (n values) or a,b,c"
+
+
+# --- options with one declaration and a help text of each command's own ----------------------
+def vmin_option(help: str, default: float = 5.0):
+    """--vmin: the lowest speed searched (in --unit; default 5, the whole range the searches cover)."""
+    return typer.Option(default, "--vmin", help=help)
+
+
+def vmax_option(help: str, default: float = 720.0):
+    """--vmax: the highest speed searched (in --unit; default 720)."""
+    return typer.Option(default, "--vmax", help=help)
+
+
+def scheduler_option(help: str):
+    """--scheduler: where the runs go (railhopf.execution.runners: serial, threads, processes or a
+    Dask tcp://host:port)."""
+    return typer.Option(None, "--scheduler", help=help)
+
+
+def workers_option(help: str):
+    """--workers: the size of the local pool of --scheduler."""
+    return typer.Option(None, "--workers", help=help)
+
+
+def resume_option(help: str):
+    """--resume: continue the run stored in --out."""
+    return typer.Option(False, "--resume", help=help)
+
+
+def overwrite_option(help: str):
+    """--overwrite: discard what --out holds."""
+    return typer.Option(False, "--overwrite", help=help)
+
+
+# --- option groups: several options declared once, handed to a command as one value ----------
+def option(opt, default=None):
+    """A field of an option group: its value when the option is not given, and the typer option."""
+    return dataclasses.field(default=default, metadata={"option": opt})
+
+
+def with_option_groups(func):
+    """Let a command take an option group (a dataclass of :func:`option` fields, such as
+    :class:`ParamsSpec`) as one parameter: typer sees the group's options in its place, in the
+    order of the fields, and the command receives the dataclass."""
+    sig = inspect.signature(func)
+    hints = get_type_hints(func)
+    params, groups = [], {}
+    for p in sig.parameters.values():
+        cls = hints.get(p.name)
+        if isinstance(cls, type) and dataclasses.is_dataclass(cls):
+            types = get_type_hints(cls)
+            fields = dataclasses.fields(cls)
+            params += [inspect.Parameter(f.name, p.kind, default=f.metadata["option"], annotation=types[f.name])
+                       for f in fields]
+            groups[p.name] = (cls, [f.name for f in fields])
+        else:
+            params.append(p.replace(annotation=hints.get(p.name, p.annotation)))
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        for name, (cls, names) in groups.items():
+            given = {n: kwargs.pop(n) for n in names if n in kwargs}
+            if name not in kwargs:  # a caller may hand the group itself
+                kwargs[name] = cls(**given)
+        return func(*args, **kwargs)
+
+    wrapper.__signature__ = sig.replace(parameters=params)
+    wrapper.__annotations__ = {p.name: p.annotation for p in params}
+    return wrapper
+
+
+@dataclasses.dataclass(frozen=True)
+class ParamsSpec:
+    """The parameter set a command runs on, as --preset, --config, --set and --variant give it
+    (with the --model, --radius and --cant that every command takes)."""
+
+    preset: Optional[str] = option(PresetOpt)
+    config: Optional[Path] = option(ConfigOpt)
+    set_: Optional[List[str]] = option(SetOpt)
+    variant: Optional[str] = option(VariantOpt)
+
+    def resolve(self):
+        """The parameter set (``railhopf.models.params.resolve_params``)."""
+        return params_from_options(self.preset, self.config, self.set_, self.variant)
+
+
+@contextlib.contextmanager
+def progress_bar(enabled: bool, what: str, items: str = "points"):
+    """A rich progress bar on stderr (done / total ``items``, elapsed, ETA); yields the
+    ``progress(done, total)`` callback, or None when not ``enabled``. SIGTERM stops the run as
+    Ctrl-C does (:func:`sigterm_as_interrupt`): runners cancel their queued work and a stored
+    run keeps what it finished."""
+    with sigterm_as_interrupt():
+        if not enabled:
+            yield None
+            return
+        bar = Progress(TextColumn("{task.description}", markup=False), BarColumn(), MofNCompleteColumn(),
+                       TextColumn(items), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                       console=err_console, transient=False)
+        with bar:
+            task = bar.add_task(what, total=None)
+            yield lambda done, total: bar.update(task, completed=done, total=total)
 
 
 #: the --model of the command being run (set by with_model_option, read by params_from_options)
@@ -363,5 +468,6 @@ def _error_line(kind: str, message: str) -> None:
 __all__ = [
     "RANGE_HELP", "CURRENT_MODEL", "with_model_option", "params_from_options", "parse_range", "parse_speeds",
     "speed_arg", "parse_values", "warn", "written", "print_json", "kv_table", "fmt", "handle_errors", "params_title",
-    "is_interrupt", "sigterm_as_interrupt",
+    "is_interrupt", "sigterm_as_interrupt", "progress_bar", "option", "with_option_groups", "ParamsSpec",
+    "vmin_option", "vmax_option", "scheduler_option", "workers_option", "resume_option", "overwrite_option",
 ]

@@ -16,22 +16,19 @@ from ..units import from_ms, normalise_unit, to_ms
 from . import _guard
 from ._common import (
     RANGE_HELP,
-    ConfigOpt,
     ForceOpt,
     JsonOpt,
-    PresetOpt,
-    SetOpt,
+    ParamsSpec,
     UnitOpt,
-    VariantOpt,
     console,
     fmt,
     handle_errors,
     kv_table,
-    params_from_options,
     parse_speeds,
     print_json,
     speed_arg,
     warn,
+    with_option_groups,
     written,
 )
 
@@ -77,6 +74,7 @@ def _read_overlay(path: Path) -> dict:
 
 
 @handle_errors
+@with_option_groups
 def averaging_cmd(
     speed: Optional[float] = typer.Option(None, "--speed", help="One speed (in --unit): its limit cycles."),
     speeds: Optional[str] = typer.Option(None, "--speeds", help=f"Speeds ({RANGE_HELP}, in --unit): amplitude-speed curve."),
@@ -94,10 +92,7 @@ def averaging_cmd(
                                       "cycle branch (railhopf.continuation) over the speed range (slow)."),
     duration: float = typer.Option(20.0, "--duration", help="Simulated time for the Fig-4 comparison, in seconds."),
     csv: Optional[Path] = typer.Option(None, "--csv", help="With --speeds: write the roots per speed as CSV."),
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     force: bool = ForceOpt,
     json_: bool = JsonOpt,
 ):
@@ -123,7 +118,7 @@ def averaging_cmd(
     _guard.check_figure(plot, force=force)
     for o in overlay or []:
         _guard.check_input_file(o, "--overlay")
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     options = av.AveragingOptions(expansion=expansion, method=method, y_max_m=y_max)
     u = normalise_unit(unit)
     ulab = "km/h" if u == "kmh" else "m/s"

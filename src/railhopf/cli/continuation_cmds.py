@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 import typer
 from rich.table import Table
@@ -16,25 +16,22 @@ from ..units import from_ms, normalise_unit, to_ms
 from . import _guard
 from ._common import (
     RANGE_HELP,
-    ConfigOpt,
     ForceOpt,
     JsonOpt,
-    PresetOpt,
-    SetOpt,
+    ParamsSpec,
     UnitOpt,
-    VariantOpt,
     console,
     err_console,
     fmt,
     handle_errors,
     is_interrupt,
     kv_table,
-    params_from_options,
     parse_speeds,
     print_json,
     sigterm_as_interrupt,
     speed_arg,
     warn,
+    with_option_groups,
     written,
 )
 
@@ -232,11 +229,9 @@ def _parse_range(text: str, name: str):
 
 
 @handle_errors
+@with_option_groups
 def continue_cmd(
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     from_: Optional[str] = typer.Option(None, "--from", help="Start: 'hopf' (the small cycle at the Hopf point). "
                                         "Default: hopf; for a vehicle the cycle simulated at 0.92 x its linear "
                                         "critical speed, followed each way to its first fold."),
@@ -297,7 +292,7 @@ def continue_cmd(
         if not plot:
             raise ParameterError("--brute-force is drawn on the figure: give --plot too")
         overlay_speeds = parse_speeds(brute_force, unit, "--brute-force", limit=MAX_OVERLAY_POINTS)
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     if vmin is None or vmax is None:
         if param != "V":
             raise ParameterError(f"--param {param}: give the range of {param} with --vmin and --vmax")
@@ -492,6 +487,7 @@ def _compute(params, lo, hi, param, unit, sp, start, sv, options, ramp, auto_sta
 
 
 @handle_errors
+@with_option_groups
 def stability_map_cmd(
     param: str = typer.Option(..., "--param", help="Second parameter, e.g. Kx, conicity, C2."),
     range_: str = typer.Option(..., "--range", help="lo:hi or lo:hi/n of the parameter, SI units (Kx in N/m), e.g. 0.5e6:2e6/7."),
@@ -499,10 +495,7 @@ def stability_map_cmd(
     vmin: float = typer.Option(50.0, "--vmin", help="Lowest speed of each continuation (in --unit)."),
     vmax: float = typer.Option(300.0, "--vmax", help="Highest speed (in --unit)."),
     unit: str = UnitOpt,
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Stability map figure (.png/.svg/.pdf)."),
     csv: Optional[Path] = typer.Option(None, "--csv", help="Curves as CSV."),
     force: bool = ForceOpt,
@@ -524,7 +517,7 @@ def stability_map_cmd(
     _guard.check_distinct(csv=csv, plot=plot)
     _guard.check_output_file(csv, "--csv", force=force)
     _guard.check_figure(plot, force=force)
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     res = C.stability_map(params, param, np.linspace(lo, hi, n), vmin=v_lo, vmax=v_hi)
     if csv:
         res.to_csv(csv)

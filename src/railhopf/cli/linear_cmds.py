@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 import typer
 from rich.table import Table
@@ -15,23 +15,24 @@ from ..units import from_ms, normalise_unit
 from . import _guard
 from ._common import (
     RANGE_HELP,
-    ConfigOpt,
     ForceOpt,
     JsonOpt,
     MaxPointsOpt,
-    PresetOpt,
-    SetOpt,
+    ParamsSpec,
     UnitOpt,
-    VariantOpt,
     console,
     fmt,
     handle_errors,
     kv_table,
-    params_from_options,
     parse_speeds,
     print_json,
+    scheduler_option,
     speed_arg,
+    vmax_option,
+    vmin_option,
     warn,
+    with_option_groups,
+    workers_option,
     written,
 )
 
@@ -44,23 +45,20 @@ def register(app: typer.Typer) -> None:
 
 
 @handle_errors
+@with_option_groups
 def critical_speed_cmd(
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
-    vmin: float = typer.Option(5.0, help="Lowest speed searched (in --unit: km/h or m/s)."),
-    vmax: float = typer.Option(720.0, help="Highest speed searched (in --unit: km/h or m/s)."),
+    params_spec: ParamsSpec = ParamsSpec(),
+    vmin: float = vmin_option("Lowest speed searched (in --unit: km/h or m/s)."),
+    vmax: float = vmax_option("Highest speed searched (in --unit: km/h or m/s)."),
     unit: str = UnitOpt,
     nonlinear: bool = typer.Option(False, "--nonlinear", help="Also the nonlinear critical speed: hunting started "
                                    "from several disturbances above the linear critical speed and followed down "
                                    "until it dies (any attractor; railhopf.attractors). --json is then that result."),
     resolution: float = typer.Option(0.1, "--resolution", help="With --nonlinear: width of the bracket of the "
                                      "nonlinear critical speed, in m/s (default 0.1)."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="With --nonlinear: 'threads' (default: local "
-                                            "pool over all cores), 'processes', 'serial' or a Dask tcp://host:port."),
-    workers: Optional[int] = typer.Option(None, "--workers", help="With --nonlinear: local workers (default: all "
-                                          "cores)."),
+    scheduler: Optional[str] = scheduler_option("With --nonlinear: 'threads' (default: local pool over all cores), "
+                                                "'processes', 'serial' or a Dask tcp://host:port."),
+    workers: Optional[int] = workers_option("With --nonlinear: local workers (default: all cores)."),
     json_: bool = JsonOpt,
 ):
     """Linear critical speed (Hopf point of the centred run), hunting frequency and wavelength;
@@ -70,7 +68,7 @@ def critical_speed_cmd(
         if not (math.isfinite(resolution) and resolution > 0):
             raise ParameterError(f"--resolution={resolution!r} m/s is not allowed: the bracket width is a finite "
                                  "number > 0 m/s (e.g. 0.1)")
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     lo, hi = speed_arg(vmin, unit, "--vmin"), speed_arg(vmax, unit, "--vmax")
     if not hi > lo:
         raise ParameterError(f"--vmax={vmax:g} must be above --vmin={vmin:g} (both in {unit})")
@@ -228,15 +226,13 @@ def _followed(speeds, eigenvalues, lam_c: complex, vc: float) -> list:
 
 
 @handle_errors
+@with_option_groups
 def eigen_cmd(
     speeds: Optional[str] = typer.Option(None, "--speeds", help=f"Speeds: {RANGE_HELP} (in --unit). Default: "
                                          f"{_EIGEN_POINTS} speeds from {_EIGEN_SPAN[0]:g} to {_EIGEN_SPAN[1]:g} times "
                                          "the model's linear critical speed."),
     unit: str = UnitOpt,
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the root-locus figure (.png/.svg/.pdf)."),
     csv: Optional[Path] = typer.Option(None, "--csv", help="Write eigenvalues vs speed as CSV."),
     force: bool = ForceOpt,
@@ -251,7 +247,7 @@ def eigen_cmd(
     _guard.check_distinct(csv=csv, plot=plot)
     _guard.check_output_file(csv, "--csv", force=force)
     _guard.check_figure(plot, force=force)
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     u = normalise_unit(unit)
     shown = "km/h" if u == "kmh" else "m/s"
     lin = linear.critical_speed(params)
@@ -304,20 +300,18 @@ def eigen_cmd(
 
 
 @handle_errors
+@with_option_groups
 def calibrate_cmd(
     name: str = typer.Argument(..., help="Parameter to calibrate, e.g. Kx."),
     target: float = typer.Option(..., "--target", help="Target linear critical speed (in --unit: km/h or m/s)."),
     unit: str = UnitOpt,
     lower: Optional[float] = typer.Option(None, "--min", help="Lower bound of the parameter, SI units (default value/10)."),
     upper: Optional[float] = typer.Option(None, "--max", help="Upper bound of the parameter, SI units (default value*10)."),
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     json_: bool = JsonOpt,
 ):
     """Value of one parameter that gives a target linear critical speed."""
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     bounds = None
     if lower is not None or upper is not None:
         v = getattr(params, name) if hasattr(params, name) else 1.0
@@ -339,15 +333,13 @@ def calibrate_cmd(
 
 
 @handle_errors
+@with_option_groups
 def params_cmd(
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     json_: bool = JsonOpt,
 ):
     """The resolved parameter set with units and provenance (of the --model, default survey-wheelset)."""
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     model = params.model
     rows = params.table()
     derived = model.derived(params) if model.derived is not None else {}

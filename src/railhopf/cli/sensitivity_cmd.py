@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 import typer
 from rich.table import Table
@@ -12,20 +12,19 @@ from .. import sensitivity as S
 from ..errors import ParameterError, closest
 from . import _guard
 from ._common import (
-    ConfigOpt,
     JsonOpt,
-    PresetOpt,
-    SetOpt,
+    ParamsSpec,
     UnitOpt,
-    VariantOpt,
     console,
     fmt,
     handle_errors,
-    params_from_options,
     params_title,
     print_json,
     speed_arg,
+    vmax_option,
+    vmin_option,
     warn,
+    with_option_groups,
 )
 
 QUANTITY_CHOICES = ("vc", "vnl", "both")
@@ -42,15 +41,13 @@ def _plot_paths(path: Path, quantities) -> dict:
 
 
 @handle_errors
+@with_option_groups
 def sensitivity_cmd(
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     quantity: str = typer.Option("vc", "--quantity", "-q", help="vc (linear), vnl (nonlinear) or both."),
     params_: str = typer.Option("all", "--params", help="'all' or a comma list of parameter names, e.g. Kx,Cy."),
-    vmin: float = typer.Option(5.0, help="Lowest speed of the search / branch (in --unit)."),
-    vmax: float = typer.Option(720.0, help="Highest speed of the search / branch (in --unit)."),
+    vmin: float = vmin_option("Lowest speed of the search / branch (in --unit)."),
+    vmax: float = vmax_option("Highest speed of the search / branch (in --unit)."),
     unit: str = UnitOpt,
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the tornado chart (.png/.svg/.pdf); with "
                                         "--quantity both, NAME_vc.EXT and NAME_vnl.EXT."),
@@ -61,7 +58,7 @@ def sensitivity_cmd(
     if quantity not in QUANTITY_CHOICES:
         raise ParameterError(f"--quantity={quantity!r} is unknown{closest(quantity, QUANTITY_CHOICES)}; allowed: "
                              f"{', '.join(QUANTITY_CHOICES)}")
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     names = S.check_names(params, params_)
     lo, hi = speed_arg(vmin, unit, "--vmin"), speed_arg(vmax, unit, "--vmax")
     if not hi > lo:

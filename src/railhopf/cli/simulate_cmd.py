@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 import typer
 
@@ -13,23 +13,20 @@ from ..simulate import IntegratorOptions, simulate
 from ..units import normalise_unit
 from . import _guard
 from ._common import (
-    ConfigOpt,
     ForceOpt,
     JsonOpt,
-    PresetOpt,
-    SetOpt,
+    ParamsSpec,
     UnitOpt,
-    VariantOpt,
     console,
     err_console,
     fmt,
     handle_errors,
     kv_table,
-    params_from_options,
     params_title,
     print_json,
     speed_arg,
     warn,
+    with_option_groups,
     written,
 )
 
@@ -130,6 +127,7 @@ class _LazyProgress:
 
 
 @handle_errors
+@with_option_groups
 def simulate_cmd(
     speed: float = typer.Option(..., "--speed", "-v", help="Forward speed (in --unit)."),
     unit: str = UnitOpt,
@@ -144,10 +142,7 @@ def simulate_cmd(
     atol: float = typer.Option(IntegratorOptions.atol, "--atol", help="Absolute tolerance [state units: m, m/s, rad, rad/s]."),
     save_dt: float = typer.Option(1e-3, "--save-dt", help="Spacing of the stored samples [s]."),
     no_switching: bool = typer.Option(False, "--no-switching", help="Do not locate the switching surfaces."),
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     csv: Optional[Path] = typer.Option(None, "--csv", help="Write the time history as CSV."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write y(t), psi(t) and the phase portrait (.png/.svg/.pdf)."),
     force: bool = ForceOpt,
@@ -167,7 +162,7 @@ def simulate_cmd(
     _guard.check_distinct(csv=csv, plot=plot)
     _guard.check_output_file(csv, "--csv", force=force)
     _guard.check_figure(plot, force=force)
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     model = params.model
     # --y0 is the lateral channel (y of the leading wheelset), every other state 0
     state = _parse_x0(x0, model) if x0 is not None else tuple(model.lateral_state(0.005 if y0 is None else float(y0)))

@@ -9,17 +9,14 @@ and ``--resume`` continues without recomputing finished points.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
-import signal
 import sys
 from collections import Counter
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
 from .. import sweep
@@ -29,23 +26,26 @@ from ..units import from_ms, normalise_unit, to_ms
 from . import _guard
 from ._common import (
     RANGE_HELP,
-    ConfigOpt,
     ForceOpt,
     JsonOpt,
-    PresetOpt,
-    SetOpt,
+    NoProgressOpt,
+    ParamsSpec,
     UnitOpt,
-    VariantOpt,
     console,
-    err_console,
     fmt,
     handle_errors,
     kv_table,
-    params_from_options,
+    option,
+    overwrite_option,
     parse_speeds,
     parse_values,
     print_json,
+    progress_bar,
+    resume_option,
+    scheduler_option,
     warn,
+    with_option_groups,
+    workers_option,
     written,
 )
 
@@ -60,17 +60,18 @@ def register(app: typer.Typer) -> None:
 
 # --- shared options --------------------------------------------------------------------------
 DirectionOpt = typer.Option("both", "--direction", help="Sweep direction: up, down or both.")
-SchedulerOpt = typer.Option(None, "--scheduler", help="Dask scheduler tcp://host:port, or 'threads' (default: local pool over all cores), 'processes' or 'serial'.")
-WorkersOpt = typer.Option(None, "--workers", help="Local workers (default: all cores, at most one per chain).")
-ResumeOpt = typer.Option(False, "--resume", help="Continue the run stored in --out without recomputing finished points.")
-OverwriteOpt = typer.Option(False, "--overwrite", help="Discard the points stored in --out and start again.")
-NoProgressOpt = typer.Option(False, "--no-progress", help="Do not show the progress bar.")
+SchedulerOpt = scheduler_option("Dask scheduler tcp://host:port, or 'threads' (default: local pool over all cores), "
+                                "'processes' or 'serial'.")
+WorkersOpt = workers_option("Local workers (default: all cores, at most one per chain).")
+ResumeOpt = resume_option("Continue the run stored in --out without recomputing finished points.")
+OverwriteOpt = overwrite_option("Discard the points stored in --out and start again.")
 DisturbanceOpt = typer.Option(1e-3, "--disturbance", help="Initial lateral displacement y0 [m] of the up-sweep.")
 SweepMaxPointsOpt = typer.Option(None, "--max-points", help=f"Raise the limit on simulated points (values x speeds x directions; default {_guard.MAX_SWEEP_POINTS}).")
 MaxTimeOpt = typer.Option(None, "--max-time", help="Simulated-time cap per point [s] (default 60, at most 3600).")
 WindowOpt = typer.Option(None, "--window", help="Amplitude window [s] (default 1).")
 RtolOpt = typer.Option(None, "--rtol", help="Relative amplitude change between windows for convergence (default 1e-3).")
 ThresholdOpt = typer.Option(None, "--threshold", help="Steady max|y| [m] above which the motion counts as hunting (default 1e-4).")
+ValuesOpt = typer.Option(..., "--values", help=f"Values of the parameter, SI units (Kx in N/m, delta in m): {RANGE_HELP}.")
 LyapunovOpt = typer.Option(None, "--lyapunov-time", help="Averaging time [s] of the largest Lyapunov exponent at each hunting point whose Poincaré points do not repeat: it is then 'chaotic' (exponent above its spread) or 'quasi-periodic' (default 0: not computed, 'non-periodic').")
 
 
@@ -113,32 +114,6 @@ def _options(max_time, window, rtol, threshold, lyapunov_time=None) -> sweep.Swe
     return dataclasses.replace(sweep.SweepOptions(), **changes)
 
 
-@contextlib.contextmanager
-def _progress(enabled: bool, what: str):
-    """Rich progress bar on stderr; yields the progress(done, total) callback (or None)."""
-    # SIGTERM -> KeyboardInterrupt: the runner then cancels queued points and shuts its pool down
-    def on_term(signum, frame):
-        raise KeyboardInterrupt
-
-    old = signal.signal(signal.SIGTERM, on_term)
-    try:
-        if not enabled:
-            yield None
-            return
-        bar = Progress(TextColumn("{task.description}", markup=False), BarColumn(), MofNCompleteColumn(), TextColumn("points"),
-                       TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=err_console,
-                       transient=False)
-        with bar:
-            task = bar.add_task(what, total=None)
-
-            def update(done, total):
-                bar.update(task, completed=done, total=total)
-
-            yield update
-    finally:
-        signal.signal(signal.SIGTERM, old)
-
-
 def _show_progress(no_progress: bool) -> bool:
     return not no_progress and sys.stderr.isatty()
 
@@ -173,14 +148,12 @@ def _diagram_table(d, unit: str = "kmh") -> Table:
 
 # --- bifurcation ---------------------------------------------------------------------------------
 @handle_errors
+@with_option_groups
 def bifurcation_cmd(
     speeds: str = typer.Option("100:260:2", "--speeds", help=f"Speeds: {RANGE_HELP} (in --unit)."),
     unit: str = UnitOpt,
     direction: str = DirectionOpt,
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     disturbance: float = DisturbanceOpt,
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the Fig 5 analogue (.png/.svg/.pdf)."),
     csv: Optional[Path] = typer.Option(None, "--csv", help="Write one row per point as CSV."),
@@ -215,7 +188,7 @@ def bifurcation_cmd(
     _guard.check_output_file(csv, "--csv", force=again)
     _guard.check_figure(plot, force=again)
     _guard.check_output_dir(out, "--out", force=force, owned=(MANIFEST_FILE,))
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     opts = _options(max_time, window, rtol, threshold, lyapunov_time)
     store = None
     with _guard.clean_on_failure(out):
@@ -224,7 +197,7 @@ def bifurcation_cmd(
                                             disturbance, None, opts)
             store = study.open_store(out, manifest, resume=resume, overwrite=overwrite)
         try:
-            with _progress(_show_progress(no_progress), "bifurcation") as cb:
+            with progress_bar(_show_progress(no_progress), "bifurcation") as cb:
                 d = sweep.bifurcation_diagram(params, v, direction, disturbance=disturbance, options=opts,
                                               scheduler=scheduler, workers=workers, store=store, progress=cb)
         finally:
@@ -258,6 +231,7 @@ def bifurcation_cmd(
 
 # --- ramp ----------------------------------------------------------------------------------------
 @handle_errors
+@with_option_groups
 def ramp_cmd(
     speed_from: float = typer.Option(..., "--from", help="Start speed (in --unit), where the vehicle hunts: above "
                                      "the linear critical speed (see 'railhopf critical-speed')."),
@@ -266,10 +240,7 @@ def ramp_cmd(
     unit: str = UnitOpt,
     threshold: float = typer.Option(1e-3, "--threshold", help="Peak y [m] below which hunting has died out."),
     max_duration: Optional[float] = typer.Option(None, "--max-duration", help=f"Raise the limit on the ramp's simulated time (from - to) / rate [s] (default {_guard.MAX_DURATION_S:g} s)."),
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the envelope figure (.png/.svg/.pdf)."),
     force: bool = ForceOpt,
     json_: bool = JsonOpt,
@@ -290,7 +261,7 @@ def ramp_cmd(
     _guard.check_duration((speed_from - speed_to) / rate, max_duration,
                           f"the ramp ({speed_from:g} -> {speed_to:g} {shown} at --rate {rate:g} {shown}/s)")
     _guard.check_figure(plot, force=force)
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     r = sweep.ramp(params, v0, v1, to_ms(rate, unit), threshold_m=threshold)
     failed = not r.status.ok
     message = r.message
@@ -331,6 +302,23 @@ def ramp_cmd(
 
 
 # --- study / amplitude-map -----------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class StudyRun:
+    """How the points of a study or an amplitude map run: the stored run in --out, the runners,
+    the sweep options and the progress bar."""
+
+    resume: bool = option(ResumeOpt, False)
+    overwrite: bool = option(OverwriteOpt, False)
+    scheduler: Optional[str] = option(SchedulerOpt)
+    workers: Optional[int] = option(WorkersOpt)
+    max_time: Optional[float] = option(MaxTimeOpt)
+    window: Optional[float] = option(WindowOpt)
+    rtol: Optional[float] = option(RtolOpt)
+    threshold: Optional[float] = option(ThresholdOpt)
+    disturbance: float = option(DisturbanceOpt, 1e-3)
+    no_progress: bool = option(NoProgressOpt, False)
+
+
 def _study_table(st) -> Table:
     """Fits 80 columns: short headers with units, the status never truncated (it wraps)."""
     from ..plotting import eng_label, engineering
@@ -351,15 +339,14 @@ def _study_table(st) -> Table:
     return t
 
 
-def _run_study(kind, name, values, speeds, unit, direction, reference_speed, out, plot, resume, overwrite,
-               scheduler, workers, max_time, window, rtol, threshold, disturbance, no_progress,
-               preset, config, set_, variant, force=False, max_points=None):
+def _run_study(kind, name, values, speeds, unit, direction, reference_speed, out, plot, run: StudyRun,
+               params_spec: ParamsSpec, force=False, max_points=None):
     from ._common import speed_arg
 
     vals = parse_values(values, limit=_guard.HARD_CEILING)
     v = parse_speeds(speeds, unit, limit=_guard.HARD_CEILING)
-    _check_sweep_inputs(v.size, direction, vals.size, max_points, max_time, disturbance)
-    _guard.check_scheduler(scheduler, workers)
+    _check_sweep_inputs(v.size, direction, vals.size, max_points, run.max_time, run.disturbance)
+    _guard.check_scheduler(run.scheduler, run.workers)
     ref = speed_arg(reference_speed, unit, "--reference-speed") if reference_speed is not None else None
     # every output is checked before the first point: the folder, and the figure (default OUT/...)
     _guard.check_distinct(out=out, plot=plot)
@@ -371,13 +358,13 @@ def _run_study(kind, name, values, speeds, unit, direction, reference_speed, out
         if Path(plot).suffix.lower() not in _guard.FIGURE_SUFFIXES or Path(plot).is_dir():
             _guard.check_figure(plot)
     else:
-        _guard.check_figure(plot, force=force or resume or overwrite)
-    params = params_from_options(preset, config, set_, variant)
-    opts = _options(max_time, window, rtol, threshold)
-    kw = dict(disturbance=disturbance, options=opts, scheduler=scheduler, workers=workers, out=out,
-              resume=resume, overwrite=overwrite)
+        _guard.check_figure(plot, force=force or run.resume or run.overwrite)
+    params = params_spec.resolve()
+    opts = _options(run.max_time, run.window, run.rtol, run.threshold)
+    kw = dict(disturbance=run.disturbance, options=opts, scheduler=run.scheduler, workers=run.workers, out=out,
+              resume=run.resume, overwrite=run.overwrite)
     with _guard.clean_on_failure(out):
-        with _progress(_show_progress(no_progress), f"{kind} {name}") as cb:
+        with progress_bar(_show_progress(run.no_progress), f"{kind} {name}") as cb:
             if kind == "study":
                 res = study.parameter_study(params, name, vals, v, direction=direction, reference_speed=ref,
                                             progress=cb, **kw)
@@ -393,29 +380,18 @@ def _run_study(kind, name, values, speeds, unit, direction, reference_speed, out
 
 
 @handle_errors
+@with_option_groups
 def study_cmd(
     name: str = typer.Argument(..., help="Parameter to vary, e.g. Kx, Kr, delta, Cy, Ky, conicity."),
-    values: str = typer.Option(..., "--values", help=f"Values of the parameter, SI units (Kx in N/m, delta in m): {RANGE_HELP}."),
+    values: str = ValuesOpt,
     speeds: str = typer.Option("100:260:2", "--speeds", help=f"Speeds: {RANGE_HELP} (in --unit)."),
     unit: str = UnitOpt,
     direction: str = DirectionOpt,
     reference_speed: Optional[float] = typer.Option(None, "--reference-speed", help="Speed of the amplitude column (in --unit; default 200 km/h)."),
     out: Path = typer.Option(..., "--out", help="Output folder (points.jsonl, points.csv, table.csv, summary.json, study.png)."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Figure file (default OUT/study.png; .png/.svg/.pdf)."),
-    resume: bool = ResumeOpt,
-    overwrite: bool = OverwriteOpt,
-    scheduler: Optional[str] = SchedulerOpt,
-    workers: Optional[int] = WorkersOpt,
-    max_time: Optional[float] = MaxTimeOpt,
-    window: Optional[float] = WindowOpt,
-    rtol: Optional[float] = RtolOpt,
-    threshold: Optional[float] = ThresholdOpt,
-    disturbance: float = DisturbanceOpt,
-    no_progress: bool = NoProgressOpt,
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    run: StudyRun = StudyRun(),
+    params_spec: ParamsSpec = ParamsSpec(),
     force: bool = ForceOpt,
     max_points: Optional[int] = SweepMaxPointsOpt,
     json_: bool = JsonOpt,
@@ -423,9 +399,8 @@ def study_cmd(
     """Parameter study: one bifurcation diagram per value, in one figure, plus a table.
 
     Exit code 3 when a point failed; points that hit --max-time are a warning."""
-    res, plot = _run_study("study", name, values, speeds, unit, direction, reference_speed, out, plot, resume,
-                           overwrite, scheduler, workers, max_time, window, rtol, threshold, disturbance,
-                           no_progress, preset, config, set_, variant, force, max_points)
+    res, plot = _run_study("study", name, values, speeds, unit, direction, reference_speed, out, plot, run,
+                           params_spec, force, max_points)
     failed = _warn_study(res)
     if json_:
         print_json(res)
@@ -447,28 +422,17 @@ def _warn_study(res) -> bool:
 
 
 @handle_errors
+@with_option_groups
 def amplitude_map_cmd(
     name: str = typer.Argument(..., help="Parameter of the map's vertical axis, e.g. Kx."),
-    values: str = typer.Option(..., "--values", help=f"Values of the parameter, SI units (Kx in N/m, delta in m): {RANGE_HELP}."),
+    values: str = ValuesOpt,
     speeds: str = typer.Option("100:260:4", "--speeds", help=f"Speeds: {RANGE_HELP} (in --unit)."),
     unit: str = UnitOpt,
     direction: str = typer.Option("down", "--direction", help="Sweep shown: down (hunting branch, default), up or both."),
     out: Path = typer.Option(..., "--out", help="Output folder (points.jsonl, amplitude_map.csv/.json, amplitude_map.png)."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Figure file (default OUT/amplitude_map.png)."),
-    resume: bool = ResumeOpt,
-    overwrite: bool = OverwriteOpt,
-    scheduler: Optional[str] = SchedulerOpt,
-    workers: Optional[int] = WorkersOpt,
-    max_time: Optional[float] = MaxTimeOpt,
-    window: Optional[float] = WindowOpt,
-    rtol: Optional[float] = RtolOpt,
-    threshold: Optional[float] = ThresholdOpt,
-    disturbance: float = DisturbanceOpt,
-    no_progress: bool = NoProgressOpt,
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    run: StudyRun = StudyRun(),
+    params_spec: ParamsSpec = ParamsSpec(),
     force: bool = ForceOpt,
     max_points: Optional[int] = SweepMaxPointsOpt,
     json_: bool = JsonOpt,
@@ -476,9 +440,8 @@ def amplitude_map_cmd(
     """Hunting amplitude over (speed, parameter) from brute force, with the linear Vc curve.
 
     Exit code 3 when a point failed; points that hit --max-time are a warning."""
-    res, plot = _run_study("map", name, values, speeds, unit, direction, None, out, plot, resume, overwrite,
-                           scheduler, workers, max_time, window, rtol, threshold, disturbance, no_progress,
-                           preset, config, set_, variant, force, max_points)
+    res, plot = _run_study("map", name, values, speeds, unit, direction, None, out, plot, run, params_spec,
+                           force, max_points)
     failed = _warn_study(res.study) if res.study is not None else False
     if json_:
         print_json(res)
@@ -504,15 +467,13 @@ def amplitude_map_cmd(
 
 
 @handle_errors
+@with_option_groups
 def critical_speed_map_cmd(
     name1: str = typer.Argument(..., help="First parameter (horizontal axis), e.g. Kx."),
     name2: str = typer.Argument(..., help="Second parameter (vertical axis), e.g. Ky."),
     values1: str = typer.Option(..., "--values1", help=f"Values of the first parameter, SI units: {RANGE_HELP}."),
     values2: str = typer.Option(..., "--values2", help=f"Values of the second parameter, SI units: {RANGE_HELP}."),
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Contour plot (.png/.svg/.pdf)."),
     csv: Optional[Path] = typer.Option(None, "--csv", help="One row per grid point as CSV."),
     force: bool = ForceOpt,
@@ -528,7 +489,7 @@ def critical_speed_map_cmd(
     _guard.check_distinct(csv=csv, plot=plot)
     _guard.check_output_file(csv, "--csv", force=force)
     _guard.check_figure(plot, force=force)
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     res = maps.critical_speed_map(params, name1, v1, name2, v2)
     if csv:
         from ..io import write_csv

@@ -9,13 +9,11 @@ Long runs show a progress bar on stderr; ``--json`` prints only ``result.to_dict
 
 from __future__ import annotations
 
-import contextlib
 import sys
 from pathlib import Path
 from typing import List, Optional
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
 from ..errors import ConfigError, ParameterError, closest
@@ -24,6 +22,7 @@ from ..uncertainty.quantities import CS_UQ_METHODS, QUANTITIES, critical_speed_u
 from . import _guard
 from ._common import (
     JsonOpt,
+    NoProgressOpt,
     PresetOpt,
     SetOpt,
     UnitOpt,
@@ -33,11 +32,18 @@ from ._common import (
     fmt,
     handle_errors,
     kv_table,
+    overwrite_option,
     params_from_options,
     params_title,
     print_json,
+    progress_bar,
+    resume_option,
+    scheduler_option,
     speed_arg,
+    vmax_option,
+    vmin_option,
     warn,
+    workers_option,
 )
 
 
@@ -67,18 +73,6 @@ def _plain_errors(func):
     return wrapper
 
 
-@contextlib.contextmanager
-def _progress(enabled: bool, what: str):
-    if not enabled:
-        yield None
-        return
-    bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("samples"),
-                   TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=err_console)
-    with bar:
-        task = bar.add_task(what, total=None)
-        yield lambda done, total: bar.update(task, completed=done, total=total)
-
-
 @handle_errors
 @_plain_errors
 def uq_cmd(
@@ -91,21 +85,21 @@ def uq_cmd(
     operating_speed: Optional[float] = typer.Option(None, "--operating-speed", help="Operating speed (in --unit): "
                                                     "report P(V < V_op), the probability of hunting."),
     unit: str = UnitOpt,
-    vmin: float = typer.Option(5.0, help="Lowest speed of each sample's search (in --unit)."),
-    vmax: float = typer.Option(720.0, help="Highest speed of each sample's search (in --unit)."),
+    vmin: float = vmin_option("Lowest speed of each sample's search (in --unit)."),
+    vmax: float = vmax_option("Highest speed of each sample's search (in --unit)."),
     preset: Optional[str] = PresetOpt,
     params_config: Optional[Path] = typer.Option(None, "--params-config", help="TOML parameter file of the nominal "
                                                  "vehicle (as --config of the other commands)."),
     set_: Optional[List[str]] = SetOpt,
     variant: Optional[str] = VariantOpt,
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="serial (default), threads, processes, or a "
-                                            "Dask scheduler tcp://host:port."),
-    workers: Optional[int] = typer.Option(None, "--workers", help="Local workers (threads / processes)."),
+    scheduler: Optional[str] = scheduler_option("serial (default), threads, processes, or a Dask scheduler "
+                                                "tcp://host:port."),
+    workers: Optional[int] = workers_option("Local workers (threads / processes)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Folder of the resumable sample store."),
-    resume: bool = typer.Option(False, "--resume", help="Continue the run stored in --out."),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Discard the samples stored in --out."),
+    resume: bool = resume_option("Continue the run stored in --out."),
+    overwrite: bool = overwrite_option("Discard the samples stored in --out."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Histogram and ECDF figure (.png/.svg/.pdf)."),
-    no_progress: bool = typer.Option(False, "--no-progress", help="Do not show the progress bar."),
+    no_progress: bool = NoProgressOpt,
     json_: bool = JsonOpt,
 ):
     """Uncertainty of the critical speed: mean, std, quantiles, P(hunting) and Sobol' indices."""
@@ -128,7 +122,7 @@ def uq_cmd(
         raise ParameterError(f"--vmax={vmax} must be larger than --vmin={vmin}")
     v_op = None if operating_speed is None else speed_arg(operating_speed, unit, "--operating-speed")
     show = not no_progress and not json_ and sys.stderr.isatty()
-    with _progress(show, f"uq {quantity} ({method})") as cb:
+    with progress_bar(show, f"uq {quantity} ({method})", "samples") as cb:
         res = critical_speed_uq(params, config, quantity=quantity, method=method, n_samples=samples, seed=seed,
                                 operating_speed=v_op, vmin=lo, vmax=hi, runner=scheduler, workers=workers,
                                 store=out, resume=resume, overwrite=overwrite, progress=cb)
