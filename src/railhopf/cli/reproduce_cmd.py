@@ -18,6 +18,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.text import Text
 
 from ..report import ReproduceOptions, reproduce
+from ..report.engine import StageState
 from ..report.reproduce import Progress as _Progress
 from ..report.reproduce import select_stages
 from . import _guard
@@ -38,7 +39,8 @@ from ._common import (
 )
 
 VERDICT_STYLE = {"supported": "green", "contradicted": "red", "not checked": "dim"}
-STATUS_STYLE = {"computed": "green", "cached": "cyan", "not available": "yellow", "failed": "red"}
+STATUS_STYLE = {StageState.COMPUTED: "green", StageState.CACHED: "cyan", StageState.NOT_AVAILABLE: "yellow",
+                StageState.FAILED: "red"}
 #: files whose presence marks a folder as an earlier reproduce output (reused through the cache)
 OWNED = ("summary.json", "report.html", ".cache")
 
@@ -83,7 +85,7 @@ class RichProgress(_Progress):
         self.done += self.weights.get(outcome.name, 1.0)
         self.bar.update(self.current, completed=1.0)
         self.bar.update(self.overall, completed=self.done)
-        if outcome.status not in ("computed", "cached"):
+        if outcome.status not in (StageState.COMPUTED, StageState.CACHED):
             self.bar.console.print(Text.assemble("  ", (f"{outcome.name}: {outcome.status}", "yellow"),
                                                  f" — {outcome.reason}"))
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import datetime as _dt
 import math
 
+from .engine import CACHED
 from .html import CSS, _e, _figures, _num, _stages_table
 
 EXTRA_CSS = ".v-stable{background:#d9f2d9;color:#135713}.v-unstable{background:#f8d7d7;color:#7a1010}" \
@@ -145,7 +146,7 @@ def render(params, outcomes, summary: dict, out) -> str:
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     vers = summary["provenance"]["versions"]
     vrows = "".join(f"<tr><td>{_e(k)}</td><td>{_e(v)}</td></tr>" for k, v in vers.items())
-    cached = sum(o.status == "cached" for o in outcomes)
+    cached = sum(o.status == CACHED for o in outcomes)
     title = f"{summary['model']} ({summary.get('preset') or 'custom'})"
     res = summary.get("resolution_ms")
     res_txt = "" if res is None or not math.isfinite(res) else f" · V_nl resolution {res:g} m/s"

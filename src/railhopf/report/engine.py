@@ -19,6 +19,8 @@ produces a number, and the claims that need it get the verdict ``not checked``.
 
 from __future__ import annotations
 
+import enum
+
 import hashlib
 import importlib
 import importlib.util
@@ -38,8 +40,19 @@ CACHE_KEEP = 8  # cached results kept per stage (the most recent), so switching 
 FIG_DIR = "figures"
 DATA_DIR = "data"
 
-#: stage outcome statuses
-COMPUTED, CACHED, NOT_AVAILABLE, FAILED = "computed", "cached", "not available", "failed"
+class StageState(enum.StrEnum):
+    """What became of a stage. Not a ``railhopf.results.Status``: that is the numerical outcome
+    of a computation (which a stage's result carries inside); this is the bookkeeping of the
+    report -- computed now, loaded from the cache, impossible without an upstream stage, or
+    raised. A ``StrEnum``, so it is its text in JSON, tables and comparisons."""
+
+    COMPUTED = "computed"
+    CACHED = "cached"
+    NOT_AVAILABLE = "not available"
+    FAILED = "failed"
+
+
+COMPUTED, CACHED, NOT_AVAILABLE, FAILED = StageState
 
 
 class StageUnavailable(Exception):
@@ -73,7 +86,7 @@ class StageOutcome:
 
     name: str
     title: str
-    status: str
+    status: StageState
     reason: str
     result: dict
     files: tuple[dict, ...]
@@ -300,7 +313,7 @@ def run_stage(stage: Stage, params, options: dict, upstream: dict, upstream_keys
 
 
 __all__ = [
-    "CACHE_DIR", "CACHE_KEEP", "FIG_DIR", "DATA_DIR", "COMPUTED", "CACHED", "NOT_AVAILABLE", "FAILED",
+    "CACHE_DIR", "CACHE_KEEP", "FIG_DIR", "DATA_DIR", "StageState", "COMPUTED", "CACHED", "NOT_AVAILABLE", "FAILED",
     "StageUnavailable", "Stage", "StageOutcome", "Progress", "StageContext", "code_digest", "stage_key",
     "run_stage",
 ]

@@ -11,6 +11,7 @@ import math
 from pathlib import Path
 
 from .claims import claim_counts, clearance_verdict
+from .engine import CACHED
 
 CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,Helvetica,Arial,sans-serif;margin:2em auto;max-width:1100px;
@@ -157,7 +158,7 @@ def _stages_table(outcomes) -> str:
 
 
 def _cache_note(outcomes, summary) -> str:
-    n = sum(1 for o in outcomes if o.status == "cached")
+    n = sum(1 for o in outcomes if o.status == CACHED)
     if not n:
         return ""
     return (f" ({n} of {len(outcomes)} stages loaded from the cache; computing every stage took "
