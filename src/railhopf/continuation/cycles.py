@@ -1,6 +1,6 @@
-"""The names of the continuation driver, where they were first defined: the starts
-(``starts.py``), the driver (``driver.py``) and the ramp-length cap. Import from
-``railhopf.continuation`` (or the module that defines a name)."""
+"""The continuation driver's names in one module: the starts (defined in ``starts.py``), the
+driver (``driver.py``), the grazing bridge's speeds (``bridge.py``) and the branch assembly
+(``assemble.py``). ``railhopf.continuation`` exports the public ones."""
 
 from __future__ import annotations
 
