@@ -8,6 +8,7 @@ of the executable you built:
     python benchmarks/bench_dytsi.py --dytsi /path/to/your/DYTSI [--vmin 96 --vmax 130 --step 2]
     python benchmarks/bench_dytsi.py            # railhopf only; DYTSI's side from dytsi_reference.json
     python benchmarks/bench_dytsi.py --curve [--dytsi /path/to/your/DYTSI --speeds 20,30,40 --record]
+    python benchmarks/bench_dytsi.py --method RK45 --contact-damping 8.5e4   # railhopf's hunting-study setting
 
 Protocol (DYTSI's published straight-track bifurcation input, restricted to the chosen speeds):
 each speed is a fresh run of ``--duration`` s (default 10) from the all-zero state with the
@@ -62,6 +63,8 @@ ROOT = HERE.parent
 REFERENCE = HERE / "dytsi_reference.json"
 Y0 = 1e-4  # initial lateral offset of the leading wheelset [m]
 DT_STORE = 0.01  # DYTSI's StoreFrequency [s]
+#: railhopf's side: integrator and contact damping (main() sets them from the command line)
+RAILHOPF = {"method": "DOP853", "contact_damping": 0.0}
 LL_Y = "Leading Bogie - Leading Wheelset[ID 3]::Y"  # DYTSI's output column of that wheelset's y
 
 # DYTSI's straight-track bifurcation input (inputBifurcation-Cooperrider-straight.xml) with one
@@ -227,6 +230,8 @@ def railhopf_setup():
         sys.exit("railhopf has no model 'cooperrider-car' registered (yet): the railhopf half of this benchmark "
                  f"needs it and its preset 'dytsi'. Available models: {', '.join(rh.available_models())}")
     params = rh.load_preset("dytsi", model="cooperrider-car")
+    if RAILHOPF["contact_damping"]:
+        params = params.replace(D_contact=RAILHOPF["contact_damping"])
     return rh, model, params
 
 
@@ -237,10 +242,11 @@ def run_railhopf(speeds, durations: dict, tail: float, rtol: float, atol: float,
     rh, model, params = railhopf_setup()
     from railhopf.simulate import IntegratorOptions, simulate
 
-    opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=DT_STORE)
+    opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=DT_STORE, method=RAILHOPF["method"])
     il = model.lateral_index
     print(f"  railhopf: model {model.name!r} ({model.dim} states), preset 'dytsi', lateral channel "
-          f"{model.lateral!r}, rtol {rtol:g}, atol {atol:g}, start {start}"
+          f"{model.lateral!r}, rtol {rtol:g}, atol {atol:g}, {RAILHOPF['method']}, "
+          f"D_contact {params.D_contact:g} N s/m, start {start}"
           f"{', each speed from the previous final state' if sequential else ''}", flush=True)
     t = time.process_time()
     simulate(params, speeds[0], model.lateral_state(Y0), 0.05, options=opts)  # warm-up: compile or load
@@ -313,6 +319,9 @@ def main(argv=None):
     ap.add_argument("--tail", type=float, default=2.0, help="max|y| over the last TAIL s (default 2)")
     ap.add_argument("--rtol", type=float, default=1e-6, help="railhopf rtol (default 1e-6, DYTSI's)")
     ap.add_argument("--atol", type=float, default=1e-8, help="railhopf atol (default 1e-8, DYTSI's)")
+    ap.add_argument("--method", choices=("DOP853", "RK45"), default="DOP853", help="railhopf's integrator (default DOP853)")
+    ap.add_argument("--contact-damping", type=float, default=0.0,
+                    help="railhopf's D_contact [N s/m per wheel] (default 0: DYTSI's undamped contact; 8.5e4: ~5 %% on the bounce)")
     ap.add_argument("--dytsi-only", action="store_true", help="run only the DYTSI half (needs --dytsi)")
     ap.add_argument("--keep", action="store_true", help="keep DYTSI's temporary inputs and outputs")
     ap.add_argument("--start", choices=("equilibrium", "zero"), default="equilibrium",
@@ -330,6 +339,7 @@ def main(argv=None):
     ap.add_argument("--record", action="store_true",
                     help=f"with --curve and --dytsi: write DYTSI's curve numbers into {REFERENCE.name}")
     args = ap.parse_args(argv)
+    RAILHOPF.update(method=args.method, contact_damping=args.contact_damping)
     if args.step <= 0 or args.vmax < args.vmin:
         ap.error("need --step > 0 and --vmax >= --vmin")
     speeds = speeds_of(args)
@@ -477,7 +487,7 @@ def curve(args, speeds):
         rows = {float(r["speed_ms"]): r for r in ref["runs"]}
         dy = {v: rows[v] for v in speeds if v in rows}
         source = f"recorded in {REFERENCE.name} ({ref['machine']}, {ref['date']}; {ref['protocol']})"
-    opts = IntegratorOptions(rtol=args.rtol, atol=args.atol, save_dt=DT_STORE)
+    opts = IntegratorOptions(rtol=args.rtol, atol=args.atol, save_dt=DT_STORE, method=RAILHOPF["method"])
     simulate(pc, speeds[0], model.equilibrium_state(pc, speeds[0]), 0.05, options=opts)  # warm-up
     print()
     print(f"DYTSI numbers: {source}")

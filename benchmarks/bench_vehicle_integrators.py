@@ -15,10 +15,11 @@ Printed, side by side in one run:
    and the evaluation rate; also on the same car with the table interpolated by PCHIP (the
    default of a user's table), whose second derivative jumps at every node;
 3. the same window integrated by scipy's implicit BDF and Radau with the analytic Jacobian
-   (step counts only: their CPU is Python's), and by scipy's DOP853 with the wheelsets'
-   vertical and roll states left out of the error control (atol 1e-2 there): the steps an
-   explicit method would take if the 250-270 Hz wheel bounce were damped away or constrained
-   (a contact damping element, a quasi-static normal contact).
+   (step counts only: their CPU is Python's), and by scipy's DOP853 and RK45 with the
+   wheelsets' vertical and roll states left out of the error control (atol 1e-2 there): the
+   steps an explicit method would take if the 250-270 Hz wheel bounce did not have to be
+   resolved (a contact damping element, a quasi-static normal contact). Left undamped, the
+   unresolved bounce can blow up, which is printed as "diverged".
 """
 
 from __future__ import annotations
@@ -117,7 +118,11 @@ def scipy_side(rh, v: float, window: float) -> None:
             ("scipy BDF, analytic Jacobian", "BDF", ATOL, jac), ("scipy Radau, analytic Jacobian", "Radau", ATOL, jac)]
     for label, method, atol, J in runs:
         kw = {"jac": J} if J is not None else {}
-        sol = solve_ivp(f, (0.0, window), xs, method=method, rtol=RTOL, atol=atol, **kw)
+        try:
+            sol = solve_ivp(f, (0.0, window), xs, method=method, rtol=RTOL, atol=atol, **kw)
+        except rh.ParameterError:  # a non-finite state reached the model: the run blew up
+            print(f"| {label} | diverged (a non-finite state) | - |", flush=True)
+            continue
         print(f"| {label} | {len(sol.t) - 1} | {sol.nfev} |", flush=True)
 
 
@@ -125,10 +130,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="railhopf's runs only, 126 m/s and 100 m/s")
     ap.add_argument("--window", type=float, default=0.25, help="scipy's hunting window [s] (default 0.25)")
+    ap.add_argument("--scipy-only", action="store_true", help="only part 3 (the step counts against scipy)")
     args = ap.parse_args()
     import railhopf as rh
 
     print(f"machine: {machine()}; rtol {RTOL:g}, atol {ATOL:g}")
+    if args.scipy_only:
+        scipy_side(rh, 120.0, args.window)
+        return
     modes(rh, 100.0)
     ours(rh, "cooperrider-car", (100.0, 126.0) if args.quick else (100.0, 120.0, 126.0), 10.01)
     if not args.quick:
