@@ -141,6 +141,9 @@ def simulate_cmd(
     rtol: float = typer.Option(IntegratorOptions.rtol, "--rtol", help="Relative tolerance [-]."),
     atol: float = typer.Option(IntegratorOptions.atol, "--atol", help="Absolute tolerance [state units: m, m/s, rad, rad/s]."),
     save_dt: float = typer.Option(1e-3, "--save-dt", help="Spacing of the stored samples [s]."),
+    method: str = typer.Option(IntegratorOptions.method, "--method",
+                               help="Integrator: DOP853 (default) or RK45 (fewer evaluations where a vehicle hunts on "
+                                    "a tabulated contact, docs/integrator.md)."),
     no_switching: bool = typer.Option(False, "--no-switching", help="Do not locate the switching surfaces."),
     params_spec: ParamsSpec = ParamsSpec(),
     csv: Optional[Path] = typer.Option(None, "--csv", help="Write the time history as CSV."),
@@ -177,7 +180,7 @@ def simulate_cmd(
     _check_within_limits(state, model, f"--x0={x0}" if x0 is not None else f"--y0={y0}", hint)
     if hint:
         warn(hint)
-    opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=save_dt, switching=not no_switching)
+    opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=save_dt, switching=not no_switching, method=method)
     progress = _LazyProgress(duration) if duration / _EXPECTED_RATE > _PROGRESS_AFTER_S else None
     try:
         tr = simulate(params, v, state, duration, options=opts, progress=progress)
