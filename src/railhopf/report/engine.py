@@ -20,7 +20,6 @@ produces a number, and the claims that need it get the verdict ``not checked``.
 from __future__ import annotations
 
 import enum
-
 import hashlib
 import importlib
 import importlib.util
