@@ -146,7 +146,8 @@ def test_fig4_flange_cycle_against_forward_simulation():
 
 
 def error_table(speeds_kmh=(156.6, 156.8, 157.5, 159.0, 159.6, 159.8, 159.95, 160.5, 165.0, 170.0, 185.0, 200.0, 250.0)):
-    """Rows (V, V - Vc, branch, max|y| averaging tangent/frozen, reference, errors) for docs/averaging.md."""
+    """Rows (V, V - Vc, branch, max|y| averaging tangent/frozen, reference, errors) for the
+    averaging table of docs/validation.md."""
     import dataclasses
 
     p = survey()
@@ -170,7 +171,7 @@ def error_table(speeds_kmh=(156.6, 156.8, 157.5, 159.0, 159.6, 159.8, 159.95, 16
     return rows
 
 
-if __name__ == "__main__":  # python tests/test_averaging_survey.py  -> the table of docs/averaging.md
+if __name__ == "__main__":  # python tests/test_averaging_survey.py  -> the averaging table of docs/validation.md
     print("| V [km/h] | V - Vc [m/s] | cycle | max|y| avg tangent [mm] | avg frozen [mm] | shooting [mm] "
           "| rel. err tangent | rel. err frozen | f avg [Hz] | f shooting [Hz] |")
     print("|---|---|---|---|---|---|---|---|---|---|")

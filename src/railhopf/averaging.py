@@ -39,8 +39,8 @@ Yu. A. Kuznetsov, *Elements of Applied Bifurcation Theory* (2004), Sect. 3.5 for
 
 Limitations: first order in the distance to Vc and in the nonlinearity; the other two modes of A0
 are not corrected (no centre-manifold correction), so the prediction degrades as |V - Vc| grows and
-once the flange is hit hard (Kr >> Ky makes the flange force strongly non-harmonic). See the error
-table in docs/averaging.md.
+once the flange is hit hard (Kr >> Ky makes the flange force strongly non-harmonic). See the
+speed-by-speed error table in docs/validation.md (Averaging).
 """
 
 from __future__ import annotations

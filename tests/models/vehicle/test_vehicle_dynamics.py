@@ -273,16 +273,16 @@ def test_car_hunting_cycle_at_100_ms_equals_dytsi_down_sweep():
 def test_car_hunting_loses_its_symmetry_below_77_ms():
     """Carried down by a speed ramp from the 100 m/s cycle (the way a down-sweep carries it), the
     car's hunting at 70 m/s leans to one side: max ws1.y = 8.032 mm, min = -7.565 mm
-    (docs/vehicles.md: symmetric to 77 m/s, asymmetric from ~74 m/s). The test starts from the
-    state that path reaches (record_car_states.py: 20 s at 100 m/s from every wheelset at 8 mm, a
-    30 s ramp down, 20 s at 70 m/s). Two methods: the steady state of a further simulation and the
-    periodic orbit that Newton solves from it (shooting on the variational flow) have the same
-    extremes to 0.05 mm (measured 1.5e-6 m; the simulated extremes still depend on the path by
-    ~5e-6 m: 8.0372 mm after a stepped down-sweep), the simulated frequency (4.8575 Hz), and the
-    orbit is not mapped onto its mirror image by the half-period shift, unlike the 100 m/s cycle
-    above. (The start matters: from 10 mm at 100 m/s, ``carried_state``'s default, the ramp
-    arrives at non-periodic motion leaning the other way, 7.59 / -8.04 mm with Poincaré maxima
-    spread over 0.055 mm for 80 s: a second attractor, from which Newton finds no orbit.)"""
+    (docs/findings/vehicle-continuation.md: symmetric to 77 m/s, asymmetric from ~74 m/s). The test
+    starts from the state that path reaches (record_car_states.py: 20 s at 100 m/s from every
+    wheelset at 8 mm, a 30 s ramp down, 20 s at 70 m/s). Two methods: the steady state of a further
+    simulation and the periodic orbit that Newton solves from it (shooting on the variational flow)
+    have the same extremes to 0.05 mm (measured 1.5e-6 m; the simulated extremes still depend on the
+    path by ~5e-6 m: 8.0372 mm after a stepped down-sweep), the simulated frequency (4.8575 Hz), and
+    the orbit is not mapped onto its mirror image by the half-period shift, unlike the 100 m/s cycle
+    above. (The start matters: from 10 mm at 100 m/s, ``carried_state``'s default, the ramp arrives
+    at non-periodic motion leaning the other way, 7.59 / -8.04 mm with Poincaré maxima spread over
+    0.055 mm for 80 s: a second attractor, from which Newton finds no orbit.)"""
     from railhopf.continuation import cycle_from_simulation, cycle_problem
     from railhopf.continuation.options import ContinuationOptions
     from railhopf.continuation.palc import settings_of
@@ -412,10 +412,10 @@ def test_bogie_torus_before_its_chaos():
     """The Cooperrider bogie's hunting cycle loses stability to a torus: a complex pair of
     Floquet multipliers at ~110 deg crosses the unit circle near 136.3 m/s (|mu| 0.976 at
     135.6 m/s, 1.089 at 139.4 m/s), where brute force finds periodic hunting up to 136 m/s and
-    chaos at 137 m/s (largest Lyapunov exponent 1.6 1/s; docs/vehicles.md). Between the two
-    bracketing cycles a real pair inside the circle turns complex, which made the old test
-    function (the product over complex pairs) miss it; the undamped frame pitch keeps another
-    pair at |mu| ~ 1.001 that must not be reported instead. Measured: 136.2815 m/s, |mu| =
+    chaos at 137 m/s (largest Lyapunov exponent 1.6 1/s; docs/findings/vehicle-continuation.md).
+    Between the two bracketing cycles a real pair inside the circle turns complex, which a test
+    function over complex pairs alone would miss; the undamped frame pitch keeps another pair at
+    |mu| ~ 1.001 that must not be reported instead. Measured: 136.2815 m/s, |mu| =
     1 - 1.7e-6 at 110.0 deg, 1.878 Hz, located in 22 iterations."""
     from railhopf.continuation import continue_hunting
 
@@ -433,17 +433,18 @@ def test_bogie_torus_before_its_chaos():
 def test_car_symmetric_hunting_breaks_its_symmetry_in_a_pitchfork_near_76_97_ms():
     """The symmetric cycles carried to 77.5 m/s by a ramp from the 100 m/s cycle, followed down on
     the full-period equations, have one branch point, located at 76.968 m/s (record_car_states.py
-    records the branch and the point: 76.96812; measured before 76.96825 and 76.96814; on the
-    half-period equations 76.96823, docs/vehicles.md; the location algorithm itself is checked on
-    the wheelset's pitchfork at Kr = 1e9, tests/continuation). Here, recomputed from the recorded
-    cycles that bracket it (0.018 m/s apart): each is still a periodic orbit of the car (its
-    shooting residual is at the corrector's tolerance), and the branch-point test function, the product of
-    (mu - 1) over the non-trivial Floquet multipliers, changes sign between them, which the
-    point's 76.968 +- 0.02 lies in. Independent check by brute force from symmetric cycles: below
-    the point (the branch's cycle near 76.93 m/s) a simulation leaves the symmetry (y_max + y_min
-    of ws1.y grows from ~0.01 um to ~15 um within 5 s: the multiplier there is ~5.5 per period),
-    above it (the cycle at 77.23 m/s) it stays below 0.2 um for 6 s. (Continuing through the
-    point and locating it again costs ~7 minutes of variational flows: the record script does.)"""
+    records the branch and the point: 76.96812; other runs 76.96825 and 76.96814; on the
+    half-period equations 76.96823, docs/findings/vehicle-continuation.md; the location
+    algorithm itself is checked on the wheelset's pitchfork at Kr = 1e9, tests/continuation). Here,
+    recomputed from the recorded cycles that bracket it (0.018 m/s apart): each is still a periodic
+    orbit of the car (its shooting residual is at the corrector's tolerance), and the branch-point
+    test function, the product of (mu - 1) over the non-trivial Floquet multipliers, changes sign
+    between them, which the point's 76.968 +- 0.02 lies in. Independent check by brute force from
+    symmetric cycles: below the point (the branch's cycle near 76.93 m/s) a simulation leaves the
+    symmetry (y_max + y_min of ws1.y grows from ~0.01 um to ~15 um within 5 s: the multiplier there
+    is ~5.5 per period), above it (the cycle at 77.23 m/s) it stays below 0.2 um for 6 s.
+    (Continuing through the point and locating it again costs ~7 minutes of variational flows: the
+    record script does.)"""
     from railhopf.continuation import ContinuationOptions, cycle_problem
     from railhopf.continuation.floquet import branch_point_test, floquet_multipliers
     from railhopf.continuation.palc import settings_of

@@ -428,7 +428,8 @@ CONTINUATION_DEFAULTS = {"rtol": 1e-8, "atol": 1e-10, "newton_tol": 1e-7, "ds": 
                          # bracketed)
                          "locate_tol": 1e-6, "locate_max_iter": 30,
                          # the monodromy, integrated without error control of its own, limits
-                         # the trivial multiplier to ~1e-4 (docs/vehicles.md): more Newton
+                         # the trivial multiplier to ~1e-4 (docs/findings/vehicle-continuation.md,
+                         # "Floquet accuracy on the tabulated contact"): more Newton
                          # iterations cannot improve it, and the Floquet check would spend a
                          # variational flow on every cycle
                          "trivial_tol": math.inf}

@@ -18,15 +18,15 @@ Interpolation: two piecewise cubics on the same packed coefficients, chosen per 
 (``interpolation``; the built-in vehicles use ``"spline"``):
 
 * ``"spline"``: the natural cubic spline (second derivative zero at the ends), GSL's ``cspline``,
-  the interpolation DYTSI uses. It is C2, so a vehicle's Jacobian is C1 in y and the
-  variational equations are as smooth as the state's; measured on the Cooperrider car
-  (docs/vehicles.md): its trivial Floquet multiplier is 7-20 times closer to 1 than on the
-  PCHIP table at the same tolerance, its linear critical speed equals DYTSI's eigenvalue
-  analysis (109.006 against 109.01 m/s; PCHIP: 108.793) and its up-sweep DYTSI's to 1e-5
-  relative (PCHIP: 0.13 % on grown cycles, 22 % on decaying ones). Its cost: it overshoots at
-  the table's steps and rings over ~2e-4 m (20 cells) -- the flange contact between y = 8.80
-  and 8.85 mm, where the contact angle goes 0.72 -> 1.10 rad, the semi-axis b drops by 36 %
-  and c23 rises by 60 % in single 1e-5 m steps.
+  the interpolation DYTSI uses. It is C2, so a vehicle's Jacobian is C1 in y and the variational
+  equations are as smooth as the state's; measured on the Cooperrider car (docs/validation.md,
+  Vehicles; the Floquet accuracy in docs/findings/vehicle-continuation.md): its trivial Floquet
+  multiplier is 7-20 times closer to 1 than on the PCHIP table at the same tolerance, its linear
+  critical speed equals DYTSI's eigenvalue analysis (109.006 against 109.01 m/s; PCHIP: 108.793) and
+  its up-sweep DYTSI's to 1e-5 relative (PCHIP: 0.13 % on grown cycles, 22 % on decaying ones). Its
+  cost: it overshoots at the table's steps and rings over ~2e-4 m (20 cells) -- the flange contact
+  between y = 8.80 and 8.85 mm, where the contact angle goes 0.72 -> 1.10 rad, the semi-axis b drops
+  by 36 % and c23 rises by 60 % in single 1e-5 m steps.
 * ``"pchip"`` (the default of a table read by itself or named in a user's vehicle): C1
   piecewise-cubic Hermite, shape preserving (Fritsch-Carlson monotone slopes with the
   Fritsch-Butland harmonic mean, the variant of ``scipy.interpolate.PchipInterpolator``). It
