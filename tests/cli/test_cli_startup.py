@@ -34,3 +34,22 @@ def test_subpackages_are_reachable_as_attributes():
 
     assert rh.simulate.simulate.__module__ == "railhopf.simulate.simulation"
     assert rh.continuation.continue_hunting is rh.continue_hunting
+
+
+def test_root_help_is_the_full_applications_and_imports_nothing_numerical():
+    """`railhopf --help` is rendered from the command table without the command modules; its text
+    is what the full application prints (same terminal width), so the table cannot go stale."""
+    import os
+
+    env = {**os.environ, "COLUMNS": "80"}
+    fast = "import sys\nsys.argv = ['railhopf', '--help']\nfrom railhopf.cli import main\nmain()"
+    full = "import sys\nsys.argv = ['railhopf', '--help']\nfrom railhopf.cli import app\napp(prog_name='railhopf')"
+    outs = []
+    for code in (fast, full):
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+        assert r.returncode == 0, r.stderr[-500:]
+        outs.append(r.stdout)
+    assert outs[0] == outs[1]
+    assert "critical-speed" in outs[0] and "assess" in outs[0]
+    heavy, _ = _imported_after(fast)
+    assert not heavy

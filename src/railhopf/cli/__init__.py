@@ -22,6 +22,53 @@ COMMAND_MODULES = (
 
 HELP = "Hunting of railway vehicles: critical speeds, limit cycles and bifurcations."
 
+#: every command in the order ``railhopf --help`` lists it, with the first paragraph of its help:
+#: the root help is rendered from this table (in ~0.1 s) without importing the command modules
+#: and the numerical layers under them (~2 s). A test keeps it equal to the registered commands.
+COMMANDS = (
+    ('critical-speed', 'Linear critical speed (Hopf point of the centred run), hunting frequency and wavelength;\nwith --nonlinear also the nonlinear critical speed (the lowest speed at which hunting persists).'),
+    ('eigen', 'Eigenvalues of the linearised model vs speed (root locus); the table follows the mode that\ncrosses at the linear critical speed (the hunting mode) when that speed is in range.'),
+    ('calibrate', 'Value of one parameter that gives a target linear critical speed.'),
+    ('params', 'The resolved parameter set with units and provenance (of the --model, default survey-wheelset).'),
+    ('simulate', 'Simulate the nonlinear model (default the survey wheelset): time histories, phase portrait, steady\namplitude and frequency.'),
+    ('bifurcation', 'Bifurcation diagram by simulation (attractor following up and/or down in speed).'),
+    ('ramp', 'Ramp method: one run with the speed decreasing linearly; where does hunting die out?'),
+    ('study', 'Parameter study: one bifurcation diagram per value, in one figure, plus a table.'),
+    ('amplitude-map', 'Hunting amplitude over (speed, parameter) from brute force, with the linear Vc curve.'),
+    ('critical-speed-map', 'Linear critical speed over a grid of two parameters (eigenvalues only; contour plot).'),
+    ('continue', 'Branch of hunting limit cycles (pseudo-arclength continuation): folds, grazing, Hopf type.'),
+    ('stability-map', 'Stability map: linear (Hopf) and nonlinear (fold-of-cycles) critical speeds over a parameter.'),
+    ('averaging', 'Limit cycles near the critical speed by Bogoliubov–Mitropolsky averaging (survey eqs 10–17).'),
+    ('reproduce', 'Reproduce the survey: critical speeds, diagrams, studies, continuation, claims table and report.html.'),
+    ('models', 'The available models (built-in, registered, installed through the railhopf.models entry\npoints), or one model in full; with --check, whether its derivatives are right.'),
+    ('sensitivity', 'Elasticities d ln V / d ln p of the critical speeds, exact (Hopf condition; fold of cycles).'),
+    ('uq', "Uncertainty of the critical speed: mean, std, quantiles, P(hunting) and Sobol' indices."),
+    ('assess', 'Running-stability dossier: Vc, mode shape, damping, V_nl (attractors), elasticities, tolerances, verdict.'),
+    ('conicity', 'Equivalent conicity (EN 15302) at 1 ... 7 mm of a wheelset on a track, and its contact jumps.'),
+    ('contact-table', 'Contact-geometry table of a wheelset on a track (rigid contact, Hertz, Kalker) versus y.'),
+)
+
+
+def root_help() -> str:
+    """``railhopf --help`` as the full application prints it, from ``COMMANDS`` and stand-in
+    commands (typer's own formatting, so the text cannot differ)."""
+    import typer
+    import typer.main
+
+    from ._guard import EXIT_CODES_HELP
+
+    app = typer.Typer(name="railhopf", help=HELP + "\n\n" + EXIT_CODES_HELP, add_completion=False,
+                      rich_markup_mode=None)
+
+    @app.callback()
+    def _root(version: bool = typer.Option(False, "--version", help="Print the version and exit.")):
+        pass
+
+    for name, text in COMMANDS:
+        app.command(name, help=text)(lambda: None)
+    group = typer.main.get_command(app)
+    return group.get_help(group.make_context("railhopf", ["--help"], resilient_parsing=True))
+
 
 def _version(value: bool):
     if value:
@@ -87,7 +134,13 @@ def main():  # console-script entry point
 
         print(f"railhopf {__version__}")
         return
+    if sys.argv[1:] == ["--help"]:  # so is the list of commands
+        print(root_help())
+        return
+    if not sys.argv[1:]:  # as the application does: the help on stderr, exit code 2
+        print(root_help(), file=sys.stderr)
+        raise SystemExit(2)
     __getattr__("app")()
 
 
-__all__ = ["app", "main", "COMMAND_MODULES"]
+__all__ = ["app", "main", "COMMAND_MODULES", "COMMANDS", "root_help"]
