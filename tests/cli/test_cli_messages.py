@@ -82,3 +82,22 @@ def test_a_clearly_unstable_mode_below_the_stable_speed_is_called_unstable(monke
     w = 2 * np.pi * 2.0
     text = _spectrum(monkeypatch, complex(0.5, w), complex(-0.2, w))
     assert "below 22.4953 km/h the equilibrium is unstable: a 2 Hz mode has the real part +0.5 1/s" in text
+
+
+def test_an_interrupt_wrapped_by_several_compiled_frames_is_an_interrupt():
+    """A KeyboardInterrupt raised while compiled code runs comes back as a SystemError whose cause
+    is another SystemError, once per compiled frame (a vehicle's flow: three); any depth is an
+    interrupt (exit 130), a SystemError without one is not."""
+    from railhopf.cli._common import is_interrupt
+
+    def wrapped(depth, inner):
+        exc = inner
+        for _ in range(depth):
+            outer = SystemError("CPUDispatcher(<function flow>) returned a result with an exception set")
+            outer.__cause__ = exc
+            exc = outer
+        return exc
+
+    assert all(is_interrupt(wrapped(d, KeyboardInterrupt())) for d in range(4))
+    assert not is_interrupt(wrapped(3, ValueError("x")))
+    assert not is_interrupt(SystemError("no cause"))

@@ -376,10 +376,17 @@ def params_title(params) -> str:
 
 def is_interrupt(exc: BaseException) -> bool:
     """Ctrl-C (or SIGTERM under :func:`sigterm_as_interrupt`): a KeyboardInterrupt, or the
-    SystemError CPython reports for one that compiled code returned with."""
-    if isinstance(exc, KeyboardInterrupt):
-        return True
-    return isinstance(exc, SystemError) and isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt)
+    SystemError CPython reports for one that compiled code returned with -- wrapped once per
+    compiled frame it crossed (a vehicle's flow: three), so the whole chain is searched."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        if not isinstance(exc, SystemError):
+            return False
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 @contextlib.contextmanager
