@@ -53,3 +53,29 @@ def test_simulate_title_and_eigen_colour_bar_follow_unit_ms(tmp_path):
     svg = eig.read_text()
     assert "speed [m/s]" in svg and "km/h" not in svg
 
+
+
+def test_api_messages_are_shown_in_the_unit_asked_for():
+    """The API speaks km/h in its messages; under --unit ms a status row and a warning show m/s
+    (the same speed to the digits printed) and no km/h at all."""
+    out = run("critical-speed", "--unit", "ms")
+    row = next(ln for ln in out.splitlines() if "status" in ln)
+    ((value, unit),) = speeds_in(row)
+    assert unit == "m/s" and abs(float(value) - 160 / 3.6) < 1e-3
+    r = runner.invoke(app, ["critical-speed", "--unit", "ms", "--vmin", "10", "--vmax", "20"])
+    assert "km/h" not in r.output
+    assert ("10-20 m/s" in r.output) or ("10–20 m/s" in r.output), r.output
+
+
+def test_in_unit_converts_speeds_ranges_and_rates_with_their_digits():
+    from railhopf.cli._common import CURRENT_UNIT, in_unit
+
+    token = CURRENT_UNIT.set("ms")
+    try:
+        assert in_unit("Hopf (hunting) at 95.813940 km/h") == "Hopf (hunting) at 26.614983 m/s"
+        assert in_unit("searched (3.6-720 km/h)") == "searched (1-200 m/s)"
+        assert in_unit("ramp 1.8 km/h/s from 180 km/h") == "ramp 0.5 m/s^2 from 50 m/s"
+        assert in_unit("Kx=1.5e6 N/m") == "Kx=1.5e6 N/m"
+    finally:
+        CURRENT_UNIT.reset(token)
+    assert in_unit("at 95.8 km/h") == "at 95.8 km/h"  # --unit kmh: as the API wrote it

@@ -15,6 +15,7 @@ import inspect
 import json
 import math
 import os
+import re
 import signal
 import sys
 import warnings
@@ -167,6 +168,28 @@ RadiusOpt = typer.Option(None, "--radius", help="Curve radius [m] of the track (
 CantOpt = typer.Option(None, "--cant", help="Track cant [rad] (a vehicle model; e.g. 0.0734 = 110 mm on the "
                        "standard gauge).")
 CURRENT_TRACK: contextvars.ContextVar = contextvars.ContextVar("railhopf_track", default=(None, None))
+#: the --unit of the command being run ("kmh" or "ms"; set by with_model_option)
+CURRENT_UNIT: contextvars.ContextVar = contextvars.ContextVar("railhopf_unit", default="kmh")
+
+_NUM = r"[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?"
+_KMH = re.compile(rf"(?<![\w.])({_NUM}) ?km/h(/s)?(?![\w/])")
+#: a range written once with its unit, "3.6-720 km/h", "100 to 200 km/h"
+_KMH_RANGE = re.compile(rf"(?<![\w.])({_NUM})( ?(?:-|–|to|\.\.) ?)({_NUM}) ?km/h(?![\w/])")
+
+
+def in_unit(text: str) -> str:
+    """A message of the API (which speaks km/h, the survey's unit) in the command's --unit: under
+    ``--unit ms`` every "<number> km/h" becomes m/s and "<number> km/h/s" m/s^2, with the
+    number's significant digits (at least 3: 3.6 is not a power of ten)."""
+    if CURRENT_UNIT.get() != "ms" or "km/h" not in text:
+        return text
+
+    def ms(number: str) -> str:
+        mantissa = number.lower().split("e")[0].lstrip("+-").replace(".", "").lstrip("0")
+        return f"{float(number) / 3.6:.{max(3, len(mantissa))}g}"
+
+    text = _KMH_RANGE.sub(lambda m: f"{ms(m.group(1))}{m.group(2)}{ms(m.group(3))} m/s", text)
+    return _KMH.sub(lambda m: f"{ms(m.group(1))} {'m/s^2' if m.group(2) else 'm/s'}", text)
 
 
 def with_model_option(func):
@@ -190,10 +213,16 @@ def with_model_option(func):
         token = CURRENT_MODEL.set(model)
         ttoken = CURRENT_TRACK.set((radius, cant))
         try:
+            unit = normalise_unit(kwargs["unit"]) if isinstance(kwargs.get("unit"), str) else "kmh"
+        except ParameterError:  # the command's own check says so, in km/h
+            unit = "kmh"
+        utoken = CURRENT_UNIT.set(unit)
+        try:
             return func(*args, **kwargs)
         finally:
             CURRENT_MODEL.reset(token)
             CURRENT_TRACK.reset(ttoken)
+            CURRENT_UNIT.reset(utoken)
 
     wrapper.__signature__ = sig.replace(parameters=[*sig.parameters.values(), *extra])
     return wrapper
@@ -339,7 +368,7 @@ def parse_values(text: str, name: str = "--values", limit: float | None = None) 
 
 def warn(message: str) -> None:
     """A caveat of a result, on stderr, one line (not only in the JSON)."""
-    err_console.print(Text.assemble(("warning: ", "bold yellow"), str(message)), soft_wrap=True)
+    err_console.print(Text.assemble(("warning: ", "bold yellow"), in_unit(str(message))), soft_wrap=True)
 
 
 def written(what: str, path) -> None:
@@ -352,11 +381,11 @@ def print_json(obj) -> None:
 
 
 def kv_table(title: str, rows: list[tuple[str, str]]) -> Table:
-    t = Table(title=title, show_header=False, title_justify="left")
+    t = Table(title=in_unit(title), show_header=False, title_justify="left")
     t.add_column("quantity", style="bold")
     t.add_column("value")
     for k, v in rows:
-        t.add_row(k, v)
+        t.add_row(k, in_unit(v) if isinstance(v, str) else v)
     return t
 
 
@@ -468,7 +497,7 @@ def _internal_error(exc: BaseException):
 
 
 def _error_line(kind: str, message: str) -> None:
-    message = " ".join(str(message).split())  # one line
+    message = in_unit(" ".join(str(message).split()))  # one line
     err_console.print(Text.assemble((f"{kind}:", "bold red"), " ", message), soft_wrap=True)
 
 
