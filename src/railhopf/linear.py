@@ -147,6 +147,57 @@ def eigen(params, speeds) -> EigenResult:
     return EigenResult(speeds, evs, vecs, Provenance.of(params, speeds_ms=speeds))
 
 
+# --- which eigenvalue to follow along a root locus ---------------------------------------------
+#: a mode whose damping ratio stays below this at every speed is "undamped" (the Cooperrider frames'
+#: pitch, 7.93 Hz, has zeta ~ 1e-8: no creep force acts on it); the hunting mode's is ~1e-2
+UNDAMPED_ZETA = 1e-6
+
+
+def undamped_everywhere(eigenvalues) -> list[float]:
+    """Angular frequencies [rad/s] of the modes undamped at every speed (|zeta| below
+    UNDAMPED_ZETA, at the same frequency to 1e-3): they sit on the imaginary axis whatever the
+    speed, so the least-damped eigenvalue would show them and never the hunting mode."""
+    def neutral(row):
+        return [abs(lam.imag) for lam in row if abs(lam.real) <= UNDAMPED_ZETA * abs(lam)]
+
+    rows = [neutral(row) for row in eigenvalues]
+    out = []
+    for w in sorted(set(rows[0])) if rows else ():
+        if all(any(abs(x - w) <= 1e-3 * w + 1e-9 for x in r) for r in rows) and \
+                not any(abs(w - o) <= 1e-3 * w + 1e-9 for o in out):
+            out.append(w)
+    return out
+
+
+def least_damped(row, excluded) -> complex:
+    """The eigenvalue with the largest real part (Im >= 0 of a pair) that is not an undamped mode of ``excluded``."""
+    keep = [lam for lam in row if lam.imag >= 0 and not (
+        abs(lam.real) <= UNDAMPED_ZETA * abs(lam) and any(abs(abs(lam.imag) - w) <= 1e-3 * w + 1e-9 for w in excluded))]
+    return max(keep or list(row), key=lambda lam: lam.real)
+
+
+def followed_mode(speeds, eigenvalues, lam_c: complex, vc: float) -> list:
+    """The eigenvalue of the mode that crosses at ``vc`` (``lam_c`` there) at each speed: from the
+    speed nearest vc outwards, at each speed the eigenvalue nearest the one at the previous speed."""
+    speeds = list(speeds)
+    order = sorted(range(len(speeds)), key=lambda k: speeds[k])
+    start = min(range(len(order)), key=lambda i: abs(speeds[order[i]] - vc))
+    out = [None] * len(speeds)
+
+    def nearest(row, target):
+        upper = [lam for lam in row if lam.imag >= 0] or list(row)
+        return min(upper, key=lambda lam: abs(lam - target))
+
+    out[order[start]] = nearest(eigenvalues[order[start]], lam_c)
+    for step in (1, -1):
+        prev = out[order[start]]
+        i = start + step
+        while 0 <= i < len(order):
+            prev = out[order[i]] = nearest(eigenvalues[order[i]], prev)
+            i += step
+    return out
+
+
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class CriticalSpeedResult:
@@ -495,6 +546,7 @@ def packed_grid(params, columns: dict) -> np.ndarray:
     return np.array([model.pack(params.replace(**{k: float(v[i]) for k, v in columns.items()})) for i in range(n)])
 
 
-__all__ = ["linear_matrix", "spectral_abscissa", "eigen", "critical_speed", "calibrate",
+__all__ = ["linear_matrix", "spectral_abscissa", "eigen", "followed_mode", "least_damped", "undamped_everywhere",
+           "UNDAMPED_ZETA", "critical_speed", "calibrate",
            "compare_variants", "critical_speed_map", "packed_grid", "EigenResult", "CriticalSpeedResult",
            "CalibrationResult", "CriticalSpeedMap", "VMIN_DEFAULT", "VMAX_DEFAULT", "N_GRID_DEFAULT", "XTOL_DEFAULT"]

@@ -11,8 +11,9 @@ import numpy as np
 from typer.testing import CliRunner
 
 from railhopf.cli import app
-from railhopf.cli.linear_cmds import _followed, _undamped_everywhere
 from railhopf.linear import critical_speed
+from railhopf.linear import followed_mode as _followed
+from railhopf.linear import undamped_everywhere as _undamped_everywhere
 from railhopf.models import get_model
 from railhopf.models.params import load_preset
 

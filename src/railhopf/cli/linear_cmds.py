@@ -174,55 +174,8 @@ def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_):
         raise typer.Exit(code=_guard.EXIT_FAILED)
 
 
-#: a mode whose damping ratio stays below this at every speed is "undamped" (the Cooperrider frames'
-#: pitch, 7.93 Hz, has zeta ~ 1e-8: no creep force acts on it); the hunting mode's is ~1e-2
-_UNDAMPED_ZETA = 1e-6
 #: default speeds of eigen: this many, from 0.25 to 1.25 times the linear critical speed
 _EIGEN_POINTS, _EIGEN_SPAN = 41, (0.25, 1.25)
-
-
-def _undamped_everywhere(eigenvalues) -> list[float]:
-    """Angular frequencies [rad/s] of the modes undamped at every speed (|zeta| below
-    _UNDAMPED_ZETA, at the same frequency to 1e-3): they sit on the imaginary axis whatever the
-    speed, so the least-damped eigenvalue would show them and never the hunting mode."""
-    def neutral(row):
-        return [abs(lam.imag) for lam in row if abs(lam.real) <= _UNDAMPED_ZETA * abs(lam)]
-
-    rows = [neutral(row) for row in eigenvalues]
-    out = []
-    for w in sorted(set(rows[0])) if rows else ():
-        if all(any(abs(x - w) <= 1e-3 * w + 1e-9 for x in r) for r in rows) and \
-                not any(abs(w - o) <= 1e-3 * w + 1e-9 for o in out):
-            out.append(w)
-    return out
-
-
-def _least_damped(row, excluded) -> complex:
-    """The eigenvalue with the largest real part (Im >= 0 of a pair) that is not an undamped mode of ``excluded``."""
-    keep = [lam for lam in row if lam.imag >= 0 and not (
-        abs(lam.real) <= _UNDAMPED_ZETA * abs(lam) and any(abs(abs(lam.imag) - w) <= 1e-3 * w + 1e-9 for w in excluded))]
-    return max(keep or list(row), key=lambda lam: lam.real)
-
-
-def _followed(speeds, eigenvalues, lam_c: complex, vc: float) -> list:
-    """The eigenvalue of the mode that crosses at ``vc`` (``lam_c`` there) at each speed: from the
-    speed nearest vc outwards, at each speed the eigenvalue nearest the one at the previous speed."""
-    order = sorted(range(len(speeds)), key=lambda k: speeds[k])
-    start = min(range(len(order)), key=lambda i: abs(speeds[order[i]] - vc))
-    out = [None] * len(speeds)
-
-    def nearest(row, target):
-        upper = [lam for lam in row if lam.imag >= 0] or list(row)
-        return min(upper, key=lambda lam: abs(lam - target))
-
-    out[order[start]] = nearest(eigenvalues[order[start]], lam_c)
-    for step in (1, -1):
-        prev = out[order[start]]
-        i = start + step
-        while 0 <= i < len(order):
-            prev = out[order[i]] = nearest(eigenvalues[order[i]], prev)
-            i += step
-    return out
 
 
 @handle_errors
@@ -267,12 +220,12 @@ def eigen_cmd(
     elif not in_range:
         warn(f"no eigenvalue crosses the imaginary axis in the speeds given: the linear critical speed is "
              f"{from_ms(vc, u):.5g} {shown} (omit --speeds for a range around it)")
-    excluded = _undamped_everywhere(res.eigenvalues)
+    excluded = linear.undamped_everywhere(res.eigenvalues)
     if in_range:
-        lead = _followed(list(res.speeds_ms), res.eigenvalues, lin.eigenvalue, vc)
+        lead = linear.followed_mode(res.speeds_ms, res.eigenvalues, lin.eigenvalue, vc)
         what = f"hunting mode (the one that crosses at {from_ms(vc, u):.5g} {shown})"
     else:
-        lead = [_least_damped(ev, excluded) for ev in res.eigenvalues]
+        lead = [linear.least_damped(ev, excluded) for ev in res.eigenvalues]
         what = "least-damped eigenvalue" + (
             f", without {len(excluded)} mode(s) undamped at every speed "
             f"({', '.join(f'{w / (2 * math.pi):.4g} Hz' for w in excluded)})" if excluded else "")
