@@ -102,3 +102,68 @@ def test_bad_input_is_refused_naming_the_value():
         lyapunov_exponents(p, 40.0, (0.01, 0, 0, 0), 1.0, n_exponents=5)
     with pytest.raises(rh.ParameterError, match="renormalisation_interval=0 s"):
         lyapunov_exponents(p, 40.0, (0.01, 0, 0, 0), 1.0, renormalisation_interval=0)
+
+
+# --- the largest exponent from one tangent vector, and from two nearby trajectories ------------------
+def test_tangent_and_separation_find_the_lorenz_exponent():
+    p = rh.load_preset(model="test-lorenz")
+    for method, kw in (("tangent", {}), ("separation", {"separation": 1e-7})):
+        res = lyapunov_exponents(p, 0.0, (1.0, 1.0, 1.0), 400.0, renormalisation_interval=0.5, transient=20.0,
+                                 rtol=1e-10, atol=1e-12, method=method, **kw)
+        assert res.status.ok and res.method == method, res.message
+        # 0.9056 (Sprott 2003); the 400 s average fluctuates by ~0.01, as the variational one's
+        assert res.largest_per_s == pytest.approx(0.9056, abs=0.03), method
+        assert res.history.shape == (800, 1) and res.history_t_s[-1] == pytest.approx(400.0)
+
+
+#: the Cooperrider bogie (dytsi) on its chaotic attractor at 137 m/s (docs/findings/
+#: vehicle-continuation.md): a flange-free 5.4 mm motion, 40 s after a cycle carried up from 130 m/s
+BOGIE_137 = (
+    0.007733298791593809, 0.06760546376582442, 3.7458888650814825e-07, 0.00020287898532458923,
+    0.0007206358210857814, 0.11054322992217075, 1.4565187858706334e-06, 1.578128298080845e-06,
+    0.00025930851164725373, -0.014159790866251102, 0.003502092839844176, -0.09789333938769615,
+    1.0981961793404828e-06, -0.00020749569757438438, 9.839776879938954e-06, -0.0010979574322773184,
+    -0.18432245671497355, -0.0021652646774856237, -0.08169089718073431, 0.003516981315319069,
+    -0.06610679591411421, 8.20528754981985e-07, -0.00023339313521351937, 1.0588813755601085e-05,
+    0.00023461735383800274, -0.17213788095960622, -0.0015893743301109578, -0.08740760880636887,
+)
+
+
+def test_tangent_vector_grows_as_the_variational_matrix_applied_to_it():
+    """One interval of the tangent method against the full variational flow: from the same state
+    and the same vector, log |Phi v|_w (Phi by the compiled integrator's variational equations, J
+    exact) and the tangent method's log growth (J v by a difference quotient, its own DOP853
+    loop) on the bogie's chaotic attractor, where the vector grows e^2-fold in 0.5 s."""
+    from railhopf.compiled import integrator as L
+    from railhopf.compiled.engines import engine
+    from railhopf.models import get_model, load_preset
+    from railhopf.simulate.lyapunov import _start_direction, _tangent_lyapunov
+
+    p = load_preset("dytsi", model=get_model("cooperrider-bogie"))
+    m = p.model
+    x, V, T, rtol, atol = np.array(BOGIE_137), 137.0, 0.5, 1e-10, 1e-13
+    w = m.x_scale(p)[0]
+    v0 = _start_direction(m.dim, w)
+    v0 /= np.linalg.norm(v0 / w)
+    eng = engine(m)
+    fl = L.Flow._make(eng.loop.flow(*eng.args, x, T, V, m.pack(p), rtol, atol, 0.0, 0.0, 10_000_000, True, True))
+    u = fl.Phi @ v0
+    st, k, xT, vT, logs, *_ = _tangent_lyapunov(m.pointers[0], x, v0.copy(), w, V, m.pack(p), T, 1, rtol, atol,
+                                                10_000_000)
+    assert st == L.ST_SUCCESS and k == 1
+    assert np.log(np.linalg.norm(u / w)) > 1.5   # a strongly growing direction: a test with teeth
+    # measured 3.8e-5 (1e-8 relative from the difference quotient; the rest is the two integrators'
+    # trajectories, 1e-8 of the scales apart after 0.5 s of chaos): 2e-4 is 4e-4 1/s on the exponent
+    assert logs[0] == pytest.approx(np.log(np.linalg.norm(u / w)), abs=2e-4)
+    np.testing.assert_allclose(vT / w, u / np.linalg.norm(u / w) / w, atol=1e-3)   # the same direction
+    np.testing.assert_allclose(xT / w, fl.xT / w, atol=1e-6)
+
+
+def test_tangent_method_refuses_more_than_one_exponent_and_unknown_methods():
+    p = survey()
+    with pytest.raises(rh.ParameterError, match="largest exponent only"):
+        lyapunov_exponents(p, 40.0, (0.01, 0, 0, 0), 1.0, n_exponents=2, method="tangent")
+    with pytest.raises(rh.ParameterError, match="did you mean 'tangent'"):
+        lyapunov_exponents(p, 40.0, (0.01, 0, 0, 0), 1.0, method="tangnet")
+    with pytest.raises(rh.ParameterError, match="separation=0"):
+        lyapunov_exponents(p, 40.0, (0.01, 0, 0, 0), 1.0, method="separation", separation=0)
