@@ -11,8 +11,10 @@ See docs/continuation.md.
 
 Public API
 ----------
-continue_hunting(params, *, vmin, vmax, param='V', speed=None, start='hopf', start_value=None,
+continue_hunting(params, *, vmin=None, vmax=None, param='V', speed=None, start='auto', start_value=None,
                  x0=None, options=None) -> CycleBranch
+hunting_plan(params, *, vmin=None, vmax=None, param='V', start='auto', ...) -> HuntingPlan
+default_speed_range(params) -> (vmin, vmax);  default_options(params, **changes) -> ContinuationOptions
 continue_cycles(problem, *, vmin, vmax, start='hopf', start_value=None, x0=None, period=None, options) -> CycleBranch
 switch_branch(branch, point, *, vmin=None, vmax=None, ds=None, options=None) -> CycleBranch
 cycle_problem(params, param='V', *, speed=None) -> CycleProblem
@@ -30,6 +32,7 @@ from .equilibria import EquilibriumBranch, equilibrium_branch, find_hopf
 from .floquet import FloquetResult, floquet_multipliers
 from .fold import FOLD_OPTIONS, FoldResult, FoldWarmStart, fold_warm_start, nonlinear_critical_speed
 from .options import ContinuationOptions
+from .plan import HuntingPlan, default_options, default_speed_range, hunting_plan
 from .problem import CycleProblem, cycle_problem
 from .reasons import StartFailure, StopReason
 from .starts import MAX_RAMP_S, carried_state, cycle_at, cycle_at_hopf, cycle_from_simulation
@@ -41,5 +44,6 @@ __all__ = [
     "ContinuationOptions", "CycleBranch", "CycleProblem", "EquilibriumBranch", "FloquetResult", "HopfPoint",
     "SpecialPoint", "StabilityMap", "continue_cycles", "continue_hunting", "cycle_at", "cycle_at_hopf",
     "cycle_from_simulation", "cycle_problem", "equilibrium_branch", "find_hopf", "floquet_multipliers",
-    "stability_map", "switch_branch", "StopReason", "StartFailure",
+    "stability_map", "switch_branch", "StopReason", "StartFailure", "HuntingPlan", "default_options",
+    "default_speed_range", "hunting_plan",
 ]

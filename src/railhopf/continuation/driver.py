@@ -3,7 +3,8 @@ pseudo-arclength continuation, and build the result.
 
 This is the one entry point of the package, ``continue_cycles(problem, ...)`` (BifurcationKit's
 ``continuation(problem, algorithm, options)``); ``continue_hunting(params, ...)`` builds the
-problem of any model's parameter set and is what the CLI calls. The pieces: ``starts`` (the
+problem of any model's parameter set, with the range, start and options of ``plan`` where they
+are not given, and is what the CLI calls. The pieces: ``starts`` (the
 first cycle), ``palc`` (one run), ``stops`` (where a run ends), ``bridge`` (past a grazing
 point), ``assemble`` (special points and the ``CycleBranch``).
 """
@@ -25,6 +26,7 @@ from .branch import CycleBranch, HopfPoint
 from .bridge import bridge_grazing
 from .options import ContinuationOptions
 from .palc import BranchPoint, run
+from .plan import default_options, hunting_plan
 from .problem import CycleProblem, cycle_problem
 from .reasons import StopReason, range_text, speed_text
 from .shooting import flow_counts
@@ -185,39 +187,81 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
                            msg_head + note)
 
 
-def continue_hunting(params, *, vmin: float, vmax: float, param: str = "V", speed: float | None = None,
-                     start: str = "hopf", start_value: float | None = None, x0=None,
+def continue_hunting(params, *, vmin: float | None = None, vmax: float | None = None, param: str = "V",
+                     speed: float | None = None, start: str = "auto", start_value: float | None = None, x0=None,
                      ramp_from: float | None = None, ramp_rate: float = 1.0,
                      options: ContinuationOptions | None = None, progress=None, checkpoint=None) -> CycleBranch:
-    """Branch of hunting cycles of the model of ``params`` between vmin and vmax.
+    """Branch of hunting cycles of the model of ``params`` between vmin and vmax; what
+    ``railhopf continue`` computes, with the same defaults.
 
-    ``param='V'``: vmin/vmax are speeds [m/s]; otherwise the range of the named parameter (SI) at
-    the fixed ``speed`` [m/s]. ``start='simulation'`` simulates at ``start_value`` (a speed for
-    'V'), or with ``ramp_from`` carries the hunting there from that speed by a ramp at ``ramp_rate``
-    [m/s^2]. See :func:`continue_cycles`. ``options`` default to ``ContinuationOptions()`` with the
-    model's ``continuation_defaults`` (a vehicle: integrator tolerances 1e-8 / 1e-10 and longer
-    steps, see docs/vehicles.md).
+    Parameters
+    ----------
+    params : parameter set of a model
+    vmin, vmax : float or None
+        ``param='V'``: the speed range [m/s]; None takes that end from
+        :func:`~.plan.default_speed_range` (the survey wheelset: 100-260 km/h; another model:
+        0.6-1.4 x its linear critical speed). Otherwise the range of the named parameter (SI),
+        both ends required.
+    param : str          'V' or a parameter of the model, continued at the fixed ``speed`` [m/s]
+    start : 'auto' | 'hopf' | 'simulation' | 'cycle'
+        'auto' (default): the Hopf point, except on a model with a ``simulation_start`` f (a
+        vehicle: 0.92) continued in the speed: the cycle simulated at f x its linear critical
+        speed in the range, followed each way to its first fold (``max_folds=1`` unless
+        ``options`` set one); when that simulation finds no cycle the branch starts at the Hopf
+        point instead and ``stats['auto_start_failure']`` says why. ``stats['auto_start']`` says
+        what the rule chose. The other starts as in :func:`continue_cycles`:
+        'simulation' simulates at ``start_value`` (a speed for 'V'), or with ``ramp_from``
+        carries the hunting there from that speed by a ramp at ``ramp_rate`` [m/s^2].
+    options : ContinuationOptions or None
+        None: ``ContinuationOptions()`` with the model's ``continuation_defaults`` (a vehicle:
+        integrator tolerances 1e-8 / 1e-10 and longer steps, see docs/vehicles.md);
+        :func:`~.plan.default_options` builds them with changes.
+    x0, ramp_from, ramp_rate, progress, checkpoint : see :func:`continue_cycles`
+
+    :func:`~.plan.hunting_plan` returns the range, start and options this call runs with,
+    without running it.
+
+    Raises
+    ------
+    ParameterError for an invalid range, start or start value, a parameter range without both
+    ends, or a speed range left to a model without a linear critical speed in 1-200 m/s.
 
     Example
     -------
     >>> import railhopf as rh
     >>> from railhopf.continuation import continue_hunting
-    >>> br = continue_hunting(rh.load_preset("survey2012"), vmin=100/3.6, vmax=260/3.6)
+    >>> br = continue_hunting(rh.load_preset("survey2012"))  # 100-260 km/h, from the Hopf point
     >>> br.hopf_type, round(br.nonlinear_critical_speed_kmh, 1)  # doctest: +SKIP
     """
     if param != "V" and param in model_of(params).parameter_names:
         # the ends of a parameter range must be allowed values of that parameter (Kx >= 0, ...)
         for arg, v in (("vmin", vmin), ("vmax", vmax)):
+            if v is None:
+                continue
             try:
                 params.replace(**{param: float(v)})
             except (TypeError, ValueError) as exc:
                 raise ParameterError(f"{arg}={v!r} is not an allowed value of {param}: {exc}") from None
-    if options is None:
-        options = ContinuationOptions(**dict(model_of(params).continuation_defaults))
+    plan = hunting_plan(params, vmin=vmin, vmax=vmax, param=param, start=start, start_value=start_value, x0=x0,
+                        ramp_from=ramp_from, options=options)
     problem = cycle_problem(params, param, speed=speed)
-    return continue_cycles(problem, vmin=vmin, vmax=vmax, start=start, start_value=start_value, x0=x0,
-                           ramp_from=ramp_from, ramp_rate=ramp_rate, options=options, progress=progress,
-                           checkpoint=checkpoint)
+    br = continue_cycles(problem, vmin=plan.vmin, vmax=plan.vmax, start=plan.start, start_value=plan.start_value,
+                         x0=x0, ramp_from=ramp_from, ramp_rate=ramp_rate, options=plan.options, progress=progress,
+                         checkpoint=checkpoint)
+    if not plan.automatic:
+        return br
+    if plan.start == "simulation" and br.status is Status.NOT_FOUND:
+        # the simulation decayed (or never oscillated): the branch that exists is the Hopf point's,
+        # with the caller's options (the fold limit came with the simulated start)
+        failure = f"{plan.note}: {br.message}; started at the Hopf point instead"
+        br = continue_cycles(problem, vmin=plan.vmin, vmax=plan.vmax, start="hopf",
+                             options=options if options is not None else default_options(params),
+                             progress=progress, checkpoint=checkpoint)
+        br.stats["auto_start"] = "the Hopf point: the simulated start found no cycle"
+        br.stats["auto_start_failure"] = failure
+    else:
+        br.stats["auto_start"] = plan.note
+    return br
 
 
 __all__ = ["continue_cycles", "continue_hunting"]

@@ -119,7 +119,7 @@ def stability_map(params, name: str, values, *, vmin: float, vmax: float,
     hopf, vnl, fold, types, sts = [], [], [], [], []
     nan = float("nan")
     for p in plist:
-        br = continue_hunting(p, vmin=vmin, vmax=vmax, options=options)
+        br = continue_hunting(p, vmin=vmin, vmax=vmax, start="hopf", options=options)
         ok = br.status.ok and br.hopf is not None and br.hopf.status.ok
         hopf.append(br.hopf.value if br.hopf is not None and br.hopf.status.ok else nan)
         vnl.append(br.nonlinear_critical_speed_ms if ok else nan)
