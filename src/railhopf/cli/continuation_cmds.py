@@ -11,7 +11,6 @@ from rich.table import Table
 
 from .. import continuation as C
 from ..errors import ParameterError
-from ..results import Status
 from ..units import from_ms, normalise_unit, to_ms
 from . import _guard
 from ._common import (
@@ -39,22 +38,6 @@ from ._common import (
 #: (one continuation each, seconds to a minute)
 MAX_OVERLAY_POINTS = 400
 MAX_MAP_VALUES = 200
-
-
-def _default_speed_range(params, unit, vmin, vmax):
-    """The survey's 100-260 km/h, or around the linear critical speed of another model (in --unit)."""
-    from ..linear import critical_speed
-    from ..models.registry import DEFAULT_MODEL
-
-    if params.model.name == DEFAULT_MODEL:
-        lo, hi = 100.0 / 3.6, 260.0 / 3.6
-    else:
-        r = critical_speed(params)
-        if not r.status.ok:
-            raise ParameterError(f"no linear critical speed of {params.model.name!r} in 1-200 m/s ({r.message}): give "
-                                 "the speed range with --vmin and --vmax")
-        lo, hi = 0.6 * r.critical_speed_ms, 1.4 * r.critical_speed_ms
-    return (from_ms(lo, unit) if vmin is None else vmin), (from_ms(hi, unit) if vmax is None else vmax)
 
 
 def register(app: typer.Typer) -> None:
@@ -293,53 +276,30 @@ def continue_cmd(
             raise ParameterError("--brute-force is drawn on the figure: give --plot too")
         overlay_speeds = parse_speeds(brute_force, unit, "--brute-force", limit=MAX_OVERLAY_POINTS)
     params = params_spec.resolve()
-    if vmin is None or vmax is None:
-        if param != "V":
-            raise ParameterError(f"--param {param}: give the range of {param} with --vmin and --vmax")
-        vmin, vmax = _default_speed_range(params, unit, vmin, vmax)
     for nm, val in (("--vmin", vmin), ("--vmax", vmax)):
-        if not math.isfinite(val):
+        if val is not None and not math.isfinite(val):
             raise ParameterError(f"{nm}={val} must be a finite number")
-    if not vmax > vmin:
+    if vmin is not None and vmax is not None and not vmax > vmin:
         raise ParameterError(f"--vmax={vmax:g} must be above --vmin={vmin:g}")
     if switch is not None and switch not in SWITCH_KINDS:
         raise ParameterError(f"--switch={switch!r}; allowed: {', '.join(SWITCH_KINDS)}")
     if from_ is not None and from_ not in ("hopf", "simulation"):
         raise ParameterError(f"--from={from_!r}; allowed: hopf (or use --from-simulation SPEED)")
+    if from_ == "simulation" and from_simulation is None:
+        raise ParameterError("--from simulation needs the speed: use --from-simulation SPEED")
     if ramp_from is not None and from_simulation is None:
         raise ParameterError("--ramp-from carries the hunting to the start speed: give --from-simulation SPEED too")
     if not (math.isfinite(ramp_rate) and ramp_rate > 0):
         raise ParameterError(f"--ramp-rate={ramp_rate!r} must be a rate > 0 ({unit} per second)")
-    if ramp_from is not None and math.isfinite(ramp_from):
-        if ramp_from == from_simulation:
-            raise ParameterError(f"--ramp-from={ramp_from:g} is the start speed itself: give another speed")
-        if abs(ramp_from - from_simulation) / ramp_rate > C.MAX_RAMP_S:
-            raise ParameterError(f"--ramp-from {ramp_from:g} to --from-simulation {from_simulation:g} at --ramp-rate "
-                                 f"{ramp_rate:g} is {abs(ramp_from - from_simulation) / ramp_rate:.3g} s of simulated "
-                                 f"time; allowed: up to {C.MAX_RAMP_S:g} s (raise --ramp-rate)")
     if max_folds is not None and max_folds < 1:
         raise ParameterError(f"--max-folds={max_folds}: must be an integer >= 1")
-    auto_start = (from_ is None and from_simulation is None and param == "V"
-                  and params.model.simulation_start is not None)
-    if auto_start:
-        from .. import linear
-
-        lin = linear.critical_speed(params, vmin=speed_arg(vmin, unit, "--vmin"), vmax=speed_arg(vmax, unit, "--vmax"))
-        if lin.status.ok:
-            from_simulation = from_ms(params.model.simulation_start * lin.critical_speed_ms, unit)
-            max_folds = 1 if max_folds is None else max_folds
-            if not json_:
-                console.print(f"start: the cycle simulated at {params.model.simulation_start:g} x the linear critical "
-                              f"speed ({from_simulation:.2f} {'km/h' if normalise_unit(unit) == 'kmh' else 'm/s'}), "
-                              f"followed each way to fold {max_folds}; --from hopf for the branch from the Hopf point")
-    from_ = from_ or "hopf"
-    if from_ == "simulation" and from_simulation is None:
-        raise ParameterError("--from simulation needs the speed: use --from-simulation SPEED")
+    # what the user gave, in SI; the rest (range, start, options) is the API's default
     if param == "V" and not params.model.speed_positive:
         # a reference system whose "speed" is a parameter mu of any sign: taken as given, no unit
         lo, hi, sp, sv = vmin, vmax, None, from_simulation
     elif param == "V":
-        lo, hi = speed_arg(vmin, unit, "--vmin"), speed_arg(vmax, unit, "--vmax")
+        lo = speed_arg(vmin, unit, "--vmin") if vmin is not None else None
+        hi = speed_arg(vmax, unit, "--vmax") if vmax is not None else None
         sp = None
         sv = speed_arg(from_simulation, unit, "--from-simulation") if from_simulation is not None else None
     else:
@@ -347,23 +307,32 @@ def continue_cmd(
             raise ParameterError(f"--param {param} needs --speed (the fixed speed, in --unit)")
         lo, hi, sp = vmin, vmax, speed_arg(speed, unit, "--speed")
         sv = from_simulation
-    start = "simulation" if from_simulation is not None else "hopf"
+    start = "simulation" if from_simulation is not None else (from_ or "auto")
     ramp = {}
     if ramp_from is not None:
         if param != "V" or not params.model.speed_positive:
             raise ParameterError("--ramp-from ramps the speed: only with --param V")
         ramp = dict(ramp_from=speed_arg(ramp_from, unit, "--ramp-from"), ramp_rate=float(to_ms(ramp_rate, unit)))
-    options = None
     overrides = {**({"max_folds": int(max_folds)} if max_folds is not None else {}),
                  **({"symmetric": True} if symmetric else {}),
                  **({"shooting": shooting} if shooting is not None else {})}
-    if overrides:
-        options = C.ContinuationOptions(**{**dict(params.model.continuation_defaults), **overrides})
+    options = C.default_options(params, **overrides) if overrides else None
+    request = dict(vmin=lo, vmax=hi, param=param, start=start, start_value=sv, options=options)
+    if not json_ and start == "auto":
+        # the start the API will choose, said before a run of minutes (a vehicle's critical
+        # speed searches, about a second each, are then done twice)
+        plan = C.hunting_plan(params, **request)
+        if plan.automatic and plan.start == "simulation":
+            console.print(f"start: the cycle simulated at {plan.factor:g} x the linear critical speed "
+                          f"({from_ms(plan.start_value, unit):.2f} {'km/h' if normalise_unit(unit) == 'kmh' else 'm/s'}), "
+                          f"followed each way to fold {plan.options.max_folds}; --from hopf for the branch from the "
+                          "Hopf point")
+        elif plan.automatic:
+            console.print(f"start: {plan.note}")
     saved = _BranchFile(out)
     with sigterm_as_interrupt():
         try:
-            br, switched_from = _compute(params, lo, hi, param, unit, sp, start, sv, options, ramp, auto_start,
-                                         symmetric, switch, json_, saved)
+            br, switched_from = _compute(params, request, unit, sp, ramp, switch, json_, saved)
         except (KeyboardInterrupt, SystemError) as exc:
             if not is_interrupt(exc):
                 raise
@@ -448,26 +417,17 @@ def continue_cmd(
         raise typer.Exit(code=_guard.EXIT_FAILED)
 
 
-def _compute(params, lo, hi, param, unit, sp, start, sv, options, ramp, auto_start, symmetric, switch, json_,
-             saved: _BranchFile):
+def _compute(params, request: dict, unit, sp, ramp, switch, json_, saved: _BranchFile):
     """The branch of ``continue`` (and, with --switch, the one switched to) with every
     intermediate branch handed to ``saved``; returns (branch, the point switched at or None)."""
+    param = request["param"]
     shown = _BranchProgress(param, unit, param == "V" and params.model.speed_positive)
     try:
-        br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start=start, start_value=sv,
-                                options=options, progress=shown, checkpoint=saved, **ramp)
+        br = C.continue_hunting(params, **request, speed=sp, progress=shown, checkpoint=saved, **ramp)
     finally:
         shown.close()
-    if auto_start and start == "simulation" and br.status is Status.NOT_FOUND:
-        warn(f"{br.message}; continuing from the Hopf point instead")
-        shown = _BranchProgress(param, unit, True)
-        try:
-            hopf_options = (C.ContinuationOptions(**{**dict(params.model.continuation_defaults), "symmetric": True})
-                            if symmetric else None)
-            br = C.continue_hunting(params, vmin=lo, vmax=hi, param=param, speed=sp, start="hopf",
-                                    options=hopf_options, progress=shown, checkpoint=saved)
-        finally:
-            shown.close()
+    if "auto_start_failure" in br.stats:
+        warn(br.stats["auto_start_failure"])
     if switch is None:
         return br, None
     kind = SWITCH_KINDS[switch]
