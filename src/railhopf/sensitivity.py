@@ -353,7 +353,7 @@ def nonlinear_critical_speed_sensitivity(params, names=None, *, vmin: float, vma
     prov = Provenance.of(params, options, quantity="vnl", vmin_ms=vmin, vmax_ms=vmax, rel_step=REL_STEP_FLOW,
                          flow_rtol=FLOW_RTOL)
     if branch is None:
-        branch = continue_hunting(params, vmin=vmin, vmax=vmax, options=options)
+        branch = continue_hunting(params, vmin=vmin, vmax=vmax, start="hopf", options=options)
     vnl = branch.nonlinear_critical_speed_ms
     if branch.values.size == 0 or not math.isfinite(vnl):
         st = branch.status if not branch.status.ok else Status.NOT_FOUND

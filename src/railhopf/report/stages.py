@@ -477,7 +477,7 @@ def stage_continuation(ctx: StageContext) -> dict:
 
     p = ctx.params
     o = ctx.options
-    br = continue_hunting(p, vmin=kmh_to_ms(o["vmin_kmh"]), vmax=kmh_to_ms(o["vmax_kmh"]))
+    br = continue_hunting(p, vmin=kmh_to_ms(o["vmin_kmh"]), vmax=kmh_to_ms(o["vmax_kmh"]), start="hopf")
     ctx.progress(0.9, 1)
     data = ctx.csv("continuation_branch", br.rows(), "cycles on the continued branch (speed, amplitude, stability)")
     d = br.to_dict()

@@ -97,11 +97,11 @@ def _vnl_sample(params, vmin, vmax, options, warm_start) -> tuple[float, str, di
     from ..continuation import ContinuationOptions
 
     top = min(float(vmax), FAST_VMAX_FACTOR * cs.critical_speed_ms)
-    br = continue_hunting(params, vmin=vmin, vmax=top, options=options or fast_options())
+    br = continue_hunting(params, vmin=vmin, vmax=top, start="hopf", options=options or fast_options())
     if options is None and (br.values.size == 0 or any(not f.status.ok for f in br.folds)):
         # the large steps can leave a fold just past grazing only bracketed (its location's Newton
         # corrections fail there): once more with the default steps and tolerances
-        br = continue_hunting(params, vmin=vmin, vmax=top, options=ContinuationOptions(detect=("fold",)))
+        br = continue_hunting(params, vmin=vmin, vmax=top, start="hopf", options=ContinuationOptions(detect=("fold",)))
     if br.values.size == 0:
         return math.nan, (br.status.code if not br.status.ok else Status.NOT_FOUND.code), info
     if any(not f.status.ok for f in br.folds):

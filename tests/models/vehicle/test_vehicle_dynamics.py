@@ -209,7 +209,7 @@ def test_bogie_branch_starts_at_the_linear_critical_speed(bogie):
 
     m, p = bogie
     lin = critical_speed(p, vmin=80, vmax=140)
-    br = continue_hunting(p, vmin=80, vmax=140, options=ContinuationOptions(**{**CONTINUATION_DEFAULTS,
+    br = continue_hunting(p, vmin=80, vmax=140, start="hopf", options=ContinuationOptions(**{**CONTINUATION_DEFAULTS,
                                                                              "max_points": 4}))
     assert br.hopf.value == pytest.approx(lin.critical_speed_ms, rel=1e-6)
     assert br.hopf_type == "supercritical"
