@@ -6,6 +6,14 @@ track) by attractors (``railhopf.attractors``) against DYTSI's down-sweep for th
     python benchmarks/bench_nonlinear_critical_speed.py --window 4      # every window doubled
     python benchmarks/bench_nonlinear_critical_speed.py --model survey-wheelset --resolution 0.02
     python benchmarks/bench_nonlinear_critical_speed.py --record-state 56    # the state tests/test_attractors.py starts from
+    python benchmarks/bench_nonlinear_critical_speed.py --lyapunov off      # without the exponents (cost comparison)
+    python benchmarks/bench_nonlinear_critical_speed.py --classify 66,62,58  # the exponents of the attractors there
+    python benchmarks/bench_nonlinear_critical_speed.py --radius 1600 --cant 0.0734 --vmax 60 --threshold 1e-3
+
+In a curve (``--radius``/``--cant``) the top speed is ``--vmax`` (the curve's linear critical
+speed belongs to a mode whose oscillation stays sub-millimetre), and DYTSI's side is its curve
+runs of dytsi_reference.json (``curve``: one run per speed from rest through its curve entry):
+the highest speed without and the lowest with a persisting oscillation of millimetre size.
 
 railhopf: wall and CPU time of the whole search (starts, down-sweep, refinement; all workers'
 CPU), simulated seconds and tests, after one untimed warm-up that loads the compiled kernels.
@@ -43,27 +51,92 @@ def dytsi_cost() -> dict:
             "nonlinear_critical_speed_ms": d["nonlinear_critical_speed_ms"], "simulated_s": 10.01 * len(runs)}
 
 
-def record_state(p, opts: AttractorOptions, speed: float) -> dict:
-    """The state the search would carry to ``speed``: the flange start at 1.05 Vc, the stepped
-    down-sweep to the last step above ``speed + step``, then the ramp (railhopf.attractors.carry)."""
+def record_state(p, opts: AttractorOptions, speed: float, top: float | None = None) -> dict:
+    """The state the search would carry to ``speed``: the flange start at the top speed (default
+    1.05 Vc), the stepped down-sweep to the last step above ``speed + step``, then the ramp
+    (railhopf.attractors.carry)."""
     from railhopf.attractors.carry import RampTask, carried_state, carry
-    from railhopf.attractors.persistence import SpeedTask, run_speed
+    from railhopf.attractors.persistence import SpeedTask, equilibrium, run_speed
     from railhopf.attractors.search import ChainTask, follow_chain
     from railhopf.linear import critical_speed
 
     model = p.model
     vc = critical_speed(p).critical_speed_ms
-    top, step = opts.vmax_factor * vc, opts.step_fraction * vc
-    start = run_speed(SpeedTask(p, top, tuple(Start("flange").displacement(model, p)), True, "start", opts, "flange"))
+    top, step = (opts.vmax_factor * vc if top is None else top), opts.step_fraction * vc
+    x_top = equilibrium(model, p, top)[1]
+    start = run_speed(SpeedTask(p, top, tuple(Start("flange").displacement(model, p, x_top)), True, "start", opts,
+                                "flange"))
     speeds = tuple(v for v in (top - k * step for k in range(1, 100)) if v > speed + step)
     out = follow_chain(ChainTask(p, "flange", speeds, tuple(start["x_final"]), opts))
-    if out["lo"] is not None:
-        raise SystemExit(f"the down-sweep died at {out['lo']:g} m/s, above {speed:g} m/s")
+    if out["hi"] is None:
+        raise SystemExit(f"the down-sweep died at its first speed, {out['lo']:g} m/s")
+    # a sweep that died above the speed is carried on from its lowest hunting, as the refinement does
     rate = opts.ramp_rates[0] * step / opts.ramp_s
     ramp = carry(RampTask(p, "flange", out["hi"], speed - 0.01, rate, tuple(out["x_hi"]), opts))
+    if ramp["extinction_ms"] is not None or ramp["speeds_ms"].size == 0 or ramp["speeds_ms"][0] > speed + 0.01:
+        raise SystemExit(f"the ramp from {out['hi']:g} m/s collapsed at {ramp['extinction_ms']} m/s, above "
+                         f"{speed:g} m/s")
     x, v = carried_state(ramp, speed)
     return {"model": model.name, "speed_ms": v, "ramp_from_ms": out["hi"], "rate_ms2": rate,
             "x": [float(c) for c in x]}
+
+
+def dytsi_curve_bracket(mm: float = 0.5e-3) -> tuple:
+    """(highest speed without, lowest with) an oscillation of ws1 over ``mm`` [m] in DYTSI's curve
+    runs (max |y - mean(y)| over the last 10 s; 0.5 mm: the runs have 1.0-2.2 mm or < 0.05 mm)."""
+    runs = json.loads((HERE / "dytsi_reference.json").read_text())["curve"]["runs"]
+    hunting = [r["speed_ms"] for r in runs if r["ws1_osc_m"] > mm]
+    low = min(hunting)
+    return max(r["speed_ms"] for r in runs if r["speed_ms"] < low), low
+
+
+def classify(p, opts: AttractorOptions, speeds, duration: float) -> list[dict]:
+    """The attractor at each speed as the search carries it there (flange start at the top, the
+    stepped down-sweep, a ramp from the sweep speed above at the first ramp rate, a sweep test at
+    the speed), then its largest Lyapunov exponent from the test's final state: one tangent vector
+    at the search's tolerances and at rtol 1e-10, and two nearby trajectories at rtol 1e-10."""
+    import dataclasses
+
+    import numpy as np
+
+    from railhopf.attractors.carry import RampTask, carried_state, carry
+    from railhopf.attractors.persistence import SpeedTask, run_speed
+    from railhopf.attractors.search import ChainTask, follow_chain
+    from railhopf.linear import critical_speed
+    from railhopf.simulate.lyapunov import lyapunov_exponents
+
+    model = p.model
+    plain = dataclasses.replace(opts, lyapunov_method="off")
+    vc = critical_speed(p).critical_speed_ms
+    top, step = opts.vmax_factor * vc, opts.step_fraction * vc
+    start = run_speed(SpeedTask(p, top, tuple(Start("flange").displacement(model, p)), True, "start", plain, "flange"))
+    sweep = tuple(v for v in (top - k * step for k in range(1, 100)) if v > min(speeds))
+    out = follow_chain(ChainTask(p, "flange", sweep, tuple(start["x_final"]), plain))
+    above = {r["speed_ms"]: r["x_final"] for r in out["records"] if r["verdict"] == "persists"}
+    above[top] = start["x_final"]
+    rate = opts.ramp_rates[0] * step / opts.ramp_s
+    integ = opts.integrator_for(model)
+    rows = []
+    for v in sorted(speeds, reverse=True):
+        v0 = min(u for u in above if u > v)
+        ramp = carry(RampTask(p, "flange", v0, v - 0.01, rate, tuple(above[v0]), plain))
+        x, _ = carried_state(ramp, v)
+        rec = run_speed(SpeedTask(p, v, tuple(x), False, "sweep", plain, "classify"))
+        row = {k: rec[k] for k in ("speed_ms", "verdict", "motion", "amplitude_m", "frequency_hz")}
+        x = np.asarray(rec["x_final"])
+        for label, method, rtol, atol in (("tangent", "tangent", integ.rtol, integ.atol),
+                                          ("tangent_tight", "tangent", 1e-10, 1e-13),
+                                          ("separation_tight", "separation", 1e-10, 1e-13)):
+            c0 = time.process_time()
+            lr = lyapunov_exponents(p, v, x, duration, renormalisation_interval=opts.window_s / 10, rtol=rtol,
+                                    atol=atol, method=method)
+            row[label] = {"largest_per_s": lr.largest_per_s, "spread_per_s": float(lr.spread_per_s[0]),
+                          "status": lr.status.code, "cpu_s": time.process_time() - c0}
+        lam, spread = row["tangent"]["largest_per_s"], row["tangent"]["spread_per_s"]
+        row["classified"] = "chaotic" if lam > 0 and lam > spread else "quasi-periodic"
+        row["x"] = [float(c) for c in x]
+        rows.append(row)
+    return rows
 
 
 def main(argv=None) -> int:
@@ -77,18 +150,47 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="write every result's to_dict() here")
     ap.add_argument("--record-state", type=float, default=None, metavar="SPEED",
                     help="print the hunting state carried to SPEED [m/s] (flange start, down-sweep, ramp) and stop")
+    ap.add_argument("--radius", type=float, default=0.0, help="curve radius [m] (0: straight track)")
+    ap.add_argument("--cant", type=float, default=0.0, help="track cant [rad] (with --radius)")
+    ap.add_argument("--vmax", type=float, default=None, help="top speed [m/s] (default 1.05 Vc)")
+    ap.add_argument("--vmin", type=float, default=None, help="bottom speed [m/s] (default 0.2 Vc)")
+    ap.add_argument("--threshold", type=float, default=AttractorOptions().hunting_threshold_m,
+                    help="hunting threshold [m] (AttractorOptions.hunting_threshold_m)")
+    ap.add_argument("--lyapunov", default="auto", help="AttractorOptions.lyapunov_method: auto, variational, tangent, off")
+    ap.add_argument("--classify", default=None, metavar="SPEEDS",
+                    help="comma-separated speeds [m/s]: the attractor carried to each and its largest Lyapunov "
+                         "exponent by the tangent method and by two nearby trajectories, then stop")
+    ap.add_argument("--lyapunov-time", type=float, default=AttractorOptions().lyapunov_time_s,
+                    help="averaging time [s] of --classify")
     a = ap.parse_args(argv)
     model = get_model(a.model)
     preset = a.preset or ("dytsi" if a.model.startswith("cooperrider") else None)
     p = load_preset(preset, model=model)
-    opts = AttractorOptions(window_s=a.window)
-    print(f"machine: {machine()}; railhopf {rh.__version__}; {a.model} ({preset}), straight track")
+    track = "straight track"
+    if a.radius:
+        p = p.replace(curve_radius=a.radius, cant=a.cant)
+        track = f"curve R = {a.radius:g} m, cant {a.cant:g} rad"
+    opts = AttractorOptions(window_s=a.window, hunting_threshold_m=a.threshold, lyapunov_method=a.lyapunov)
+    print(f"machine: {machine()}; railhopf {rh.__version__}; {a.model} ({preset}), {track}")
     print(f"options: window {opts.window_s:g} s, refinement tests {opts.observe_windows} windows, sweep step "
-          f"{opts.step_fraction:g} Vc, resolution {a.resolution:g} m/s, {a.workers} workers (threads)")
+          f"{opts.step_fraction:g} Vc, resolution {a.resolution:g} m/s, hunting threshold {opts.hunting_threshold_m:g} m, "
+          f"Lyapunov exponents {opts.lyapunov_method} ({opts.lyapunov_for(model)}), {a.workers} workers (threads)")
     # warm-up: the compiled kernels load from numba's cache once per process
     simulate(p, 40.0, model.lateral_state(1e-3), 0.01)
     if a.record_state is not None:
-        print(json.dumps(record_state(p, opts, a.record_state)))
+        print(json.dumps(record_state(p, opts, a.record_state, a.vmax)))
+        return 0
+    if a.classify:
+        rows = classify(p, opts, [float(v) for v in a.classify.split(",")], a.lyapunov_time)
+        print(f"\nlargest Lyapunov exponent over {a.lyapunov_time:g} s [1/s] (spread of the running estimate over its "
+              "last half; CPU)")
+        for r in rows:
+            cells = "  ".join(f"{k} {r[k]['largest_per_s']:+.3f} ({r[k]['spread_per_s']:.3f}; {r[k]['cpu_s']:.1f} s)"
+                              for k in ("tangent", "tangent_tight", "separation_tight"))
+            print(f"  {r['speed_ms']:7.3f} m/s: {r['verdict']}, {r['motion']}, {1e3 * r['amplitude_m']:.3f} mm, "
+                  f"{r['frequency_hz']:.3f} Hz -> {r['classified']}; {cells}")
+        if a.json:
+            a.json.write_text(json.dumps(rows, indent=1))
         return 0
     runs = [("starts small, flange, asymmetric:1", None)]
     if a.seeds:
@@ -99,12 +201,15 @@ def main(argv=None) -> int:
         kw = {} if starts is None else {"starts": starts}
         c0, w0 = time.process_time(), time.perf_counter()
         try:
-            r = nonlinear_critical_speed(p, resolution_ms=a.resolution, runner=runner, options=opts, **kw)
+            r = nonlinear_critical_speed(p, vmin=a.vmin, vmax=a.vmax, resolution_ms=a.resolution, runner=runner,
+                                         options=opts, **kw)
         finally:
             runner.close()
         cpu, wall = time.process_time() - c0, time.perf_counter() - w0
         lo, hi = r.bracket_ms
         low = r.lowest_attractor or {}
+        lyap = [(row["speed_ms"], row["motion"], row["lyapunov_per_s"]) for row in r.attractors
+                if row.get("lyapunov_per_s") is not None]
         print(f"\nrailhopf, {label}: {r.status.code}: {r.message}")
         print(f"  nonlinear critical speed {r.nonlinear_critical_speed_ms:.3f} m/s "
               f"({r.nonlinear_critical_speed_kmh:.2f} km/h), bracket [{lo:.4f}, {hi:.4f}] m/s (width {hi - lo:.3f})")
@@ -113,8 +218,14 @@ def main(argv=None) -> int:
               f"{1e3 * (low.get('flange_clearance_m') or float('nan')):.3f} mm ({low.get('flange_surface')})")
         print(f"  cost: {wall:.1f} s wall, {cpu:.1f} s CPU (process), {r.cost['simulated_s']:.0f} s simulated in "
               f"{r.cost['n_tests']} tests; linear critical speed {r.linear_critical_speed_ms:.3f} m/s")
+        for v, motion, lam in lyap:
+            print(f"  {v:8.3f} m/s: {motion}, largest Lyapunov exponent {lam:+.3f} 1/s")
         out.append(r.to_dict())
-    if a.model == "cooperrider-car" and preset == "dytsi":
+    if a.model == "cooperrider-car" and preset == "dytsi" and a.radius:
+        lo, hi = dytsi_curve_bracket()
+        print(f"\nDYTSI's curve runs (R = 1600 m, from rest through a 20 s curve entry, 20 s at each speed): no "
+              f"oscillation of millimetre size at {lo:g} m/s, hunting at {hi:g} m/s")
+    elif a.model == "cooperrider-car" and preset == "dytsi":
         d = dytsi_cost()
         print(f"\nDYTSI down-sweep 130 -> 40 m/s, 2 m/s steps, 10 s each: {d['sweep_cpu_s']:.0f} s CPU, "
               f"{d['simulated_s']:.0f} s simulated; hunting dies in {d['sweep_bracket_ms']} m/s")

@@ -15,7 +15,14 @@ import numpy as np
 import pytest
 
 import railhopf as rh
-from railhopf.attractors import AttractorOptions, Start, envelope_verdict, nonlinear_critical_speed, trend_verdict
+from railhopf.attractors import (
+    DEFAULT_STARTS,
+    AttractorOptions,
+    Start,
+    envelope_verdict,
+    nonlinear_critical_speed,
+    trend_verdict,
+)
 from railhopf.errors import ParameterError
 from railhopf.models import get_model, load_preset
 from railhopf.results import Status
@@ -95,6 +102,30 @@ def test_starts_are_measured_in_flange_clearances():
     assert a1[m.lateral_index] > 0 and np.all(np.abs(a1[wheelsets]) <= 0.95 * 8.845e-3 + 1e-15)
     assert Start.parse("asymmetric:7") == Start("asymmetric", seed=7)
 
+
+
+def test_starts_in_a_curve_are_measured_from_the_curving_equilibrium(car):
+    # DYTSI's 1600 m curve at 60 m/s: every wheelset sits 3.3-3.7 mm towards one flange, so its
+    # clearance that way is the flange offset (8.845 mm) minus that, the other way plus it
+    from railhopf.attractors.persistence import equilibrium
+
+    p = car.replace(curve_radius=1600.0, cant=0.073399221302151)
+    m = p.model
+    found, x_eq = equilibrium(m, p, 60.0)
+    wheelsets = [m.state_index(f"ws{i}.y") for i in range(1, 5)]
+    assert found and np.all((3.2e-3 < x_eq[wheelsets]) & (x_eq[wheelsets] < 3.8e-3))
+    d = Start("flange").displacement(m, p, x_eq)
+    np.testing.assert_allclose(d[wheelsets], 0.95 * (8.845e-3 - x_eq[wheelsets]), rtol=1e-12)
+    # a start measured from the centre line instead would put every wheelset 2.7-3.3 mm into its flange
+    assert np.all(x_eq[wheelsets] + Start("flange").displacement(m, p)[wheelsets] > 8.845e-3 + 2.7e-3)
+    for seed in range(1, 6):   # random sides: at most 95 % of the way to either flange
+        y = x_eq[wheelsets] + Start("asymmetric", seed=seed).displacement(m, p, x_eq)[wheelsets]
+        e = x_eq[wheelsets]
+        assert np.all((y <= e + 0.95 * (8.845e-3 - e) + 1e-15) & (y >= e - 0.95 * (e + 8.845e-3) - 1e-15)), seed
+    # on straight track the equilibrium is the centre: the same starts as without one
+    found0, x0 = equilibrium(m, car, 60.0)
+    for s in DEFAULT_STARTS:
+        np.testing.assert_array_equal(s.displacement(m, car, x0), s.displacement(m, car))
 
 # --- bad input --------------------------------------------------------------------------------------
 @pytest.mark.parametrize("res", [0, -0.1, float("nan"), float("inf"), True])
@@ -334,3 +365,160 @@ def test_car_hunting_dies_at_54_5(car):
     # DYTSI from 55 m/s: 3.7e-5 m at 54.5 m/s, i.e. gone; ours collapses within the observation
     r = _car_test(car, 54.5, "refine")
     assert r["verdict"] == "dies" and "collapsed" in r["reason"] and r["simulated_s"] < 20
+
+
+# --- the car in DYTSI's 1600 m curve -----------------------------------------------------------------
+#: the car (dytsi) in DYTSI's 1600 m curve (cant 0.0734 rad), its hunting carried to 44.99993 m/s as the
+#: search carries it: flange start at 60 m/s from the curving equilibrium, the down-sweep in 1.065 m/s
+#: steps to 46.160 m/s, the ramp at 0.05323 m/s^2; recorded with `python benchmarks/
+#: bench_nonlinear_critical_speed.py --radius 1600 --cant 0.073399221302151 --vmax 60 --record-state 45`
+CURVE_STATE_45 = (
+    0.08704186254237094, -4.876549357538341e-05, -0.0023188178705646446, 7.639512829880977e-06,
+    -0.050975730512053126, -0.001187249156941714, 3.481235741889642e-07, 5.110756871043256e-05,
+    -7.000591239241403e-06, -0.00012916076244474736, 0.00457578710976924, 0.026515186039536977,
+    -0.00010877640447548104, 0.00010792824558086092, -0.0044574753424205475, 0.028753376148339074,
+    6.47414417429825e-06, 9.440162841520208e-05, 6.474414943498762e-06, 0.006061021514626131,
+    0.005839468418165924, 0.029587920495834502, -0.00010645930213957987, 0.00012931964597108438,
+    -0.0034682365108177115, 0.019052168672161383, 7.577445872416187e-06, 4.134114735586695e-05,
+    0.0002102221198780453, 0.0026386568328393505, 0.0030502592002571768, 0.028297887603604313,
+    -4.3166416579217736e-07, 0.0023803925165314017, -9.174742247193481e-06, -0.00114972127636671,
+    -0.03238728494745851, -0.00023960128331924977, 0.004700395511589937, 0.0021935533329010873,
+    0.020625905752431485, -4.078328471976677e-05, -0.10201572415938524, -2.074675245539239e-05,
+    0.004529947291634761, -0.005418673416335179, 0.0007538812433910797, 0.008649936194286535,
+    0.004174437539913701, 0.01922611465890511, -2.0713396319502573e-06, 0.00044355488178668986,
+    -6.350725949341429e-06, 0.00013049581188294006, -0.07861352933864209, -0.0005535972487487099,
+    -0.01883164216403553, 0.003236737281024643, 0.03957162400075595, 3.536555498293263e-05,
+    -0.10846281984981399, -1.4910447000558043e-05, 0.0037800153863204672, -0.030962713858794826,
+    0.0009238294096921582, -0.007825251511071952,
+)
+
+
+#: the same hunting carried on to 39.99955 m/s (the sweep's lowest hunting 45.096 m/s, then the ramp at
+#: 0.05323 m/s^2); recorded with the same command and `--record-state 40`
+CURVE_STATE_40 = (
+    0.04596208791098779, -0.0009291346816109559, -0.00162517763894647, 6.574053506055827e-06,
+    -0.025850731636357368, 0.00012172185452804164, -6.374474283844374e-08, 1.214865260096309e-05,
+    5.602676170987594e-06, -2.5483883989208185e-05, 0.00403997717242253, 0.0028485967371841615,
+    -6.307918273340273e-05, -3.0498251622886954e-05, -0.0022309519444605325, 0.004840312180701088,
+    5.722807450949479e-06, -9.036716033146586e-05, 1.8728133698267773e-05, 0.0020756498728586033,
+    0.004318542283188577, 0.008123369620957917, -6.271028045282122e-05, -0.00018991464547632393,
+    -0.002009761939019792, 0.003818718435451268, 4.93238152145279e-06, -6.646172922849287e-05,
+    9.958413094296604e-05, 0.0010145690175470004, 0.0033182345493050613, 0.00704915201850152,
+    1.4496299231922731e-05, -0.1135763465039954, -1.4865640803273904e-05, 0.011075450334313246,
+    -0.043754729732892454, -0.0007452337209354164, 0.004750778624870956, 0.0026543043298638564,
+    -0.0007943568581619207, -9.237917531356153e-06, 0.1434536037913909, -1.4320163179733508e-05,
+    -0.004168943957639429, -0.017510852821807595, 0.0005018285458684603, 0.006886876686789217,
+    0.0035800841339683523, 0.0051159153584506845, 6.532726839465564e-05, 0.061372976066618026,
+    -1.64976939073834e-05, 0.0013547428930566797, -0.04944497764198534, -0.0007673763885833982,
+    -0.004408634305119361, 0.0029299677448563354, 0.007732132478422804, 8.720299388919261e-05,
+    0.0729429649390508, -1.364424520357908e-05, 0.004838851256235054, -0.022810181601150233,
+    0.0006562570900112907, 0.0013718945350316102,
+)
+
+
+#: the car (dytsi, straight) on its non-periodic hunting at 62 m/s: flange start at 1.05 Vc, the
+#: down-sweep to 62.134 m/s, a ramp at 0.218 m/s^2 to 62 m/s, a sweep test there; the final state of
+#: that test, recorded with `python benchmarks/bench_nonlinear_critical_speed.py --classify 66,62,58 --json F`
+CAR_STATE_62 = (
+    -0.00014708482327030148, -0.007102489501043924, 1.2243621381300915e-06, -1.0857494668863066e-06,
+    5.8693222640840296e-05, -0.0013246777436609388, 5.1193666172113635e-08, -5.067950622612498e-06,
+    -0.00016601413358421089, -0.004813646625312083, -0.011349692834645781, 0.01586212079059024,
+    2.375088730360767e-06, -2.603342424070265e-05, -0.009334516240240766, 0.016534033766112417,
+    -9.191210885517205e-06, 3.8375060341197585e-05, -0.0007890113615155218, 0.020000618104221955,
+    -0.0014254760875582965, -0.350776000156534, -1.7328761649540997e-06, -3.663603483497276e-05,
+    -0.0006592819736141433, -0.34078230700521595, -3.889168579140791e-06, 0.0005063583082800593,
+    -0.0009488047161566815, -0.01914188584800128, -0.007815072427299084, 0.08209653622580208,
+    9.562477978231819e-07, 0.002202335203083537, -2.5685909107234776e-05, 0.0011160608309069937,
+    -0.5029390387554222, 0.003821875708988551, 0.20954558266129036, -0.007078371544410637,
+    0.044685118657592046, -6.419214116036823e-06, -0.013257362679720152, -2.7548216669424967e-05,
+    -0.003542436669975579, -0.23094397367853717, 0.0018903629568752585, 0.11373382531409904,
+    -0.002933226198284225, -0.2507293766595194, -6.654288070035869e-07, 0.015946746151030467,
+    -8.709138171011182e-06, 0.008195816374328103, -0.028485227249826123, -0.004034598388704207,
+    0.04774805597337345, -0.002371053300397739, -0.19782253941040392, 3.0620121227243544e-06,
+    -0.0049300467244242354, -4.786893808243205e-06, -0.006251405974333465, -0.012308107033943106,
+    -0.003394768452027272, 0.03620582169042284,
+)
+
+
+def _dytsi_curve():
+    from pathlib import Path
+
+    ref = json.loads((Path(__file__).resolve().parents[1] / "benchmarks" / "dytsi_reference.json").read_text())
+    return ref["curve"], {r["speed_ms"]: r for r in ref["curve"]["runs"]}
+
+
+def test_car_in_the_curve_hunts_at_a_millimetre_down_to_dytsis_bracket(car):
+    """DYTSI's curve runs (from rest through its 20 s curve entry, then 20 s) hunt at 45 m/s (ws1
+    1.0219 mm about its mean) and not at 40 m/s (2e-7 m): mm-size hunting ends in (40, 45] m/s.
+    railhopf's attractor carried down from 60 m/s, tested with a 1 mm hunting threshold: it
+    persists at 45 m/s at DYTSI's size and falls below 1 mm by 44 m/s (the search's 44.77 m/s,
+    docs/benchmarks.md), inside DYTSI's bracket."""
+    from railhopf.attractors.persistence import SpeedTask, run_speed
+
+    curve, runs = _dytsi_curve()
+    p = car.replace(curve_radius=curve["radius_m"], cant=curve["cant_rad"])
+    mm = AttractorOptions(hunting_threshold_m=1e-3)
+    osc = [r["ws1_osc_m"] for v, r in sorted(runs.items()) if v >= 40]
+    assert osc[0] < 1e-6 and min(osc[1:]) > 1e-3   # DYTSI's bracket, as recorded
+    at45 = run_speed(SpeedTask(p, 45.0, CURVE_STATE_45, False, "sweep", mm, "recorded"))
+    assert at45["verdict"] == "persists" and at45["motion"] == "periodic", at45["reason"]
+    # about the curving offset (3.397 mm), not about the track centre
+    assert at45["equilibrium_y_m"] == pytest.approx(3.3966e-3, rel=1e-3)
+    # max|y - y_eq| here, max|y - mean y| in DYTSI's: the two differ by the cycle's asymmetry
+    # (railhopf's own max|y - mean y| on this cycle is 1.0344 mm, 1.2 % above DYTSI's, whose run
+    # comes from another start after 40 s); 3 %
+    assert at45["amplitude_m"] == pytest.approx(runs[45.0]["ws1_osc_m"], rel=3e-2)
+    assert 4.4 < at45["frequency_hz"] < 4.6 and at45["flange_contact"] is False
+    at44 = run_speed(SpeedTask(p, 44.0, CURVE_STATE_45, False, "refine", mm, "recorded"))
+    assert at44["verdict"] == "dies" and "below the death level 0.001 m" in at44["reason"]
+
+
+def test_car_in_the_curve_hunts_below_dytsis_bracket_once_hunting(car):
+    """Why the search's default (0.1 mm) carries hunting below DYTSI's bracket: at 40 m/s the
+    curving equilibrium (stable there but for the wheels' 283 Hz bounce) and a 0.32 mm hunting
+    cycle coexist. From DYTSI's own state at the end of its 40 m/s entry railhopf's test dies at
+    once, as DYTSI's run settles (2e-7 m); from the hunting carried down from 45 m/s it persists."""
+    from railhopf.attractors.persistence import SpeedTask, run_speed
+
+    curve, runs = _dytsi_curve()
+    p = car.replace(curve_radius=curve["radius_m"], cant=curve["cant_rad"])
+    entry = tuple(runs[40.0]["entry_state"][n] for n in p.model.state_names)
+    rest = run_speed(SpeedTask(p, 40.0, entry, False, "sweep", AttractorOptions(), "dytsi entry"))
+    assert rest["verdict"] == "dies" and rest["amplitude_m"] < 1e-5 and rest["simulated_s"] == 2.0
+    hunt = run_speed(SpeedTask(p, 40.0, CURVE_STATE_40, False, "sweep", AttractorOptions(), "recorded"))
+    assert hunt["verdict"] == "persists" and hunt["motion"] == "periodic", hunt["reason"]
+    # measured 0.3230 mm at 4.110 Hz, steady to 1e-3 between windows; 5 mm from any flange
+    assert 0.30e-3 < hunt["amplitude_m"] < 0.35e-3 and 4.0 < hunt["frequency_hz"] < 4.2
+    assert hunt["flange_clearance_m"] > 4e-3
+
+
+# --- the car's non-periodic hunting: chaos by the largest Lyapunov exponent ------------------------------
+def test_car_chaos_at_62_by_one_tangent_vector_and_by_two_trajectories(car):
+    """The tangent method (J v by a difference quotient) against two nearby trajectories of the
+    compiled integrator (no derivative at all), from the same state, start vector and norm, over
+    2 s of the car's non-periodic hunting at 62 m/s (rtol 1e-10 for both: the separation, 1e-6
+    of the state scales, must stay far above the integration error). Measured 2.3299 and 2.3178
+    1/s: the two agree to 0.5 % of the total growth; 0.05 1/s is 4x that."""
+    from railhopf.simulate.lyapunov import lyapunov_exponents
+
+    kw = dict(renormalisation_interval=0.2, alignment_intervals=0, rtol=1e-10, atol=1e-13)
+    t = lyapunov_exponents(car, 62.0, CAR_STATE_62, 2.0, method="tangent", **kw)
+    s = lyapunov_exponents(car, 62.0, CAR_STATE_62, 2.0, method="separation", separation=1e-6, **kw)
+    assert t.status.ok and s.status.ok, (t.message, s.message)
+    assert t.largest_per_s > 1.0   # strongly growing: a test with teeth
+    assert t.largest_per_s == pytest.approx(s.largest_per_s, abs=0.05)
+
+
+def test_car_non_periodic_hunting_at_62_is_classified_chaotic(car):
+    # the search's own classification (tangent method, the car's tolerances) over 10 s: the
+    # benchmark's 20-100 s estimates at 62-64 m/s are 1.6-2.7 1/s by all three estimates
+    from railhopf.attractors.persistence import SpeedTask, run_speed
+
+    o = AttractorOptions(lyapunov_time_s=10.0)
+    assert o.lyapunov_for(car.model) == "tangent"
+    r = run_speed(SpeedTask(car, 62.0, CAR_STATE_62, False, "sweep", o, "recorded"))
+    assert r["verdict"] == "persists" and r["motion"] == "chaotic", (r["motion"], r["lyapunov_per_s"])
+    assert 1.0 < r["lyapunov_per_s"] < 4.0
+    off = run_speed(SpeedTask(car, 62.0, CAR_STATE_62, False, "sweep",
+                              dataclasses.replace(o, lyapunov_method="off"), "recorded"))
+    assert off["motion"] == "non-periodic" and math.isnan(off["lyapunov_per_s"])

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .persistence import _equilibrium
+from .persistence import _centre, equilibrium
 
 
 @dataclass(frozen=True)
@@ -63,8 +63,9 @@ def carry(task: RampTask) -> dict:
         if not tr.status.ok:
             extinction = v
             break
-        y_eq = float(_equilibrium(model, params, v - 0.5 * dur * task.rate_ms2)[lat])
+        found, x_eq = equilibrium(model, params, v - 0.5 * dur * task.rate_ms2)
         y = tr.states[:, lat]
+        y_eq = _centre(found, x_eq, y, lat)
         a = max(float(y.max()) - y_eq, y_eq - float(y.min()))
         env.append(a)
         if death is None:

@@ -13,6 +13,7 @@ from ..errors import ParameterError, closest
 from ..results import to_jsonable
 
 START_KINDS = ("small", "flange", "asymmetric")
+LYAPUNOV_METHODS = ("auto", "variational", "tangent", "off")
 
 
 def _positive(owner: str, name: str, v, *, integer: bool = False, minimum=None) -> None:
@@ -31,8 +32,10 @@ class Start:
 
     The state is the model's equilibrium plus a displacement of its *flange channels*: the
     lateral channel and every state that carries a grazing surface (each wheelset's y of a
-    vehicle), in units of that channel's own flange clearance (the offset of its nearest grazing
-    surface; the state's ``scale`` when it has none).
+    vehicle), in units of that channel's own flange clearance on the side it is moved to: the
+    gap between the channel's equilibrium value and the nearest grazing surface on that side
+    (the state's ``scale`` when it has none). On straight track the equilibrium is 0 and the
+    clearance the flange offset; in a curve a wheelset sits off centre, nearer one flange.
 
     Attributes
     ----------
@@ -81,23 +84,24 @@ class Start:
     def label(self) -> str:
         return f"{self.kind}:{self.seed}" if self.kind == "asymmetric" else self.kind
 
-    def displacement(self, model, params) -> np.ndarray:
-        """The displacement from the equilibrium (one entry per state) [SI]."""
-        channels, clearances = flange_channels(model, params)
+    def displacement(self, model, params, x_eq=None) -> np.ndarray:
+        """The displacement from the equilibrium ``x_eq`` (None: x = 0) (one entry per state) [SI]."""
+        channels, up, down = side_clearances(model, params, x_eq)
         dx = np.zeros(model.dim)
         lat = model.lateral_index
         if self.kind == "small":
-            dx[lat] = (0.1 if self.level is None else self.level) * clearances[channels.index(lat)]
+            dx[lat] = (0.1 if self.level is None else self.level) * up[channels.index(lat)]
             return dx
         level = 0.95 if self.level is None else self.level
         if self.kind == "flange":
-            for c, d in zip(channels, clearances):
+            for c, d in zip(channels, up):
                 dx[c] = level * d
             return dx
         rng = np.random.default_rng(self.seed)
-        for c, d in zip(channels, clearances):
-            size = rng.uniform(0.3, 1.0) * level * d
-            dx[c] = size if c == lat else size * (1.0 if rng.random() < 0.5 else -1.0)
+        for c, du, dd in zip(channels, up, down):
+            size = rng.uniform(0.3, 1.0) * level
+            sign = 1.0 if c == lat else (1.0 if rng.random() < 0.5 else -1.0)
+            dx[c] = sign * size * (du if sign > 0 else dd)
         return dx
 
     def to_dict(self) -> dict:
@@ -120,6 +124,27 @@ def flange_channels(model, params) -> tuple[list, list]:
         scale = float(model.states[c].scale)
         out.append(min(levels) if levels else (scale if math.isfinite(scale) and scale > 0 else 1.0))
     return comps, out
+
+
+def side_clearances(model, params, x_eq=None) -> tuple[list, list, list]:
+    """(components, clearance upwards [m], clearance downwards [m]) of the flange channels from
+    the equilibrium ``x_eq`` (None: x = 0): the gap to the nearest grazing surface above and below
+    the channel's equilibrium value (the state's ``scale`` on a side without one)."""
+    comps, sym = flange_channels(model, params)
+    if x_eq is None:
+        return comps, list(sym), list(sym)
+    offsets = model.surface_offsets(params) if model.n_surfaces else np.zeros(0)
+    up, down = [], []
+    for c, fallback in zip(comps, sym):
+        e = float(x_eq[c])
+        levels = [float(offsets[k]) - e for k, s in enumerate(model.surfaces) if s.grazing and s.component == c]
+        above = [g for g in levels if g > 0]
+        below = [-g for g in levels if g < 0]
+        scale = float(model.states[c].scale)
+        free = scale if math.isfinite(scale) and scale > 0 else fallback
+        up.append(min(above) if above else free)
+        down.append(min(below) if below else free)
+    return comps, up, down
 
 
 @dataclass(frozen=True)
@@ -169,11 +194,17 @@ class AttractorOptions:
     poincare_rtol : float
         Spread of the Poincaré points below which a cycle is periodic (1e-3).
     lyapunov_time_s : float
-        Averaging time [s] of the largest Lyapunov exponent of a non-periodic attractor (20).
+        Averaging time [s] of the largest Lyapunov exponent of a non-periodic attractor (20;
+        0: not computed, the attractor is reported 'non-periodic').
     lyapunov_max_states : int
-        The exponent is computed only for models with at most this many states (8): its
-        variational flow costs d+1 times the simulation, cheap for the wheelset, minutes on
-        a vehicle (whose non-periodic attractors are then reported 'non-periodic').
+        Models with at most this many states (8) get the exponent from the full variational
+        flow (d + 1 times a simulation: cheap for the wheelset); with ``lyapunov_method``
+        'auto', larger ones (a vehicle) from one tangent vector (about twice a simulation,
+        ``railhopf.simulate.lyapunov``). Also the bound of a cheap model for ``fold_check``
+        and for the default tolerances.
+    lyapunov_method : str
+        'auto' (above), 'variational', 'tangent' or 'off' (non-periodic attractors are reported
+        'non-periodic').
     fold_check : str or bool
         'auto' (a model with at most ``lyapunov_max_states`` states whose lowest attractor is
         periodic), True or False: also compute the fold of cycles by continuation.
@@ -198,6 +229,7 @@ class AttractorOptions:
     poincare_rtol: float = 1e-3
     lyapunov_time_s: float = 20.0
     lyapunov_max_states: int = 8
+    lyapunov_method: str = "auto"
     fold_check: object = "auto"
     integrator: object = None
 
@@ -220,6 +252,10 @@ class AttractorOptions:
         if not (isinstance(self.lyapunov_time_s, (int, float)) and math.isfinite(self.lyapunov_time_s)
                 and self.lyapunov_time_s >= 0):
             raise ParameterError(f"{own}.lyapunov_time_s={self.lyapunov_time_s!r} must be a finite number >= 0 (0: off)")
+        if self.lyapunov_method not in LYAPUNOV_METHODS:
+            raise ParameterError(f"{own}.lyapunov_method={self.lyapunov_method!r}"
+                                 f"{closest(str(self.lyapunov_method), LYAPUNOV_METHODS)}; allowed: "
+                                 f"{', '.join(LYAPUNOV_METHODS)}")
         if self.fold_check not in ("auto", True, False):
             raise ParameterError(f"{own}.fold_check={self.fold_check!r}; allowed: 'auto', True or False")
         if self.vmin_factor >= self.vmax_factor:
@@ -230,6 +266,15 @@ class AttractorOptions:
             if not isinstance(self.integrator, IntegratorOptions):
                 raise ParameterError(f"{own}.integrator={self.integrator!r} must be a "
                                      "railhopf.simulate.IntegratorOptions or None")
+
+    def lyapunov_for(self, model) -> str | None:
+        """The method of ``railhopf.simulate.lyapunov_exponents`` for this model's non-periodic
+        attractors (None: not computed)."""
+        if self.lyapunov_time_s <= 0 or self.lyapunov_method == "off":
+            return None
+        if self.lyapunov_method == "auto":
+            return "variational" if model.dim <= self.lyapunov_max_states else "tangent"
+        return self.lyapunov_method
 
     def integrator_for(self, model):
         from ..simulate import IntegratorOptions
@@ -249,4 +294,4 @@ class AttractorOptions:
         return to_jsonable(d)
 
 
-__all__ = ["AttractorOptions", "Start", "DEFAULT_STARTS", "START_KINDS", "flange_channels"]
+__all__ = ["AttractorOptions", "Start", "DEFAULT_STARTS", "START_KINDS", "flange_channels", "side_clearances"]

@@ -105,9 +105,20 @@ class SpeedTask:
     tag: str = ""
 
 
-def _equilibrium(model, params, speed):
+def equilibrium(model, params, speed) -> tuple[bool, np.ndarray]:
+    """(found, x) of the equilibrium at ``speed``: 0 on straight track, the quasi-static curving
+    position in a curve."""
     ok, x = model.equilibrium_packed(float(speed), model.pack(params))
-    return np.asarray(x, float) if ok else np.zeros(model.dim)
+    return bool(ok), np.asarray(x, float)
+
+
+def _centre(found: bool, x_eq, y, lat) -> float:
+    """The value of the lateral channel the envelope is measured from: its equilibrium value, or
+    where Newton found no equilibrium (a curve at a cant deficiency that presses a wheelset into
+    its flange) the middle of the window's range -- never 0, which in a curve is no rest position."""
+    if found:
+        return float(x_eq[lat])
+    return 0.5 * (float(np.max(y)) + float(np.min(y))) if np.size(y) else 0.0
 
 
 def _clearances(model, params, states):
@@ -137,10 +148,10 @@ def run_speed(task: SpeedTask) -> dict:
     o = task.options
     params, model = task.params, task.params.model
     integ = o.integrator_for(model)
-    x_eq = _equilibrium(model, params, task.speed_ms)
+    found, x_eq = equilibrium(model, params, task.speed_ms)
     lat = model.lateral_index
-    y_eq = float(x_eq[lat])
-    x = np.asarray(task.x0, float) + (x_eq if task.displacement else 0.0)
+    y_eq = float(x_eq[lat]) if found else None
+    x = np.asarray(task.x0, float) + (x_eq if (task.displacement and found) else 0.0)
     base = {"sweep": o.sweep_windows, "refine": o.observe_windows, "start": o.start_windows}[task.mode]
     amps: list[float] = []
     verdict, reason = UNDECIDED, ""
@@ -161,6 +172,8 @@ def run_speed(task: SpeedTask) -> dict:
         t += o.window_s
         x = np.asarray(tr.final_state, float)
         y = tr.states[:, lat]
+        if y_eq is None:
+            y_eq = _centre(False, x_eq, y, lat)
         a = max(float(y.max()) - y_eq, y_eq - float(y.min()), 0.0)
         if tr.extrema_y_m.size:
             a = max(a, float(tr.extrema_y_m.max()) - y_eq, y_eq - float(tr.extrema_y_m.min()))
@@ -202,10 +215,11 @@ def run_speed(task: SpeedTask) -> dict:
     rec = {
         "speed_ms": float(task.speed_ms), "mode": task.mode, "tag": task.tag, "verdict": verdict, "reason": reason,
         "status": status.code, "envelope_m": [float(v) for v in amps], "simulated_s": t, "n_steps": n_steps,
-        "equilibrium_y_m": y_eq, "x_final": [float(v) for v in x], "death_level_m": death,
+        "equilibrium_y_m": y_eq if y_eq is not None else float("nan"), "equilibrium_found": found,
+        "x_final": [float(v) for v in x], "death_level_m": death,
         "amplitude_m": amps[-1] if amps else float("nan"),
     }
-    rec.update(_describe(task, last, y_eq, verdict == PERSISTS, o, integ, lyapunov_exponents))
+    rec.update(_describe(task, last, rec["equilibrium_y_m"], verdict == PERSISTS, o, integ, lyapunov_exponents))
     rec["cpu_s"] = time.thread_time() - cpu0
     return rec
 
@@ -240,9 +254,10 @@ def _describe(task, tr, y_eq, hunting, o, integ, lyapunov_exponents) -> dict:
     if motion == "periodic" or motion.startswith("period-"):
         k = 1 if motion == "periodic" else int(motion.split("-")[1])
         out["period_s"] = k / freq if freq > 0 else nan
-    elif motion == "non-periodic" and o.lyapunov_time_s > 0 and model.dim <= o.lyapunov_max_states:
+    elif motion == "non-periodic" and o.lyapunov_for(model) is not None:
         res = lyapunov_exponents(params, task.speed_ms, np.asarray(tr.final_state, float), o.lyapunov_time_s,
-                                 renormalisation_interval=o.window_s / 10, rtol=integ.rtol, atol=integ.atol)
+                                 renormalisation_interval=o.window_s / 10, rtol=integ.rtol, atol=integ.atol,
+                                 method=o.lyapunov_for(model))
         if res.status.ok:
             lam = res.largest_per_s
             out["lyapunov_per_s"] = lam
@@ -253,5 +268,5 @@ def _describe(task, tr, y_eq, hunting, o, integ, lyapunov_exponents) -> dict:
     return out
 
 
-__all__ = ["envelope_verdict", "trend_verdict", "run_speed", "SpeedTask", "PERSISTS", "DIES", "UNDECIDED",
-           "COLLAPSE_DROP"]
+__all__ = ["envelope_verdict", "trend_verdict", "run_speed", "SpeedTask", "equilibrium", "PERSISTS", "DIES",
+           "UNDECIDED", "COLLAPSE_DROP"]

@@ -40,7 +40,7 @@ from ..models.params import model_of
 from ..results import Provenance, Status
 from .carry import RampTask, carried_state, carry
 from .options import DEFAULT_STARTS, AttractorOptions, Start
-from .persistence import PERSISTS, SpeedTask, run_speed
+from .persistence import PERSISTS, SpeedTask, equilibrium, run_speed
 from .result import NonlinearCriticalSpeedResult, row_of
 
 #: starts whose attractors at the top speed agree to this fraction of the envelope share a chain
@@ -212,13 +212,20 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
     n_steps = max(1, int(math.ceil((top - bottom) / step - 1e-9)))
     sweep_speeds = tuple(max(bottom, top - k * step) for k in range(1, n_steps + 1))
 
+    # the starts are displacements from the equilibrium at the top speed, in clearances measured
+    # from it: in a curve the wheelsets sit off centre, nearer the outer flange
+    found, x_top = equilibrium(model, params, top)
+    if not found:
+        return result(Status.NOT_FOUND, f"no equilibrium at vmax={top:g} m/s (Newton did not converge: in a curve, a "
+                      "cant deficiency that presses a wheelset into its flange) to start the hunting from: give a "
+                      "lower vmax", lo_v=bottom, hi_v=top)
     records_all: list[tuple[str, dict]] = []
     sim_extra: list[tuple[float, float]] = []   # (simulated, CPU) of the ramps
     with managed_runner(runner, n_tasks=max(len(starts), 2)) as run:
         describe = run.describe() if hasattr(run, "describe") else {"runner": type(run).__name__}
         workers = max(1, int(getattr(run, "workers", 1)))
         # 1. the starts at the top speed
-        start_recs = _map(run, run_speed, [SpeedTask(params, top, tuple(s.displacement(model, params)), True,
+        start_recs = _map(run, run_speed, [SpeedTask(params, top, tuple(s.displacement(model, params, x_top)), True,
                                                      "start", options, s.label) for s in starts])
         chains: list[dict] = []
         start_rows = []
@@ -245,8 +252,12 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
 
         if not chains:
             why = "; ".join(f"{s.label}: {r['reason']}" for s, r in zip(starts, start_recs))
+            hint = ("a higher vmax?" if vmax is not None or not math.isfinite(vc) else
+                    f"the top speed is {options.vmax_factor:g} times the linear critical speed {vc:.6g} m/s, whose "
+                    f"mode can oscillate there below the hunting threshold {options.hunting_threshold_m:g} m (in a "
+                    "curve: a mode other than the hunting); give a vmax where the vehicle hunts")
             return done(Status.NOT_FOUND, f"no hunting at vmax={top:g} m/s from any start ({why}): the range "
-                        "holds no hunting to follow (a higher vmax?)")
+                        f"holds no hunting to follow ({hint})")
         # 2. the down-sweep of every chain
         outs = _map(run, follow_chain, [ChainTask(params, c["name"], sweep_speeds, tuple(c["rep"]["x_final"]),
                                                   options) for c in chains])
