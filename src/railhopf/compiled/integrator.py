@@ -124,7 +124,8 @@ METHOD_RK45 = 1
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
-ERR_EXP = -1.0 / 8.0          # -1 / (error estimator order 7 + 1); RK45: -1 / (4 + 1)
+ERR_EXP = -1.0 / 8.0          # -1 / (error estimator order 7 + 1)
+ERR_EXP45 = -1.0 / 5.0        # RK45: -1 / (4 + 1)
 T_ROOT_TOL = 1e-13            # [s] absolute tolerance of the crossing/extremum times
 T_ZERO_LEN = 1e-12            # [s] a crossing this close to the step start is taken at the start
 T_LAND = 2e-12                # [s] an aimed step ending this close before the surface switches there
@@ -254,28 +255,11 @@ def _speed(t, V0, dVdt, t0):
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
-def _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw, swc, gc,
-             meth):
-    """One step of length h from (t, z) with f = f(z); stages into Kst[0:13] (DOP853) or
-    Kst[0:7] (RK45, the last one f(t + h, znew))."""
+def _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw, swc, gc):
+    """One DOP853 step of length h from (t, z) with f = f(z); stages into Kst[0:13]."""
     n = z.shape[0]
     for i in range(n):
         Kst[0, i] = f[i]
-    if meth == METHOD_RK45:
-        for s in range(1, _NST45 + 1):
-            for i in range(n):
-                acc = 0.0
-                for j in range(s):
-                    acc += _A45[s, j] * Kst[j, i]
-                tmp[i] = z[i] + h * acc
-            if s == _NST45:
-                for i in range(n):
-                    znew[i] = tmp[i]
-            _fz(kf, d, variational, tmp, _speed(t + _C45[s] * h, V0, dVdt, t0), p, fnew, J, mode, fv, xw, side, gw,
-                swc, gc)
-            for i in range(n):
-                Kst[s, i] = fnew[i]
-        return
     for s in range(1, _NST):
         for i in range(n):
             acc = 0.0
@@ -297,18 +281,8 @@ def _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, t
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _error_norm(Kst, h, z, znew, rtol, atol, m, meth):
-    """scipy's DOP853 (or RK45) error norm over the first m components."""
-    if meth == METHOD_RK45:
-        e = 0.0
-        for i in range(m):
-            sc = atol + max(abs(z[i]), abs(znew[i])) * rtol
-            a = 0.0
-            for j in range(_NST45 + 1):
-                a += _E45[j] * Kst[j, i]
-            a *= h / sc
-            e += a * a
-        return math.sqrt(e / m)
+def _error_norm(Kst, h, z, znew, rtol, atol, m):
+    """scipy's DOP853 error norm over the first m components."""
     e5 = 0.0
     e3 = 0.0
     for i in range(m):
@@ -328,25 +302,9 @@ def _error_norm(Kst, h, z, znew, rtol, atol, m, meth):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc, gc,
-                 meth):
-    """Coefficients F (7 x n) of the interpolant on the step just taken (DOP853: 7th order from
-    three extra stages; RK45: 4th order from the step's own stages, F[4:] = 0). Returns the
-    number of right-hand-side evaluations it made."""
+def _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc, gc):
+    """Coefficients F (7 x n) of the 7th-order interpolant on the step just taken."""
     n = z.shape[0]
-    if meth == METHOD_RK45:
-        for i in range(n):
-            dy = znew[i] - z[i]
-            F[0, i] = dy
-            F[1, i] = h * f[i] - dy
-            F[2, i] = 2.0 * dy - h * (fnew[i] + f[i])
-            acc = 0.0
-            for j in range(_NST45 + 1):
-                acc += _D45[j] * Kst[j, i]
-            F[3, i] = h * acc
-            for r in range(4, 7):
-                F[r, i] = 0.0
-        return 0
     for s in range(_NST + 1, _NEXT):
         for i in range(n):
             acc = 0.0
@@ -364,6 +322,77 @@ def _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Ks
             for j in range(_NEXT):
                 acc += _D[r, j] * Kst[j, i]
             F[3 + r, i] = h * acc
+
+
+# RK45 has its own step, error norm and dense output, so that the DOP853 functions stay as they
+# were (a step function holding both methods inlined the model's kernels twice as often)
+@njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
+def _rk_step45(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw, swc,
+               gc):
+    """One RK45 step of length h from (t, z) with f = f(z); stages into Kst[0:7], the last
+    f(t + h, znew) (first same as last)."""
+    n = z.shape[0]
+    for i in range(n):
+        Kst[0, i] = f[i]
+    for s in range(1, _NST45 + 1):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _A45[s, j] * Kst[j, i]
+            tmp[i] = z[i] + h * acc
+        _fz(kf, d, variational, tmp, _speed(t + _C45[s] * h, V0, dVdt, t0), p, fnew, J, mode, fv, xw, side, gw, swc, gc)
+        for i in range(n):
+            Kst[s, i] = fnew[i]
+    for i in range(n):
+        znew[i] = tmp[i]  # the last stage's argument is the solution (its weights are B)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _error_norm45(Kst, h, z, znew, rtol, atol, m):
+    """scipy's RK45 error norm over the first m components."""
+    e = 0.0
+    for i in range(m):
+        sc = atol + max(abs(z[i]), abs(znew[i])) * rtol
+        a = 0.0
+        for j in range(_NST45 + 1):
+            a += _E45[j] * Kst[j, i]
+        a *= h / sc
+        e += a * a
+    return math.sqrt(e / m)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _build_dense45(z, f, znew, fnew, h, Kst, F):
+    """Coefficients F (7 x n) of RK45's 4th-order interpolant (F[4:] = 0), from the step's stages."""
+    n = z.shape[0]
+    for i in range(n):
+        dy = znew[i] - z[i]
+        F[0, i] = dy
+        F[1, i] = h * f[i] - dy
+        F[2, i] = 2.0 * dy - h * (fnew[i] + f[i])
+        acc = 0.0
+        for j in range(_NST45 + 1):
+            acc += _D45[j] * Kst[j, i]
+        F[3, i] = h * acc
+        for r in range(4, 7):
+            F[r, i] = 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def _method_of(Kst):
+    """The method whose stages Kst holds (integrate allocates 7 rows for RK45, 16 for DOP853)."""
+    return METHOD_RK45 if Kst.shape[0] == _NST45 + 1 else METHOD_DOP853
+
+
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc, gc,
+           meth):
+    """The dense output of the step just taken, by its method; returns the RHS evaluations made."""
+    if meth == METHOD_RK45:
+        _build_dense45(z, f, znew, fnew, h, Kst, F)
+        return 0
+    _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc,
+                 gc)
     return _NEXT - _NST - 1
 
 
@@ -550,7 +579,7 @@ def _record_crossing(ct, ck, cdir, n_cr, t, k, side):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw,
-                   swc, gc, ns, ilat, gnew, gv, gext, xs_buf, meth):
+                   swc, gc, ns, ilat, gnew, gv, gext, xs_buf):
     """Earliest crossing of a switching surface in the trial step [t, t + h].
 
     A surface k is crossed when its value at the step end is on the other side than ``side[k]``,
@@ -567,8 +596,8 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, 
     _swv(kf)(znew, p, gnew)
     theta_e = -1.0
     if _sign_change(f[ilat], fnew[ilat]):
-        nr = _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
-                          side, gw, swc, gc, meth)
+        nr = _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
+                          side, gw, swc, gc, _method_of(Kst))
         built = True
         theta_e = _brent(1, ilat, 1.0, 0.0, 1.0, T_ROOT_TOL / h, kf, d, p, F, z, xs_buf, gv)
         _dense_eval(F, z, theta_e, d, xs_buf)
@@ -590,8 +619,8 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, 
         if hi < 0.0:
             continue
         if not built:
-            nr = _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
-                              xw, side, gw, swc, gc, meth)
+            nr = _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
+                              xw, side, gw, swc, gc, _method_of(Kst))
             built = True
         lo = 0.0
         glo = _event_value(0, k, side[k], 0.0, kf, d, p, F, z, xs_buf, gv)
@@ -619,7 +648,7 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _extrema(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc, gc,
-             dense_ok, track, t_tail, tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc, meth):
+             dense_ok, track, t_tail, tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc):
     """Locate every interior extremum of the tracked components in the committed step [t, t+h].
 
     The maxima of the lateral channel (track[0]) with a positive value are Poincare points
@@ -631,8 +660,8 @@ def _extrema(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F
         if not _sign_change(f[c], fnew[c]):
             continue
         if not dense_ok:
-            nr += _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
-                               xw, side, gw, swc, gc, meth)
+            nr += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
+                               xw, side, gw, swc, gc, _method_of(Kst))
             dense_ok = True
         th = _brent(1, c, 1.0, 0.0, 1.0, T_ROOT_TOL / h, kf, d, p, F, z, xs_buf, gv)
         te = t + th * h
@@ -698,12 +727,9 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     if meth == METHOD_RK45:
         est_order = 4
         n_stage_rhs = _NST45
-        dense_rhs = 0
     else:
         est_order = 7
         n_stage_rhs = _NST
-        dense_rhs = _NEXT - _NST - 1
-    err_exp = -1.0 / (est_order + 1.0)
     err_locate = (SAFETY / MIN_FACTOR) ** (est_order + 1)
     nt = track.shape[0]
     ilat = track[0]
@@ -729,7 +755,9 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     znew = np.empty(n)
     fnew = np.empty(n)
     tmp = np.empty(n)
-    Kst = np.empty((_NEXT, n))
+    # the method is told to the event helpers by the stages' row count, not by an argument: one
+    # more argument to _locate_switch and _extrema made every DOP853 step ~20 % slower (measured)
+    Kst = np.empty((_NST45 + 1 if meth == METHOD_RK45 else _NEXT, n))
     F = np.empty((7, n))
     J = np.empty((d, d))
     xs_buf = np.empty(max(n, 4))
@@ -881,10 +909,15 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                     t_new = t1
                 h = t_new - t
                 h_abs = abs(h)
-                _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side,
-                         gw, swc, gc, meth)
+                if meth == METHOD_RK45:
+                    _rk_step45(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw,
+                               side, gw, swc, gc)
+                    err = _error_norm45(Kst, h, z, znew, rtol, atol, m)
+                else:
+                    _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw,
+                             side, gw, swc, gc)
+                    err = _error_norm(Kst, h, z, znew, rtol, atol, m)
                 n_rhs += n_stage_rhs
-                err = _error_norm(Kst, h, z, znew, rtol, atol, m, meth)
                 dense_ok = False
                 k_star = -1
                 # The stages beyond a surface use the current mode's extension, so a trial is one
@@ -895,7 +928,7 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                 if ns > 0 and switching and n_aim < MAX_AIMS and err <= err_locate:
                     k_star, theta_star, touch_k, touch_hi, touch_g, nr, dense_ok = _locate_switch(
                         kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
-                        side, gw, swc, gc, ns, ilat, gnew, gv, gext, xs_buf, meth)
+                        side, gw, swc, gc, ns, ilat, gnew, gv, gext, xs_buf)
                     n_rhs += nr
                     k_now = touch_k
                     frac = touch_hi
@@ -944,14 +977,14 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                     if err == 0.0:
                         factor = MAX_FACTOR
                     else:
-                        factor = min(MAX_FACTOR, SAFETY * err ** err_exp)
+                        factor = min(MAX_FACTOR, SAFETY * (err ** ERR_EXP if meth == METHOD_DOP853 else err ** ERR_EXP45))
                     if rejected:
                         factor = min(1.0, factor)
                     h_next = h_abs * factor
                     ok = True
                     break
                 if math.isfinite(err):
-                    h_abs *= max(MIN_FACTOR, SAFETY * err ** err_exp)
+                    h_abs *= max(MIN_FACTOR, SAFETY * (err ** ERR_EXP if meth == METHOD_DOP853 else err ** ERR_EXP45))
                 else:
                     h_abs *= MIN_FACTOR
                 rejected = True
@@ -986,7 +1019,7 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
             if any_extremum:
                 dense_ok, n_e, n_pc, nr = _extrema(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst,
                                                    F, tmp, J, mode, fv, xw, side, gw, swc, gc, dense_ok, track, t_tail,
-                                                   tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc, meth)
+                                                   tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc)
                 n_rhs += nr
             # crossings recorded without step control (switching off)
             if ns > 0 and not switching:
@@ -994,9 +1027,8 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                 for k in range(ns):
                     if side[k] * gnew[k] < 0.0:
                         if not dense_ok:
-                            _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
+                            n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
                                          J, mode, fv, xw, side, gw, swc, gc, meth)
-                            n_rhs += dense_rhs
                             dense_ok = True
                         glo = _event_value(0, k, side[k], 0.0, kf, d, p, F, z, xs_buf, gv)
                         th = 0.0
@@ -1006,9 +1038,8 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
             # start of the tail window inside the step
             if t < t_tail and t_tail < t_new:
                 if not dense_ok:
-                    _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
+                    n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
                                  xw, side, gw, swc, gc, meth)
-                    n_rhs += dense_rhs
                     dense_ok = True
                 _dense_eval(F, z, (t_tail - t) / h, d, xs_buf)
                 _tail_update(tail, xs_buf, track)
@@ -1029,9 +1060,8 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                             xs[n_saved, i] = znew[i]
                     else:
                         if not dense_ok:
-                            _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J,
+                            n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J,
                                          mode, fv, xw, side, gw, swc, gc, meth)
-                            n_rhs += dense_rhs
                             dense_ok = True
                         _dense_eval(F, z, max(0.0, (tg - t) / h), d, xs_buf)
                         for i in range(d):
