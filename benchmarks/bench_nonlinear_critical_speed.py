@@ -8,6 +8,7 @@ track) by attractors (``railhopf.attractors``) against DYTSI's down-sweep for th
     python benchmarks/bench_nonlinear_critical_speed.py --record-state 56    # the state tests/test_attractors.py starts from
     python benchmarks/bench_nonlinear_critical_speed.py --lyapunov off      # without the exponents (cost comparison)
     python benchmarks/bench_nonlinear_critical_speed.py --classify 66,62,58  # the exponents of the attractors there
+    python benchmarks/bench_nonlinear_critical_speed.py --classify sweep --lyapunov-time 100   # of the sweep's own tests
     python benchmarks/bench_nonlinear_critical_speed.py --radius 1600 --cant 0.0734 --vmax 60 --threshold 1e-3
 
 In a curve (``--radius``/``--cant``) the top speed is ``--vmax`` (the curve's linear critical
@@ -90,17 +91,52 @@ def dytsi_curve_bracket(mm: float = 0.5e-3) -> tuple:
     return max(r["speed_ms"] for r in runs if r["speed_ms"] < low), low
 
 
-def classify(p, opts: AttractorOptions, speeds, duration: float) -> list[dict]:
+def pair_crossings(p, lo: float, hi: float, band=(2.0, 6.0), step: float = 0.5, xtol: float = 0.01) -> list:
+    """[(speed [m/s], 'unstable above'|'stable above')] where the least damped eigenvalue with a
+    frequency in ``band`` [Hz] crosses the imaginary axis between ``lo`` and ``hi``: the bogies'
+    lateral pair (hunting) apart from the wheels' 283 Hz bounce and the frames' 7.9 Hz pitch."""
+    import numpy as np
+
+    from railhopf import linear
+
+    def re(v):
+        ev = np.asarray(linear.eigen(p, [v]).eigenvalues[0])
+        f = np.abs(ev.imag) / (2 * np.pi)
+        return float(ev[(f > band[0]) & (f < band[1])].real.max())
+
+    grid = np.arange(lo, hi + 1e-9, step)
+    vals = [re(v) for v in grid]
+    out = []
+    for a, b, ra, rb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
+        if (ra < 0) != (rb < 0):
+            while b - a > xtol:
+                m = 0.5 * (a + b)
+                if (re(m) < 0) == (ra < 0):
+                    a = m
+                else:
+                    b = m
+            out.append((0.5 * (a + b), "unstable above" if ra < 0 else "stable above"))
+    return out
+
+
+CHECKS = {"tangent": ("tangent", None, None), "tangent_tight": ("tangent", 1e-10, 1e-13),
+          "separation_tight": ("separation", 1e-10, 1e-13)}
+
+
+def classify(p, opts: AttractorOptions, speeds, duration: float, top: float | None = None,
+             checks=tuple(CHECKS)) -> list[dict]:
     """The attractor at each speed as the search carries it there (flange start at the top, the
     stepped down-sweep, a ramp from the sweep speed above at the first ramp rate, a sweep test at
     the speed), then its largest Lyapunov exponent from the test's final state: one tangent vector
-    at the search's tolerances and at rtol 1e-10, and two nearby trajectories at rtol 1e-10."""
+    at the search's tolerances and at rtol 1e-10, and two nearby trajectories at rtol 1e-10.
+    ``speeds`` None: the down-sweep's own non-periodic tests, from their final states (the states
+    the search classifies)."""
     import dataclasses
 
     import numpy as np
 
     from railhopf.attractors.carry import RampTask, carried_state, carry
-    from railhopf.attractors.persistence import SpeedTask, run_speed
+    from railhopf.attractors.persistence import SpeedTask, equilibrium, run_speed
     from railhopf.attractors.search import ChainTask, follow_chain
     from railhopf.linear import critical_speed
     from railhopf.simulate.lyapunov import lyapunov_exponents
@@ -108,31 +144,43 @@ def classify(p, opts: AttractorOptions, speeds, duration: float) -> list[dict]:
     model = p.model
     plain = dataclasses.replace(opts, lyapunov_method="off")
     vc = critical_speed(p).critical_speed_ms
-    top, step = opts.vmax_factor * vc, opts.step_fraction * vc
-    start = run_speed(SpeedTask(p, top, tuple(Start("flange").displacement(model, p)), True, "start", plain, "flange"))
-    sweep = tuple(v for v in (top - k * step for k in range(1, 100)) if v > min(speeds))
+    top, step = (opts.vmax_factor * vc if top is None else top), opts.step_fraction * vc
+    x_top = equilibrium(model, p, top)[1]
+    start = run_speed(SpeedTask(p, top, tuple(Start("flange").displacement(model, p, x_top)), True, "start", plain,
+                                "flange"))
+    sweep = tuple(v for v in (top - k * step for k in range(1, 100)) if speeds is None or v > min(speeds))
     out = follow_chain(ChainTask(p, "flange", sweep, tuple(start["x_final"]), plain))
     above = {r["speed_ms"]: r["x_final"] for r in out["records"] if r["verdict"] == "persists"}
     above[top] = start["x_final"]
     rate = opts.ramp_rates[0] * step / opts.ramp_s
     integ = opts.integrator_for(model)
+    if speeds is None:
+        tests = [r for r in out["records"] if r["verdict"] == "persists" and r["motion"] == "non-periodic"]
+    else:
+        tests = []
+        for v in sorted(speeds, reverse=True):
+            v0 = min(u for u in above if u > v)
+            ramp = carry(RampTask(p, "flange", v0, v - 0.01, rate, tuple(above[v0]), plain))
+            x, _ = carried_state(ramp, v)
+            tests.append(run_speed(SpeedTask(p, v, tuple(x), False, "sweep", plain, "classify")))
     rows = []
-    for v in sorted(speeds, reverse=True):
-        v0 = min(u for u in above if u > v)
-        ramp = carry(RampTask(p, "flange", v0, v - 0.01, rate, tuple(above[v0]), plain))
-        x, _ = carried_state(ramp, v)
-        rec = run_speed(SpeedTask(p, v, tuple(x), False, "sweep", plain, "classify"))
+    for rec in tests:
+        v = rec["speed_ms"]
         row = {k: rec[k] for k in ("speed_ms", "verdict", "motion", "amplitude_m", "frequency_hz")}
         x = np.asarray(rec["x_final"])
-        for label, method, rtol, atol in (("tangent", "tangent", integ.rtol, integ.atol),
-                                          ("tangent_tight", "tangent", 1e-10, 1e-13),
-                                          ("separation_tight", "separation", 1e-10, 1e-13)):
+        for label in checks:
+            method, rtol, atol = CHECKS[label]
             c0 = time.process_time()
-            lr = lyapunov_exponents(p, v, x, duration, renormalisation_interval=opts.window_s / 10, rtol=rtol,
-                                    atol=atol, method=method)
+            lr = lyapunov_exponents(p, v, x, duration, renormalisation_interval=opts.window_s / 10,
+                                    rtol=rtol or integ.rtol, atol=atol or integ.atol, method=method)
+            # the states that carry the growth: the largest entries of the final unit tangent vector
+            # in state scales
+            u = np.abs(lr.direction / model.x_scale(p)[0])
+            lead = [(model.state_names[i], round(float(u[i] / u.max()), 2)) for i in np.argsort(-u)[:3]]
             row[label] = {"largest_per_s": lr.largest_per_s, "spread_per_s": float(lr.spread_per_s[0]),
-                          "status": lr.status.code, "cpu_s": time.process_time() - c0}
-        lam, spread = row["tangent"]["largest_per_s"], row["tangent"]["spread_per_s"]
+                          "status": lr.status.code, "cpu_s": time.process_time() - c0, "leading_states": lead}
+        first = row[checks[0]]
+        lam, spread = first["largest_per_s"], first["spread_per_s"]
         row["classified"] = "chaotic" if lam > 0 and lam > spread else "quasi-periodic"
         row["x"] = [float(c) for c in x]
         rows.append(row)
@@ -150,6 +198,9 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="write every result's to_dict() here")
     ap.add_argument("--record-state", type=float, default=None, metavar="SPEED",
                     help="print the hunting state carried to SPEED [m/s] (flange start, down-sweep, ramp) and stop")
+    ap.add_argument("--contact-damping", type=float, default=None,
+                    help="D_contact [N s/m]: damping of the wheel-rail normal contact (the preset's 0 leaves the "
+                         "wheels' 283 Hz bounce undamped)")
     ap.add_argument("--radius", type=float, default=0.0, help="curve radius [m] (0: straight track)")
     ap.add_argument("--cant", type=float, default=0.0, help="track cant [rad] (with --radius)")
     ap.add_argument("--vmax", type=float, default=None, help="top speed [m/s] (default 1.05 Vc)")
@@ -158,18 +209,24 @@ def main(argv=None) -> int:
                     help="hunting threshold [m] (AttractorOptions.hunting_threshold_m)")
     ap.add_argument("--lyapunov", default="auto", help="AttractorOptions.lyapunov_method: auto, variational, tangent, off")
     ap.add_argument("--classify", default=None, metavar="SPEEDS",
-                    help="comma-separated speeds [m/s]: the attractor carried to each and its largest Lyapunov "
-                         "exponent by the tangent method and by two nearby trajectories, then stop")
+                    help="comma-separated speeds [m/s], or 'sweep' (the down-sweep's non-periodic tests): the "
+                         "attractor carried to each and its largest Lyapunov exponent by the tangent method and by "
+                         "two nearby trajectories, then stop")
     ap.add_argument("--lyapunov-time", type=float, default=AttractorOptions().lyapunov_time_s,
                     help="averaging time [s] of --classify")
+    ap.add_argument("--checks", default=",".join(CHECKS),
+                    help=f"the estimates of --classify, comma-separated: {', '.join(CHECKS)}")
     a = ap.parse_args(argv)
     model = get_model(a.model)
     preset = a.preset or ("dytsi" if a.model.startswith("cooperrider") else None)
     p = load_preset(preset, model=model)
     track = "straight track"
+    if a.contact_damping is not None:
+        p = p.replace(D_contact=a.contact_damping)
+        track += f", D_contact {a.contact_damping:g} N s/m"
     if a.radius:
         p = p.replace(curve_radius=a.radius, cant=a.cant)
-        track = f"curve R = {a.radius:g} m, cant {a.cant:g} rad"
+        track = track.replace("straight track", f"curve R = {a.radius:g} m, cant {a.cant:g} rad")
     opts = AttractorOptions(window_s=a.window, hunting_threshold_m=a.threshold, lyapunov_method=a.lyapunov)
     print(f"machine: {machine()}; railhopf {rh.__version__}; {a.model} ({preset}), {track}")
     print(f"options: window {opts.window_s:g} s, refinement tests {opts.observe_windows} windows, sweep step "
@@ -181,12 +238,14 @@ def main(argv=None) -> int:
         print(json.dumps(record_state(p, opts, a.record_state, a.vmax)))
         return 0
     if a.classify:
-        rows = classify(p, opts, [float(v) for v in a.classify.split(",")], a.lyapunov_time)
+        speeds = None if a.classify == "sweep" else [float(v) for v in a.classify.split(",")]
+        checks = tuple(a.checks.split(","))
+        rows = classify(p, opts, speeds, a.lyapunov_time, a.vmax, checks)
         print(f"\nlargest Lyapunov exponent over {a.lyapunov_time:g} s [1/s] (spread of the running estimate over its "
-              "last half; CPU)")
+              "last half; CPU; the states leading the tangent vector)")
         for r in rows:
-            cells = "  ".join(f"{k} {r[k]['largest_per_s']:+.3f} ({r[k]['spread_per_s']:.3f}; {r[k]['cpu_s']:.1f} s)"
-                              for k in ("tangent", "tangent_tight", "separation_tight"))
+            cells = "  ".join(f"{k} {r[k]['largest_per_s']:+.3f} ({r[k]['spread_per_s']:.3f}; {r[k]['cpu_s']:.1f} s; "
+                              f"{', '.join(n for n, _ in r[k]['leading_states'])})" for k in checks)
             print(f"  {r['speed_ms']:7.3f} m/s: {r['verdict']}, {r['motion']}, {1e3 * r['amplitude_m']:.3f} mm, "
                   f"{r['frequency_hz']:.3f} Hz -> {r['classified']}; {cells}")
         if a.json:
@@ -225,6 +284,9 @@ def main(argv=None) -> int:
         lo, hi = dytsi_curve_bracket()
         print(f"\nDYTSI's curve runs (R = 1600 m, from rest through a 20 s curve entry, 20 s at each speed): no "
               f"oscillation of millimetre size at {lo:g} m/s, hunting at {hi:g} m/s")
+        cross = pair_crossings(p, 20.0, 60.0)
+        print("railhopf's curving equilibrium, its 2-6 Hz pair (linear): " +
+              ", ".join(f"{what} {v:.2f} m/s" for v, what in cross))
     elif a.model == "cooperrider-car" and preset == "dytsi":
         d = dytsi_cost()
         print(f"\nDYTSI down-sweep 130 -> 40 m/s, 2 m/s steps, 10 s each: {d['sweep_cpu_s']:.0f} s CPU, "

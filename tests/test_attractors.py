@@ -1,9 +1,11 @@
 """The nonlinear critical speed by attractors (railhopf.attractors): the envelope verdict on
-sequences whose fate is known by construction, the starts in flange clearances, bad input, on
-survey2012 agreement with the fold of cycles by continuation and independence of the window
-length and of the runner, the command line, the kind of attractor on the Roessler system, and
-the Cooperrider car at two speeds from a recorded state against DYTSI. (The car's whole search
-and its timing are benchmarks/bench_nonlinear_critical_speed.py, not a test.)"""
+sequences whose fate is known by construction, the starts in flange clearances (also from a
+curving equilibrium), bad input, on survey2012 agreement with the fold of cycles by continuation
+and independence of the window length and of the runner (threads, processes, a Dask cluster),
+the command line, the kind of attractor on the Roessler system, and the Cooperrider car from
+recorded states: against DYTSI on straight track and in its 1600 m curve, and its chaos at
+62 m/s by the largest Lyapunov exponent. (The car's whole search and its timing are
+benchmarks/bench_nonlinear_critical_speed.py, not a test.)"""
 
 from __future__ import annotations
 
@@ -492,6 +494,23 @@ def test_car_in_the_curve_hunts_below_dytsis_bracket_once_hunting(car):
     assert hunt["flange_clearance_m"] > 4e-3
 
 
+
+def test_car_in_the_curve_without_an_equilibrium(car):
+    """Above 72 m/s in the curve (cant deficiency > 2.5 m/s^2) Newton finds no curving
+    equilibrium: a top speed there is a status, not a search about the track centre; a test at
+    such a speed measures the envelope about the middle of its first window, never about 0."""
+    from railhopf.attractors.persistence import SpeedTask, equilibrium, run_speed
+
+    p = car.replace(curve_radius=1600.0, cant=0.073399221302151)
+    r = nonlinear_critical_speed(p, vmax=75.0)
+    assert r.status is Status.NOT_FOUND and "no equilibrium at vmax=75 m/s" in r.message and not r.attractors
+    found, x72 = equilibrium(p.model, p, 72.0)
+    assert found and not equilibrium(p.model, p, 74.0)[0]
+    t = run_speed(SpeedTask(p, 74.0, tuple(x72), False, "sweep", AttractorOptions(lyapunov_method="off"), "x"))
+    assert t["equilibrium_found"] is False
+    # the first window (the car then derails: a wheelset beyond its contact table)
+    assert 6.5e-3 < t["equilibrium_y_m"] < 7.5e-3 and t["envelope_m"][0] < 1e-3
+
 # --- the car's non-periodic hunting: chaos by the largest Lyapunov exponent ------------------------------
 def test_car_chaos_at_62_by_one_tangent_vector_and_by_two_trajectories(car):
     """The tangent method (J v by a difference quotient) against two nearby trajectories of the
@@ -507,6 +526,11 @@ def test_car_chaos_at_62_by_one_tangent_vector_and_by_two_trajectories(car):
     assert t.status.ok and s.status.ok, (t.message, s.message)
     assert t.largest_per_s > 1.0   # strongly growing: a test with teeth
     assert t.largest_per_s == pytest.approx(s.largest_per_s, abs=0.05)
+    # both end on nearly the same unit direction (in state scales), the one that grows fastest:
+    # cosine 0.977 measured (the finite separation's own nonlinearity and integration error)
+    w = car.model.x_scale(car)[0]
+    assert np.linalg.norm(t.direction / w) == pytest.approx(1.0, rel=1e-12)
+    assert abs(np.dot(t.direction / w, s.direction / w)) > 0.95
 
 
 def test_car_non_periodic_hunting_at_62_is_classified_chaotic(car):

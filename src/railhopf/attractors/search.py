@@ -186,9 +186,8 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
 
     wall0, cpu0 = time.perf_counter(), time.thread_time()
     model, starts = _check_inputs(params, vmin, vmax, resolution_ms, starts, options)
-    lin = critical_speed(params)
-    vc = lin.critical_speed_ms if lin.status.ok else float("nan")
     nan = float("nan")
+    vc = nan
     prov = Provenance.of(params, options, vmin_ms=vmin, vmax_ms=vmax, resolution_ms=resolution_ms,
                          starts=[s.to_dict() for s in starts])
 
@@ -201,6 +200,16 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                                             tuple(rows), tuple(start_rows), fold, cost, status, message, prov,
                                             tuple(chains))
 
+    def no_equilibrium(top):
+        return result(Status.NOT_FOUND, f"no equilibrium at vmax={top:g} m/s (Newton did not converge: in a curve, a "
+                      "cant deficiency that presses a wheelset into its flange) to start the hunting from: give a "
+                      "lower vmax", lo_v=vmin, hi_v=top)
+
+    # checked before the linear critical speed, which costs seconds on a vehicle in a curve
+    if vmax is not None and not equilibrium(model, params, float(vmax))[0]:
+        return no_equilibrium(float(vmax))
+    lin = critical_speed(params)
+    vc = lin.critical_speed_ms if lin.status.ok else nan
     if vmax is None and not math.isfinite(vc):
         return result(Status.NOT_FOUND, f"no linear critical speed in {lin.search_range_ms[0]:g}..."
                       f"{lin.search_range_ms[1]:g} m/s ({lin.message}) to place the top speed at: give vmax")
@@ -216,9 +225,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
     # from it: in a curve the wheelsets sit off centre, nearer the outer flange
     found, x_top = equilibrium(model, params, top)
     if not found:
-        return result(Status.NOT_FOUND, f"no equilibrium at vmax={top:g} m/s (Newton did not converge: in a curve, a "
-                      "cant deficiency that presses a wheelset into its flange) to start the hunting from: give a "
-                      "lower vmax", lo_v=bottom, hi_v=top)
+        return no_equilibrium(top)
     records_all: list[tuple[str, dict]] = []
     sim_extra: list[tuple[float, float]] = []   # (simulated, CPU) of the ramps
     with managed_runner(runner, n_tasks=max(len(starts), 2)) as run:
@@ -252,7 +259,9 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
 
         if not chains:
             why = "; ".join(f"{s.label}: {r['reason']}" for s, r in zip(starts, start_recs))
-            hint = ("a higher vmax?" if vmax is not None or not math.isfinite(vc) else
+            # a vmax at the default multiple of Vc (as the command line passes it) is the default too
+            at_default = math.isfinite(vc) and (vmax is None or abs(top - options.vmax_factor * vc) <= 1e-6 * vc)
+            hint = ("a higher vmax?" if not at_default else
                     f"the top speed is {options.vmax_factor:g} times the linear critical speed {vc:.6g} m/s, whose "
                     f"mode can oscillate there below the hunting threshold {options.hunting_threshold_m:g} m (in a "
                     "curve: a mode other than the hunting); give a vmax where the vehicle hunts")

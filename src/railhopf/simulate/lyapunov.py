@@ -75,6 +75,9 @@ class LyapunovResult:
     message: str
     provenance: Provenance = field(repr=False, default=None)
     method: str = "variational"
+    #: the unit tangent vector of the largest exponent at the end (state units; scaled to unit
+    #: length in state scales by 'tangent' and 'separation'): which states carry the growth
+    direction: np.ndarray | None = field(repr=False, default=None)
 
     @property
     def largest_per_s(self) -> float:
@@ -94,7 +97,7 @@ class LyapunovResult:
             "lyapunov_exponents_per_s": self.exponents_per_s, "largest_per_s": self.largest_per_s,
             "spread_per_s": self.spread_per_s, "averaging_time_s": self.averaging_time_s,
             "renormalisation_interval_s": self.renormalisation_interval_s, "final_state": self.final_state,
-            "method": self.method, "provenance": self.provenance,
+            "method": self.method, "direction": self.direction, "provenance": self.provenance,
         })
 
 
@@ -392,10 +395,10 @@ def lyapunov_exponents(params, speed: float, x0, duration: float, *, n_exponents
         hist.append(sums / t)
     exps = sums / t if t > 0 else np.full(n_exponents, np.nan)
     return LyapunovResult(exps, np.array(hist_t), np.array(hist).reshape(-1, n_exponents), V, t,
-                          renormalisation_interval, x, status, message, prov, method)
+                          renormalisation_interval, x, status, message, prov, method, Q[:, 0].copy())
 
 
-def _averaged(logs, h, n_align, V, interval, x, status, message, prov, method) -> LyapunovResult:
+def _averaged(logs, h, n_align, V, interval, x, status, message, prov, method, direction) -> LyapunovResult:
     """The running average of the log growths after the alignment intervals."""
     g = np.asarray(logs, float)[n_align:]
     g = g[np.isfinite(g)]
@@ -403,13 +406,13 @@ def _averaged(logs, h, n_align, V, interval, x, status, message, prov, method) -
     hist = np.cumsum(g) / t if g.size else np.zeros(0)
     lam = float(hist[-1]) if g.size else float("nan")
     return LyapunovResult(np.array([lam]), t, hist.reshape(-1, 1), V, float(t[-1]) if g.size else 0.0, interval,
-                          np.asarray(x, float), status, message, prov, method)
+                          np.asarray(x, float), status, message, prov, method, np.asarray(direction, float))
 
 
 def _by_tangent(model, params, eng, p, V, x, h, n_int, n_align, rtol, atol, prov) -> LyapunovResult:
     w = np.ascontiguousarray(model.x_scale(params)[0], dtype=float)
     v0 = _start_direction(model.dim, w)
-    st, k, xe, _v, logs, n_acc, n_rej, n_rhs = _tangent_lyapunov(
+    st, k, xe, v_end, logs, n_acc, n_rej, n_rhs = _tangent_lyapunov(
         model.pointers[0], np.ascontiguousarray(x, dtype=float), v0, w, float(V), p, float(h), n_align + n_int,
         float(rtol), float(atol), 10_000_000)
     status = status_from_code(st)
@@ -417,7 +420,7 @@ def _by_tangent(model, params, eng, p, V, x, h, n_int, n_align, rtol, atol, prov
         message = f"{n_int} renormalisations over {n_int * h:g} s ({n_acc} steps, {n_rej} rejected, {n_rhs} RHS)"
     else:
         message = f"stopped at t = {max(0, k - n_align) * h:.6g} s of the averaging: {status.value}"
-    return _averaged(logs[:k], h, n_align, V, h, xe, status, message, prov, "tangent")
+    return _averaged(logs[:k], h, n_align, V, h, xe, status, message, prov, "tangent", v_end)
 
 
 def _by_separation(model, params, run, V, x, h, n_int, n_align, separation, prov) -> LyapunovResult:
@@ -439,4 +442,4 @@ def _by_separation(model, params, run, V, x, h, n_int, n_align, separation, prov
             break
         logs.append(math.log(g))
         u, x = dx / g, np.asarray(a.xT)
-    return _averaged(logs, h, n_align, V, h, x, status, message, prov, "separation")
+    return _averaged(logs, h, n_align, V, h, x, status, message, prov, "separation", u)
