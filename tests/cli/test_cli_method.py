@@ -34,3 +34,16 @@ def test_an_unknown_method_is_a_one_line_error():
     assert r.exit_code == 2
     lines = [ln for ln in r.output.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and "RK45" in lines[0] and "DOP853" in lines[0]
+
+
+def test_nonlinear_top_speed_and_threshold_reach_the_search():
+    """--top and --threshold of critical-speed --nonlinear are the search's vmax and hunting
+    threshold (recorded in its provenance); the survey's answer stays the fold."""
+    r = runner.invoke(app, ["critical-speed", "--nonlinear", "--top", "200", "--threshold", "2e-3", "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    prov = d["provenance"]["options"]
+    assert abs(prov["vmax_ms"] - 200 / 3.6) < 1e-9 and prov["hunting_threshold_m"] == 2e-3
+    assert abs(d["nonlinear_critical_speed_kmh"] - 156.531) < 1e-3
+    bad = runner.invoke(app, ["critical-speed", "--top", "200"])
+    assert bad.exit_code == 2 and "--nonlinear" in bad.output

@@ -56,6 +56,12 @@ def critical_speed_cmd(
                                    "until it dies (any attractor; railhopf.attractors). --json is then that result."),
     resolution: float = typer.Option(0.1, "--resolution", help="With --nonlinear: width of the bracket of the "
                                      "nonlinear critical speed, in m/s (default 0.1)."),
+    top: Optional[float] = typer.Option(None, "--top", help="With --nonlinear: the speed at which hunting is started "
+                                        "(in --unit; default 1.05 times the linear critical speed). In a curve, "
+                                        "give a speed where the vehicle hunts."),
+    threshold: Optional[float] = typer.Option(None, "--threshold", help="With --nonlinear: the amplitude [m] "
+                                              "about the equilibrium below which motion is not hunting "
+                                              "(default 1e-4)."),
     scheduler: Optional[str] = scheduler_option("With --nonlinear: 'threads' (default: local pool over all cores), "
                                                 "'processes', 'serial' or a Dask tcp://host:port."),
     workers: Optional[int] = workers_option("With --nonlinear: local workers (default: all cores)."),
@@ -68,6 +74,11 @@ def critical_speed_cmd(
         if not (math.isfinite(resolution) and resolution > 0):
             raise ParameterError(f"--resolution={resolution!r} m/s is not allowed: the bracket width is a finite "
                                  "number > 0 m/s (e.g. 0.1)")
+        if threshold is not None and not (math.isfinite(threshold) and threshold > 0):
+            raise ParameterError(f"--threshold={threshold!r} m is not allowed: a hunting amplitude is a finite "
+                                 "number > 0 m (e.g. 1e-3 for 1 mm)")
+    elif top is not None or threshold is not None:
+        raise ParameterError("--top and --threshold belong to --nonlinear: add --nonlinear")
     params = params_spec.resolve()
     lo, hi = speed_arg(vmin, unit, "--vmin"), speed_arg(vmax, unit, "--vmax")
     if not hi > lo:
@@ -76,7 +87,8 @@ def critical_speed_cmd(
     if not res.status.ok:
         warn(f"no critical speed found: {res.message}")
     if nonlinear:
-        return _nonlinear(params, res, lo, hi, resolution, scheduler, workers, json_)
+        top_ms = speed_arg(top, unit, "--top") if top is not None else None
+        return _nonlinear(params, res, lo, hi, resolution, scheduler, workers, json_, top_ms, threshold)
     if json_:
         print_json(res)
         return
@@ -128,22 +140,30 @@ def _status_text(params, res) -> str:
             f"{lam.real:+.3g} 1/s at {lo * 3.6:.4g} km/h")
 
 
-def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_):
+def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_, top_ms=None, threshold=None):
     """The nonlinear critical speed of --nonlinear: the search runs between the attractor search's
     default multiples of the linear critical speed (0.2 and 1.05, AttractorOptions) within
-    --vmin/--vmax, or over --vmin/--vmax without one."""
+    --vmin/--vmax, or over --vmin/--vmax without one; --top sets the start speed, --threshold
+    the hunting amplitude."""
+    import dataclasses
+
     from ..attractors import AttractorOptions, nonlinear_critical_speed
     from ..execution.runners import managed_runner
 
     o = AttractorOptions()
+    if threshold is not None:
+        o = dataclasses.replace(o, hunting_threshold_m=float(threshold))
     vc = lin.critical_speed_ms if lin.status.ok else float("nan")
-    top = min(hi, o.vmax_factor * vc) if math.isfinite(vc) else hi
+    if top_ms is not None:
+        top = top_ms
+    else:
+        top = min(hi, o.vmax_factor * vc) if math.isfinite(vc) else hi
     bottom = max(lo, o.vmin_factor * vc) if math.isfinite(vc) else lo
     if not bottom < top:
         raise ParameterError(f"--nonlinear: the speed range {bottom:g}..{top:g} m/s is empty (the search runs from "
                              "1.05 times the linear critical speed down to 0.2 times it, within --vmin/--vmax)")
     with managed_runner(scheduler, workers) as runner:
-        r = nonlinear_critical_speed(params, vmin=bottom, vmax=top, resolution_ms=resolution, runner=runner)
+        r = nonlinear_critical_speed(params, vmin=bottom, vmax=top, resolution_ms=resolution, runner=runner, options=o)
     if not r.status.ok:
         warn(f"no nonlinear critical speed: {r.message} (exit code {_guard.EXIT_FAILED})")
     if json_:
