@@ -17,22 +17,19 @@ from ..report.assess import OWNED, TOLERANCE_METHODS, AssessOptions, assess
 from ..report.engine import Progress
 from . import _guard
 from ._common import (
-    ConfigOpt,
     JsonOpt,
-    PresetOpt,
-    SetOpt,
+    ParamsSpec,
     UnitOpt,
-    VariantOpt,
     console,
     err_console,
     fmt,
     handle_errors,
     kv_table,
-    params_from_options,
     params_title,
     print_json,
     speed_arg,
     warn,
+    with_option_groups,
 )
 
 
@@ -55,11 +52,9 @@ class StageLines(Progress):
 
 
 @handle_errors
+@with_option_groups
 def assess_cmd(
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     out: Path = typer.Option(Path("assessment"), "--out", "-o", help="Output folder (index.html, summary.json, "
                                                                      "figures/, data/, .cache/)."),
     operating_speed: Optional[List[float]] = typer.Option(None, "--operating-speed", help="Speed to give a verdict "
@@ -89,7 +84,7 @@ def assess_cmd(
         raise ParameterError(f"--tolerance-method={tolerance_method!r} is unknown"
                              f"{closest(tolerance_method, TOLERANCE_METHODS)}; allowed: {', '.join(TOLERANCE_METHODS)}")
     _guard.check_output_dir(out, "--out", force=force, owned=OWNED)
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     opts = AssessOptions(operating_speeds_ms=ops, tolerances=tolerances, tolerance_method=tolerance_method,
                          samples=samples, quick=quick, resolution_ms=resolution, use_cache=not no_cache)
     with _guard.clean_on_failure(out):

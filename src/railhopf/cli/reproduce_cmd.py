@@ -23,19 +23,16 @@ from ..report.reproduce import Progress as _Progress
 from ..report.reproduce import select_stages
 from . import _guard
 from ._common import (
-    ConfigOpt,
     JsonOpt,
-    PresetOpt,
-    SetOpt,
-    VariantOpt,
+    ParamsSpec,
     console,
     err_console,
     fmt,
     handle_errors,
     kv_table,
-    params_from_options,
     print_json,
     warn,
+    with_option_groups,
 )
 
 VERDICT_STYLE = {"supported": "green", "contradicted": "red", "not checked": "dim"}
@@ -135,11 +132,9 @@ def _claim_lines(claims):
 
 
 @handle_errors
+@with_option_groups
 def reproduce_cmd(
-    preset: Optional[str] = PresetOpt,
-    config: Optional[Path] = ConfigOpt,
-    set_: Optional[List[str]] = SetOpt,
-    variant: Optional[str] = VariantOpt,
+    params_spec: ParamsSpec = ParamsSpec(),
     out: Path = typer.Option(Path("results"), "--out", "-o", help="Output folder (figures/, data/, summary.json, "
                                                                   "report.html, .cache/)."),
     quick: bool = typer.Option(False, "--quick", help="Coarse grids (few speeds, two values per study): a smoke run."),
@@ -159,7 +154,7 @@ def reproduce_cmd(
     stages = select_stages(STAGES, tuple(only or ()))
     _guard.check_scheduler(scheduler, workers)
     _guard.check_output_dir(out, "--out", force=force, owned=OWNED)
-    params = params_from_options(preset, config, set_, variant)
+    params = params_spec.resolve()
     opts = ReproduceOptions(quick=quick, use_cache=not no_cache, only=tuple(only or ()), scheduler=scheduler,
                             workers=workers)
     bar = (not json_) and err_console.is_terminal
