@@ -135,7 +135,8 @@ TOUCH_SAMPLES = 16            # interior points at which an unbracketed crossing
 T_TOUCH_MIN = 1e-9            # [s] a touch shorter than the sample spacing is resolved down to this
 # A trial whose error estimate is beyond this (1.7e5, where the controller cuts the step by its
 # largest factor) is rejected before anything is located on its interpolant (see the step loop)
-ERR_LOCATE = (SAFETY / MIN_FACTOR) ** 8   # RK45: (SAFETY / MIN_FACTOR) ** 5
+ERR_LOCATE = (SAFETY / MIN_FACTOR) ** 8
+ERR_LOCATE45 = (SAFETY / MIN_FACTOR) ** 5   # RK45: its error exponent is -1/5
 # A stage closer than this (relative) to a surface, or beyond it, is evaluated in the current mode
 # at this distance on the mode's side; it exceeds the 1e-9 delta window in which the wheelset's
 # flange_stiffness picks the side from the direction of motion.
@@ -730,7 +731,7 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     else:
         est_order = 7
         n_stage_rhs = _NST
-    err_locate = (SAFETY / MIN_FACTOR) ** (est_order + 1)
+    err_locate = ERR_LOCATE45 if meth == METHOD_RK45 else ERR_LOCATE
     nt = track.shape[0]
     ilat = track[0]
     status = ST_SUCCESS
