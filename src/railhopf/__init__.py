@@ -8,8 +8,7 @@ The public API (see the README and docs/):
 160.0
 """
 
-__version__ = "0.3.0"
-
+from ._version import __version__  # noqa: E402
 from .errors import ConfigError, ParameterError, RailhopfError  # noqa: E402
 from .units import kmh_to_ms, ms_to_kmh  # noqa: E402
 

@@ -44,7 +44,7 @@ class Status(enum.Enum):
 
 
 def _version() -> str:
-    from . import __version__
+    from ._version import __version__
 
     return __version__
 

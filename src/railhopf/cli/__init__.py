@@ -74,7 +74,7 @@ def _version(value: bool):
     if value:
         import typer
 
-        from .. import __version__
+        from .._version import __version__
 
         typer.echo(f"railhopf {__version__}")
         raise typer.Exit()
@@ -130,7 +130,7 @@ def __getattr__(name):
 
 def main():  # console-script entry point
     if sys.argv[1:] == ["--version"]:  # answered before the numerical layers are imported
-        from .. import __version__
+        from .._version import __version__
 
         print(f"railhopf {__version__}")
         return

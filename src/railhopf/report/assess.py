@@ -490,7 +490,7 @@ def build_summary(params, outcomes, options: AssessOptions, run_time: float) -> 
         status = Status.NOT_FOUND
     else:
         status = Status.SUCCESS
-    from .. import __version__
+    from .._version import __version__
 
     summary = {
         "model": model.name,

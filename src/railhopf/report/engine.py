@@ -208,7 +208,7 @@ def code_digest(modules) -> str:
 
 
 def stage_key(stage: Stage, params, options: dict, upstream_keys: Mapping[str, str]) -> str:
-    from .. import __version__
+    from .._version import __version__
 
     payload = {
         "stage": stage.name,

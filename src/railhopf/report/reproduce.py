@@ -64,7 +64,7 @@ class ReproduceResult:
 
 
 def software_versions() -> dict:
-    from .. import __version__
+    from .._version import __version__
 
     vers = {"python": platform.python_version(), "railhopf": __version__}
     for mod in ("numpy", "scipy", "numba", "matplotlib"):

@@ -56,7 +56,7 @@ def check_parameter(params, parameter: str, values) -> np.ndarray:
 def study_manifest(kind, params, parameter, values, speeds, direction, disturbance, hunting_state,
                    options: SweepOptions, **extra) -> dict:
     """What a study computes, for the store: a resumed run must compute the same thing."""
-    from .. import __version__
+    from .._version import __version__
 
     return to_jsonable({
         "kind": kind, "parameter": parameter,

@@ -376,7 +376,7 @@ def critical_speed_uq(params, spec, *, quantity: str = "vc", method: str = "mc",
             warm_start = None
     evaluate = CriticalSpeedQuantity(params, quantity, float(vmin), float(vmax), continuation_options, warm_start)
     opt = uq_options or UQOptions()
-    from .. import __version__
+    from .._version import __version__
 
     prov = to_jsonable({"params": params.as_dict(), "variant": params.variant, "preset": params.source,
                         "model": params.model.name, "inputs": inputs.to_dict(), "seed": seed, "method": method,

@@ -151,7 +151,7 @@ class UQResult:
         return ok_mask(self.values, self.sample_status)
 
     def to_dict(self) -> dict:
-        from .. import __version__
+        from .._version import __version__
 
         ci = lambda i: None if i is None else i.to_dict()  # noqa: E731
         d = {
