@@ -55,6 +55,7 @@ from scipy import integrate, optimize  # quadrature of the first harmonics; root
 from .errors import ParameterError
 from .linear import critical_speed, linear_matrix
 from .models.params import model_of
+from .models.registry import require
 from .models.wheelset import MODEL as _WHEELSET
 from .models.wheelset import WheelsetParams, pack
 from .models.wheelset import kernels as K
@@ -319,7 +320,7 @@ def amplitude_equations(params: WheelsetParams, reference_speed: float | None = 
     ``reference_speed`` [m/s] defaults to the linear critical speed Vc (the survey's choice).
     Raises ParameterError when there is no Hopf (complex-pair) crossing to expand about.
     """
-    model_of(params).require("averaging", "Bogoliubov-Mitropolsky averaging")
+    require(model_of(params), "averaging", "Bogoliubov-Mitropolsky averaging")
     if params.delta == 0.0 and params.Kr > 0.0:
         # with no clearance the flange is a linear spring at the origin, which the model's Jacobian
         # A(V) (dead zone inactive) leaves out: expanding about that Vc would be inconsistent

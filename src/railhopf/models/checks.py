@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import Status, to_jsonable
+from .owner import model_of
 
 #: relative central-difference step, in units of each state's scale (and of the speed)
 STEP = 1e-6
@@ -113,8 +114,6 @@ def check_derivatives(params, speed: float, x=None, *, n_states: int = 3, seed: 
     DerivativeCheck; a wrong derivative is a status (CHECK_FAILED) naming the entry, not an
     exception.
     """
-    from .params import model_of
-
     model = model_of(params)
     V = model.check_speed(speed)
     if not (isinstance(n_states, int) and n_states >= 1):

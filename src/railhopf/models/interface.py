@@ -18,6 +18,8 @@ from numba.experimental.function_type import _get_wrapper_address
 
 from ..errors import ConfigError, ParameterError
 from . import kernels as KS
+from .checks import check_derivatives as _check_derivatives
+from .owner import model_of
 
 POSITION, VELOCITY, OTHER = "position", "velocity", "other"
 RULES = ("positive", "nonnegative", "real")
@@ -508,12 +510,9 @@ class Model:
         """``jac`` and ``dfdV`` against central differences of ``rhs``
         (:func:`railhopf.models.checks.check_derivatives`): a DerivativeCheck whose status says
         whether they agree and, if not, which entry is wrong."""
-        from .checks import check_derivatives
-        from .params import model_of
-
         if model_of(params) is not self:
             raise ParameterError(f"params are of model {model_of(params).name!r}, not {self.name!r}")
-        return check_derivatives(params, speed, x, **kw)
+        return _check_derivatives(params, speed, x, **kw)
 
     def switch_values(self, params, x) -> np.ndarray:
         out = np.empty(max(self.n_surfaces, 1))
@@ -560,15 +559,6 @@ class Model:
         x[self.lateral_index] = float(value)
         return x
 
-    def require(self, capability: str, what: str) -> None:
-        """Raise a clear error when this model lacks an optional capability."""
-        if capability not in self.capabilities:
-            from .registry import models_with
-
-            having = models_with(capability)
-            raise ParameterError(f"{what} is implemented for {', '.join(having) or 'no model'}, not for model "
-                                 f"{self.name!r}")
-
     def symmetry_for(self, params, varied: str | None = None) -> tuple | None:
         """The reflection S of ``params`` (None when it has none): the model's ``symmetry``
         unless a symmetry-breaking parameter is nonzero or is the one ``varied``."""
@@ -613,11 +603,6 @@ class Model:
 
     def __repr__(self) -> str:
         return f"Model({self.name!r}, {self.dim} states, {len(self.parameters)} parameters)"
-
-    def __reduce__(self):
-        from .registry import get_model
-
-        return (get_model, (self.origin or self.name,))
 
 
 __all__ = ["State", "Parameter", "Surface", "Kernels", "Model", "FunctionPointer", "check_parameter_value",

@@ -20,6 +20,7 @@ from typing import Iterable, Mapping
 
 from ..errors import ConfigError, closest
 from .interface import check_parameter_value
+from .owner import model_of
 
 
 class ModelParams:
@@ -293,19 +294,6 @@ def resolve_params(preset: str | None = None, config: str | Path | None = None,
     if variant is not None:
         params = params.with_variant(variant)
     return params
-
-
-def model_of(params):
-    """The :class:`~railhopf.models.Model` a parameter object belongs to (clear error otherwise)."""
-    from ..errors import ParameterError
-
-    m = getattr(type(params), "model", None)
-    if m is None or isinstance(params, (str, bytes, Mapping)):
-        hint = " (load one with railhopf.load_preset('survey2012'))"
-        if isinstance(params, str):
-            hint = f" (a string: did you mean railhopf.load_preset({params!r})?)"
-        raise ParameterError(f"params={params!r} is not a parameter set of a railhopf model{hint}")
-    return params.model
 
 
 __all__ = ["ModelParams", "make_params", "available_presets", "load_preset", "load_config", "params_from_toml_text",

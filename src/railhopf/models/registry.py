@@ -7,6 +7,7 @@ point group ``railhopf.models`` of an installed package (``name = "package.modul
 
 from __future__ import annotations
 
+import copyreg
 import hashlib
 import importlib
 import inspect
@@ -14,7 +15,8 @@ import os
 import sys
 from pathlib import Path
 
-from ..errors import ConfigError, closest
+from ..errors import ConfigError, ParameterError, closest
+from .interface import Model
 
 DEFAULT_MODEL = "survey-wheelset"
 ENTRY_POINT_GROUP = "railhopf.models"
@@ -43,8 +45,6 @@ def register_model(model, *, replace: bool = False, origin: str | None = None):
     it is found from the caller's module when the model is bound to a module-level name there.
     Returns the model.
     """
-    from .interface import Model
-
     if not isinstance(model, Model):
         raise ConfigError(f"register_model needs a railhopf.models.Model, not {type(model).__name__}")
     name = model.name
@@ -106,8 +106,6 @@ def _import_ref(ref: str):
         raise ConfigError(f"model {ref!r}: module {mod!r} cannot be imported ({exc})") from None
     except AttributeError:
         raise ConfigError(f"model {ref!r}: module {mod!r} has no attribute {attr!r}") from None
-    from .interface import Model
-
     if not isinstance(obj, Model):
         raise ConfigError(f"model {ref!r} is a {type(obj).__name__}, not a railhopf.models.Model")
     if mod.endswith(".py"):
@@ -132,8 +130,6 @@ def _load_entry_points() -> None:
 
 def get_model(name):
     """The model called ``name`` (or referenced as ``"module:ATTRIBUTE"``, or given itself)."""
-    from .interface import Model
-
     if isinstance(name, Model):
         return name
     if not isinstance(name, str) or not name.strip():
@@ -187,4 +183,21 @@ def models_with(capability: str) -> list[str]:
     return [n for n in available_models() if capability in get_model(n).capabilities]
 
 
-__all__ = ["DEFAULT_MODEL", "ENTRY_POINT_GROUP", "register_model", "get_model", "available_models", "models_with"]
+def require(model, capability: str, what: str) -> None:
+    """Raise a clear error, naming the models that have it, when ``model`` lacks an optional
+    capability (``"averaging"``, ...)."""
+    if capability not in model.capabilities:
+        having = models_with(capability)
+        raise ParameterError(f"{what} is implemented for {', '.join(having) or 'no model'}, not for model "
+                             f"{model.name!r}")
+
+
+def _reduce_model(model):
+    # a model travels to a worker process by name or reference and is rebuilt there by the
+    # registry, never by value: its kernels are compiled functions
+    return (get_model, (model.origin or model.name,))
+
+
+copyreg.pickle(Model, _reduce_model)
+
+__all__ = ["DEFAULT_MODEL", "ENTRY_POINT_GROUP", "register_model", "get_model", "available_models", "models_with", "require"]

@@ -27,6 +27,7 @@ from .description import (
     check_signs,
     load_vehicle,
     parse_vehicle_text,
+    table_key,
 )
 from .profile_table import TableGeometry, profile_table
 
@@ -61,14 +62,6 @@ def _table_for(name: str, source: str, interpolation: str) -> ContactTable:
     return load_contact_table(path, interpolation)
 
 
-def _key(contact) -> tuple:
-    """A table contact's table: the same file with another interpolation is another table; a
-    table from profiles is keyed by its profiles and geometry expressions."""
-    if contact.profiles is not None:
-        return ("profiles", contact.profiles.key, contact.interpolation)
-    return contact.table, contact.interpolation
-
-
 def _geometry(spec: ProfileSpec, values) -> TableGeometry:
     return TableGeometry(*(e(values) for e in spec.values))
 
@@ -96,14 +89,14 @@ class VehicleModelBuilder:
         defaults = {s.name: s.value for s in desc.parameters}
         defaults.update({n: v for n, v, *_ in TRACK_PARAMETERS})
         for c in desc.contacts:
-            if c.kind != "table" or _key(c) in self.tables:
+            if c.kind != "table" or table_key(c) in self.tables:
                 continue
             if c.profiles is not None:
-                self.profile_specs[_key(c)] = (c.profiles, c.interpolation)
-                self.tables[_key(c)] = self.table_at(_key(c), defaults, ConfigError)
+                self.profile_specs[table_key(c)] = (c.profiles, c.interpolation)
+                self.tables[table_key(c)] = self.table_at(table_key(c), defaults, ConfigError)
                 continue
             try:
-                self.tables[_key(c)] = _table_for(c.table, desc.source, c.interpolation)
+                self.tables[table_key(c)] = _table_for(c.table, desc.source, c.interpolation)
             except ConfigError as exc:
                 raise ConfigError(f"{c.where}.table: {exc}") from None
         self._state_layout()
@@ -129,7 +122,7 @@ class VehicleModelBuilder:
             pos = [-1] * 5
             vel = [-1] * 5
             beta = -1
-            table = next((self.tables[_key(c)] for c in self.desc.contacts
+            table = next((self.tables[table_key(c)] for c in self.desc.contacts
                           if c.wheelset == bi and c.kind == "table"), None)
             for d in b.dofs:
                 unit, meaning = DOF_MEANING[d]
@@ -216,7 +209,7 @@ class VehicleModelBuilder:
             if ct.kind != "table":
                 continue
             pos = self.slots[ct.wheelset][0]
-            yf = _flange_offset(self.tables[_key(ct)])
+            yf = _flange_offset(self.tables[table_key(ct)])
             if not math.isfinite(yf):
                 continue
             name = self.desc.bodies[ct.wheelset].name
@@ -224,9 +217,9 @@ class VehicleModelBuilder:
                 surf.append(Surface(f"{name}.flange_{wheel}", pos[0],
                                     f"{name}.y = {sign * yf * 1e3:+.3f} mm ({wheel} wheel flange contact begins)",
                                     True))
-                if _key(ct) in self.profile_specs:
+                if table_key(ct) in self.profile_specs:
                     # the flange moves with the gauge: from this parameter set's table
-                    exprs.append(lambda v, s=sign, k=_key(ct): s * _flange_offset(self.table_at(k, v)))
+                    exprs.append(lambda v, s=sign, k=table_key(ct): s * _flange_offset(self.table_at(k, v)))
                 else:
                     exprs.append(lambda v, s=sign, yf=yf: s * yf)
         self.surface_exprs = exprs
@@ -275,10 +268,10 @@ class VehicleModelBuilder:
             o = oc + VK.CW * k
             template[o + VK.C_BODY] = ct.wheelset
             if ct.kind == "table":
-                t = self.tables[_key(ct)]
+                t = self.tables[table_key(ct)]
                 template[o + VK.C_KIND] = VK.CONTACT_TABLE
                 template[o + VK.C_LAW] = _LAW_CODE[ct.creep]
-                template[o + VK.C_TOFF] = toffs[_key(ct)]
+                template[o + VK.C_TOFF] = toffs[table_key(ct)]
                 template[o + VK.C_NCELL] = t.coef.shape[0]
                 template[o + VK.C_GRID: o + VK.C_GRID + 4] = t.grid
             else:
@@ -290,8 +283,8 @@ class VehicleModelBuilder:
         profile_keys = tuple(self.profile_specs)
         spin_from_table = [None] * nb
         for ct in d.contacts:
-            if ct.kind == "table" and _key(ct) in self.profile_specs and d.bodies[ct.wheelset].rolling_radius is not None:
-                spin_from_table[ct.wheelset] = _key(ct)
+            if ct.kind == "table" and table_key(ct) in self.profile_specs and d.bodies[ct.wheelset].rolling_radius is not None:
+                spin_from_table[ct.wheelset] = table_key(ct)
 
         def pack(params) -> np.ndarray:
             v = {name: getattr(params, name) for name in params.model.parameter_names}

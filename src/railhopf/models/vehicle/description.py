@@ -736,6 +736,14 @@ def parse_vehicle_text(text: str, source: str = "<vehicle>") -> VehicleDescripti
     return parse_vehicle(doc, source)
 
 
+def table_key(contact) -> tuple:
+    """A table contact's table: the same file with another interpolation is another table; a
+    table from profiles is keyed by its profiles and geometry expressions."""
+    if contact.profiles is not None:
+        return ("profiles", contact.profiles.key, contact.interpolation)
+    return contact.table, contact.interpolation
+
+
 __all__ = ["Expr", "ParameterSpec", "Body", "Link", "Contact", "ProfileSpec", "PROFILE_VALUES", "VehicleDescription", "parse_vehicle",
            "parse_vehicle_text", "load_vehicle", "DOFS", "LINK_KINDS", "CONTACT_KINDS", "CREEP_LAWS",
-           "TRACK_PARAMETERS", "check_signs"]
+           "TRACK_PARAMETERS", "check_signs", "table_key"]

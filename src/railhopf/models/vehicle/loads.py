@@ -24,6 +24,7 @@ import warnings
 import numpy as np
 
 from . import kernels as VK
+from .description import table_key
 
 #: relative difference of a wheelset's equilibrium normal load from its table's static load that
 #: is warned about (module docstring)
@@ -72,8 +73,6 @@ def wheel_loads(builder, params) -> list[dict] | None:
         return None
     if not ok:
         return None
-    from .builder import _key
-
     v = {name: getattr(params, name) for name in model.parameter_names}
     out = []
     for ct in builder.desc.contacts:
@@ -81,7 +80,7 @@ def wheel_loads(builder, params) -> list[dict] | None:
             continue
         pos = builder.slots[ct.wheelset][0]
         y, z, phi = (float(x[pos[j]]) if pos[j] >= 0 else 0.0 for j in range(3))
-        table = builder.table_at(_key(ct), v)
+        table = builder.table_at(table_key(ct), v)
         try:
             left = _wheel(table, y, z, phi, "left")
             right = _wheel(table, y, z, phi, "right")
