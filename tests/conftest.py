@@ -21,7 +21,7 @@ def pytest_configure(config):
 
         import railhopf as rh
         from railhopf.continuation import ContinuationOptions, continue_hunting
-        from railhopf.simulate import simulate
+        from railhopf.simulation import simulate
 
         for params, lo, hi in ((rh.load_preset("survey2012"), 100 / 3.6, 260 / 3.6),
                                (rh.load_preset(model="hopf-normal-form"), -0.5, 0.5)):

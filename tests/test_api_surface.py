@@ -29,7 +29,7 @@ def test_public_module_declares_all_and_every_name_exists(name):
 @pytest.mark.parametrize("call", [
     lambda: rh.critical_speed(rh.load_preset(), vmaxx=100.0),
     lambda: rh.load_preset("survey2012", varient="gyroscopic"),
-    lambda: rh.simulate.simulate(rh.load_preset(), 40.0, (0.01, 0, 0, 0), 1.0, optoins=None),
+    lambda: rh.simulate(rh.load_preset(), 40.0, (0.01, 0, 0, 0), 1.0, optoins=None),
 ])
 def test_a_misspelt_keyword_raises(call):
     with pytest.raises(TypeError, match="unexpected keyword"):

@@ -518,7 +518,7 @@ def test_car_chaos_at_62_by_one_tangent_vector_and_by_two_trajectories(car):
     2 s of the car's non-periodic hunting at 62 m/s (rtol 1e-10 for both: the separation, 1e-6
     of the state scales, must stay far above the integration error). Measured 2.3299 and 2.3178
     1/s: the two agree to 0.5 % of the total growth; 0.05 1/s is 4x that."""
-    from railhopf.simulate.lyapunov import lyapunov_exponents
+    from railhopf.simulation.lyapunov import lyapunov_exponents
 
     kw = dict(renormalisation_interval=0.2, alignment_intervals=0, rtol=1e-10, atol=1e-13)
     t = lyapunov_exponents(car, 62.0, CAR_STATE_62, 2.0, method="tangent", **kw)

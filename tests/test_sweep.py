@@ -137,7 +137,7 @@ def survey_diagram():
 def _direct_amplitude(p, speed, y0):
     """One long recorded run from a disturbance, no attractor following and no windows: max|y|
     of the stored time history over its last 5 s (the sweep uses the non-recording mode)."""
-    from railhopf.simulate import IntegratorOptions, simulate
+    from railhopf.simulation import IntegratorOptions, simulate
 
     tr = simulate(p, speed, (y0, 0.0, 0.0, 0.0), 65.0, options=IntegratorOptions(rtol=1e-10, atol=1e-13))
     assert tr.status.ok
@@ -183,7 +183,7 @@ def test_ramp_extinction_tends_to_the_fold_as_the_rate_goes_to_zero(survey_diagr
 
 
 def test_a_failing_point_is_a_status_not_an_exception():
-    from railhopf.simulate import IntegratorOptions
+    from railhopf.simulation import IntegratorOptions
 
     # the divergence limit |y| < 5 mm is below the 13 mm hunting cycle at 200 km/h
     opts = sweep.SweepOptions(integrator=IntegratorOptions(divergence_limits={"y": 0.005}), max_time_s=20.0)

@@ -8,13 +8,16 @@ The public API (see the README and docs/):
 160.0
 """
 
+from . import _aliases  # noqa: E402
 from ._version import __version__  # noqa: E402
 from .errors import ConfigError, ParameterError, RailhopfError  # noqa: E402
 from .units import kmh_to_ms, ms_to_kmh  # noqa: E402
 
+# the module names of railhopf.simulation before its rename (one release)
+_aliases.install_placeholders()
+
 # Everything that needs numpy, scipy or numba is imported on first use, so that `import railhopf`
-# (and `railhopf --version`) stays light. (`simulate` is not aliased: it is the name of the
-# subpackage; use railhopf.simulate.simulate.)
+# (and `railhopf --version`) stays light.
 _LAZY = {
     "calibrate": "linear", "compare_variants": "linear", "critical_speed": "linear",
     "critical_speed_map": "linear", "eigen": "linear", "linear_matrix": "linear", "spectral_abscissa": "linear",
@@ -24,8 +27,8 @@ _LAZY = {
     "resolve_params": "models",
     "WheelsetParams": "models.wheelset", "VARIANTS": "models.wheelset.params",
     "Provenance": "results", "Status": "results",
-    "steady_state": "simulate", "simulate_batch": "simulate",
-    "IntegratorOptions": "simulate", "Trajectory": "simulate",
+    "simulate": "simulation", "steady_state": "simulation", "simulate_batch": "simulation",
+    "IntegratorOptions": "simulation", "Trajectory": "simulation", "SteadyState": "simulation",
     "bifurcation_diagram": "sweep", "ramp": "sweep", "SweepOptions": "sweep",
     "parameter_study": "studies", "amplitude_map": "studies",
     "continue_hunting": "continuation", "ContinuationOptions": "continuation", "stability_map": "continuation",
@@ -36,7 +39,7 @@ _LAZY = {
     "reproduce": "report", "ReproduceOptions": "report",
 }
 
-_SUBPACKAGES = ("simulate", "continuation", "models", "execution", "studies", "uncertainty", "report", "cli",
+_SUBPACKAGES = ("simulation", "continuation", "models", "execution", "studies", "uncertainty", "report", "cli",
                 "wheelrail", "attractors", "linear", "sweep", "averaging", "sensitivity", "plotting", "results",
                 "engines", "io")
 
@@ -48,7 +51,7 @@ def __getattr__(name):
         value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
         globals()[name] = value
         return value
-    if name in _SUBPACKAGES:  # rh.simulate, rh.continuation, ... as after `import railhopf.<name>`
+    if name in _SUBPACKAGES:  # rh.simulation, rh.continuation, ... as after `import railhopf.<name>`
         import importlib
 
         return importlib.import_module(f"{__name__}.{name}")

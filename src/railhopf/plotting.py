@@ -192,9 +192,9 @@ def bifurcation_diagram_plot(result, path=None, ax=None, unit="kmh"):
         ax.axvline(vc, color="k", ls="--", lw=0.8, label=f"linear critical speed {vc:.1f} {label}")
     if np.isfinite(vnl):
         ax.axvline(vnl, color="tab:red", ls=":", lw=0.8, label=f"nonlinear critical speed {vnl:.1f} {label}")
-    if np.isfinite(result.delta_m) and result.delta_m > 0:
-        ax.axhline(result.delta_m * 1e3, color="tab:green", ls="-.", lw=0.8,
-                   label=f"flange clearance δ = {result.delta_m * 1e3:.1f} mm")
+    if np.isfinite(result.grazing_level_m) and result.grazing_level_m > 0:
+        ax.axhline(result.grazing_level_m * 1e3, color="tab:green", ls="-.", lw=0.8,
+                   label=f"flange clearance δ = {result.grazing_level_m * 1e3:.1f} mm")
     # a narrow hysteresis loop (a few km/h on survey2012) gets a zoomed inset, 6 km/h either side
     if result.hysteresis and np.isfinite(vnl) and np.isfinite(vc):
         onset = result.hunting_onset_ms * k
@@ -246,7 +246,7 @@ def study_plot(result, path=None, ax=None):
                         label=eng_value(result.parameter, v) if direction == ("down" if result.direction != "up" else "up") else None)
         if np.isfinite(d.linear_critical_speed_ms):
             ax.axvline(d.linear_critical_speed_kmh, ymax=0.06, color=c, lw=2)
-        deltas.add(round(d.delta_m, 12))
+        deltas.add(round(d.grazing_level_m, 12))
     if len(deltas) == 1:
         dl = deltas.pop()
         if np.isfinite(dl) and dl > 0:
@@ -326,7 +326,7 @@ def _overlay_xy(obj):
         ms = get("speeds_ms") if get("speeds_ms") is not None else get("speed_ms")
         s = None if ms is None else np.asarray(ms, float) * 3.6
     y = None
-    for k in ("max_abs_y_m", "amplitude_m", "y_max_m", "max_y_m"):
+    for k in ("max_abs_y_m", "amplitude_m", "lateral_max_m", "y_max_m", "max_y_m"):
         if get(k) is not None:
             y = get(k)
             break
@@ -513,8 +513,8 @@ def branch_plot(result, path=None, ax=None, brute_force=None):
         if pts:
             ax.plot([conv(p.value) for p in pts], [p.max_abs_y_m * 1e3 for p in pts], m, color=c, ms=8,
                     mfc="none" if kind == "grazing" else c, label=lab, zorder=5)
-    if np.isfinite(result.delta_m):
-        ax.axhline(result.delta_m * 1e3, color="grey", lw=0.8, ls=":", label="flange clearance δ")
+    if np.isfinite(result.grazing_level_m):
+        ax.axhline(result.grazing_level_m * 1e3, color="grey", lw=0.8, ls=":", label="flange clearance δ")
     if brute_force is not None:
         bv, ba = brute_force
         ax.plot(np.asarray(bv), np.asarray(ba) * 1e3, "x", color="tab:gray", label="simulation (brute force)")

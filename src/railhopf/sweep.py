@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._aliases import renamed
 from .errors import ParameterError
 from .execution.store import point_key
 from .models.params import model_of
@@ -47,7 +48,7 @@ DIRECTIONS = ("up", "down", "both")
 
 
 def _sweep_integrator():
-    from .simulate import IntegratorOptions
+    from .simulation import IntegratorOptions
 
     # rtol 1e-8: the amplitude is converged to 1e-3 between windows, so the integrator's error
     # (~1e-8 relative) is negligible; tighter costs steps for nothing
@@ -76,7 +77,7 @@ class SweepOptions:
     n_poincare : int
         Poincaré points kept per point for the figure (24).
     integrator : IntegratorOptions or None
-        Options of :func:`railhopf.simulate.simulate` (None: its defaults).
+        Options of :func:`railhopf.simulate` (None: its defaults).
     switching : bool
         Locate the flange / damper switching surfaces exactly (True).
     lyapunov_time_s : float
@@ -122,7 +123,7 @@ class SweepOptions:
 
 
 # ---------------------------------------------------------------------------------------------
-# The one place that calls the integrator (railhopf.simulate). Everything else in sweeps works
+# The one place that calls the integrator (railhopf.simulation). Everything else in sweeps works
 # on the window summary returned here.
 @dataclass
 class _Window:
@@ -170,19 +171,19 @@ def _window(params, speed, x0, duration, options: SweepOptions, speed_rate: floa
     """Integrate one window from x0 at ``speed`` [m/s] (V(t) = speed + speed_rate t, t from 0)
     with the integrator's non-recording steady-state mode; the measures cover the whole window,
     the Poincaré points are :func:`hunting_peaks` about ``level``."""
-    from .simulate import IntegratorOptions, steady_state
+    from .simulation import IntegratorOptions, steady_state
 
     integ = options.integrator if options.integrator is not None else _sweep_integrator()
     if not isinstance(integ, IntegratorOptions):
-        raise ParameterError(f"SweepOptions.integrator={integ!r} must be a railhopf.simulate.IntegratorOptions")
+        raise ParameterError(f"SweepOptions.integrator={integ!r} must be a railhopf.simulation.IntegratorOptions")
     ss = steady_state(params, speed, np.asarray(x0, float), duration, tail_fraction=1.0, options=integ,
                       switching=options.switching, speed_rate=speed_rate, t0=0.0)
-    pt, py = hunting_peaks(ss.extrema_y_t_s - ss.t0_s, ss.extrema_y_m, level)
+    pt, py = hunting_peaks(ss.lateral_extrema_t_s - ss.t0_s, ss.lateral_extrema_m, level)
     return _Window(
         x_final=np.asarray(ss.final_state, float),
         max_abs_y=float(ss.max_abs_y_m),
-        y_max=float(ss.y_max_m),
-        y_min=float(ss.y_min_m),
+        y_max=float(ss.lateral_max_m),
+        y_min=float(ss.lateral_min_m),
         max_abs_psi=float(ss.max_abs_psi_rad),
         poincare_t=pt,
         poincare_y=py,
@@ -229,7 +230,7 @@ class PointTask:
 
 def _chaos_or_torus(task, x, o) -> tuple[str, float]:
     """'chaotic' or 'quasi-periodic' from the largest Lyapunov exponent at the point's final state."""
-    from .simulate.lyapunov import lyapunov_exponents
+    from .simulation.lyapunov import lyapunov_exponents
 
     integ = o.integrator or _sweep_integrator()
     res = lyapunov_exponents(task.params, task.speed_ms, x, o.lyapunov_time_s,
@@ -545,10 +546,14 @@ class BifurcationDiagram:
         return ms_to_kmh(self.nonlinear_critical_speed_ms)
 
     @property
-    def delta_m(self) -> float:
+    def grazing_level_m(self) -> float:
+        """The offset of the model's nearest grazing surface of the lateral channel [m] (the flange
+        clearance delta of the survey wheelset); nan without one."""
         # None where the model has no flange (its grazing level is not a number)
         v = self.provenance.options.get("flange_clearance_m")
         return float("nan") if v is None else float(v)
+
+    delta_m = renamed("grazing_level_m", "delta_m")
 
     def branch(self, direction: str) -> tuple:
         """Points of one sweep ('up' or 'down'), in ascending speed."""
@@ -597,7 +602,7 @@ class BifurcationDiagram:
         if self.parameter is not None:
             d.update(parameter=self.parameter, value=self.value)
         d.update(self.summary())
-        d["delta_m"] = self.delta_m
+        d["grazing_level_m"] = self.grazing_level_m
         d["hunting_threshold_m"] = self.options.hunting_threshold_m
         d["points"] = [{**p.row(), "poincare_y_m": list(p.poincare_y_m)} for p in self.points]
         d["stats"] = self.stats

@@ -208,12 +208,12 @@ def test_api_simulate_with_huge_state_ends():
     from a normal state first compiles the integrator into numba's cache, so that the child's
     time is the run's, not a cold compilation's (which took > 20 s on a loaded 2-core CI);
     a hang is endless, so the generous limit still catches it."""
-    from railhopf.simulate import simulate
+    from railhopf.simulation import simulate
 
     assert simulate(rh.load_preset("survey2012"), 47.2, [0, 0, 0, 1e-3], 0.1).status.ok
     code = textwrap.dedent("""
         import railhopf as rh
-        from railhopf.simulate import simulate
+        from railhopf.simulation import simulate
         tr = simulate(rh.load_preset('survey2012'), 47.2, [0, 0, 0, 1e200], 5.0)
         assert not tr.status.ok
     """)
@@ -303,7 +303,7 @@ def test_api_entry_validation(tmp_path):
         rh.load_config(sys.executable)
     with pytest.raises(rh.ParameterError, match="load_preset"):
         rh.critical_speed("survey2012")
-    from railhopf.simulate import simulate
+    from railhopf.simulation import simulate
 
     with pytest.raises(rh.ParameterError, match="x0"):
         simulate(p, 40.0, "abcd", 5.0)

@@ -396,7 +396,7 @@ def test_api_linear_entry(params, speed):
                                         st.sampled_from([None, 3, [float("nan")] * 4, "0,0,0,0"])),
        duration=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.1, 0, -1, 1e30])))
 def test_api_simulate(speed, x0, duration):
-    from railhopf.simulate import IntegratorOptions, simulate
+    from railhopf.simulation import IntegratorOptions, simulate
 
     if isinstance(duration, float) and math.isfinite(duration) and 0.5 < duration < 1e20:
         duration = 0.5  # keep valid runs short; huge ones are refused before allocation

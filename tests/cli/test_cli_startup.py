@@ -32,7 +32,7 @@ def test_version_answers_before_the_numerical_layers_are_imported():
 def test_subpackages_are_reachable_as_attributes():
     import railhopf as rh
 
-    assert rh.simulate.simulate.__module__ == "railhopf.simulate.simulation"
+    assert rh.simulate.__module__ == "railhopf.simulation.simulation"
     assert rh.continuation.continue_hunting is rh.continue_hunting
 
 

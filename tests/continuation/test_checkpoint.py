@@ -17,8 +17,8 @@ VMIN, VMAX = 100 / 3.6, 260 / 3.6
 
 def _same_cycles(part, full, n):
     """The first n cycles of ``full`` are those of ``part``, bit for bit."""
-    for name in ("values", "x0", "period_s", "y_max_m", "y_min_m", "floquet_multipliers", "stable",
-                 "flange_overlap_m"):
+    for name in ("values", "x0", "period_s", "lateral_max_m", "lateral_min_m", "floquet_multipliers", "stable",
+                 "grazing_overlap_m"):
         np.testing.assert_array_equal(getattr(part, name)[:n], getattr(full, name)[:n], err_msg=name)
 
 

@@ -111,7 +111,7 @@ def test_continue_reports_where_the_flange_first_contacts():
     r = run("continue", "--vmin", "100", "--vmax", "260", "--unit", "kmh", "--json")
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
-    fc, delta = d["flange_contact"], d["delta_m"]
+    fc, delta = d["flange_contact"], d["grazing_level_m"]
     assert fc["first_contact_speed_kmh"] == pytest.approx(d["grazing"][0]["speed_kmh"], rel=1e-15)
     assert fc["n_cycles_in_contact"] == sum(b["max_abs_y_m"] > delta for b in d["branch"]) > 0
     assert fc["n_cycles"] == len(d["branch"])
@@ -124,7 +124,7 @@ def test_continue_reports_where_the_flange_first_contacts():
     fc = d["flange_contact"]
     assert fc["first_contact_speed_kmh"] is None and fc["n_cycles_in_contact"] == 0
     amp = max(b["max_abs_y_m"] for b in d["branch"])
-    assert 0 < fc["min_clearance_m"] == pytest.approx(d["delta_m"] - amp, rel=1e-12)
+    assert 0 < fc["min_clearance_m"] == pytest.approx(d["grazing_level_m"] - amp, rel=1e-12)
     assert fc["min_clearance_surface"] in ("flange_left", "flange_right")
     text = " ".join(run("continue", "--vmin", "157", "--vmax", "200", "--unit", "kmh").output.split())
     assert "none on the branch: smallest flange clearance" in text

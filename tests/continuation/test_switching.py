@@ -232,7 +232,7 @@ def test_rossler_period_doubling_agrees_with_brute_force_simulation():
     located point is bracketed by long simulations (period 1 at c_pd - 0.05, period 2 at
     c_pd + 0.05), and the cycles there equal the simulated attractors."""
     from railhopf.continuation import cycle_at
-    from railhopf.simulate import simulate
+    from railhopf.simulation import simulate
 
     p = rh.load_preset(model="rossler")
     br = continue_cycles(cycle_problem(p), vmin=2.0, vmax=3.2, start="simulation", start_value=2.5)
@@ -248,7 +248,7 @@ def test_rossler_period_doubling_agrees_with_brute_force_simulation():
         # has decayed by ~1e-11 (0.965^700)
         tr = simulate(p, c, (1.0, 1.0, 0.0), 4000.0)
         assert tr.status.ok
-        e, t = tr.extrema_y_m, tr.extrema_y_t_s
+        e, t = tr.lateral_extrema_m, tr.lateral_extrema_t_s
         return e[e > 0][-8:], t[e > 0][-8:]
 
     below, _ = maxima(pd.value - 0.05)
@@ -264,7 +264,7 @@ def test_rossler_period_doubling_agrees_with_brute_force_simulation():
     assert nb.status.ok, nb.message
     assert nb.period_s[0] / pd.period_s == pytest.approx(2.0, abs=1e-3)  # one step (ds = 0.05) from the point
     assert nb.values[-1] == pytest.approx(pd.value + 0.05, abs=1e-12) and nb.stable[-1]
-    assert nb.y_max_m[-1] == pytest.approx(above.max(), abs=1e-6)
+    assert nb.lateral_max_m[-1] == pytest.approx(above.max(), abs=1e-6)
     assert nb.period_s[-1] == pytest.approx(t_above[-1] - t_above[-3], rel=1e-6)
 
 
@@ -276,7 +276,7 @@ def test_symmetric_cycles_followed_on_their_half_period_equations():
     through mu = 0, where -e^{mu T/2} crosses -1, and the pitchfork is located there by H's own
     test; the switch from it gives the asymmetric cycles u = +-sqrt(mu)."""
     from railhopf.continuation.floquet import symmetry_breaking_test
-    from railhopf.continuation.switching import symmetric_newton
+    from railhopf.continuation.po import HalfPeriod
 
     p = rh.load_preset(model="cycle-pitchfork")
     problem = cycle_problem(p)
@@ -296,12 +296,12 @@ def test_symmetric_cycles_followed_on_their_half_period_equations():
     c = np.zeros(5)
     c[-1] = 1.0
     for mu in (-0.1, 0.1):
-        res = symmetric_newton(problem, [1.0, 0.0, 0.0, T0, mu], c, mu, settings_of(opts))
+        res = HalfPeriod(problem, settings_of(opts)).solve([1.0, 0.0, 0.0, T0, mu], c, mu)
         assert res.converged, res.reason
-        eta = np.sort(np.linalg.eigvals(res.half_map).real)
+        eta = np.sort(np.linalg.eigvals(res.disc_ev.half_map).real)
         np.testing.assert_allclose(eta, np.sort([-math.exp(mu * T0 / 2), math.exp(-T0), 1.0]), rtol=1e-8, atol=1e-12)
         # prod (eta + 1) = 2 (1 + e^{-T}) (1 - e^{mu T/2}): the sign of -mu
-        assert symmetry_breaking_test(res.half_map) == pytest.approx(
+        assert symmetry_breaking_test(res.disc_ev.half_map) == pytest.approx(
             2 * (1 + math.exp(-T0)) * (1 - math.exp(mu * T0 / 2)), rel=1e-7)
 
     nb = switch_branch(br, bp)

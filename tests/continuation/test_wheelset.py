@@ -317,7 +317,7 @@ def test_stiff_flange_kr_1e9_symmetry_breaking_pitchfork_and_the_asymmetric_cycl
     +1 twice while the speed increases (no fold). Independent check: a brute-force simulation at
     159.5 km/h settles on an asymmetric cycle (max y != -min y), the one on the switched branch."""
     from railhopf.continuation import switch_branch
-    from railhopf.simulate import steady_state
+    from railhopf.simulation import steady_state
 
     p = survey().replace(Kr=1e9)
     br = continue_hunting(p, vmin=60 / 3.6, vmax=300 / 3.6)
@@ -338,21 +338,21 @@ def test_stiff_flange_kr_1e9_symmetry_breaking_pitchfork_and_the_asymmetric_cycl
     assert nb.status.ok and nb.stats["end"] == "symmetric", nb.message
     # the asymmetric cycles connect the two branch points
     assert nb.speed_kmh.min() == pytest.approx(bps[0].speed_kmh, abs=0.01)
-    asym = nb.y_max_m + nb.y_min_m
+    asym = nb.lateral_max_m + nb.lateral_min_m
     assert np.all(np.abs(asym[1:-1]) > 1e-7)
 
     ss = steady_state(p, rh.kmh_to_ms(159.5), (2 * 0.0091, 0, 0, 0), 30.0)
-    assert ss.status.ok and ss.y_max_m + ss.y_min_m > 5e-5  # asymmetric
+    assert ss.status.ok and ss.lateral_max_m + ss.lateral_min_m > 5e-5  # asymmetric
     # the stable asymmetric cycles at 159.5 km/h on the branch (interpolated linearly between
     # neighbours ~0.5 km/h apart: ~1e-6 m) equal the simulated one
-    mirror = nb.y_max_m + nb.y_min_m > 0  # the half that leans like the simulated cycle
-    v, ymax, ymin = nb.speed_kmh, np.where(mirror, nb.y_max_m, -nb.y_min_m), np.where(mirror, nb.y_min_m, -nb.y_max_m)
+    mirror = nb.lateral_max_m + nb.lateral_min_m > 0  # the half that leans like the simulated cycle
+    v, ymax, ymin = nb.speed_kmh, np.where(mirror, nb.lateral_max_m, -nb.lateral_min_m), np.where(mirror, nb.lateral_min_m, -nb.lateral_max_m)
     k = [j for j in range(v.size - 1) if (v[j] - 159.5) * (v[j + 1] - 159.5) <= 0 and nb.stable[j]]
     assert k, "no stable asymmetric cycle at 159.5 km/h on the branch"
     j = k[0]
     s = (159.5 - v[j]) / (v[j + 1] - v[j])
-    assert ymax[j] + s * (ymax[j + 1] - ymax[j]) == pytest.approx(ss.y_max_m, abs=2e-6)
-    assert ymin[j] + s * (ymin[j + 1] - ymin[j]) == pytest.approx(ss.y_min_m, abs=2e-6)
+    assert ymax[j] + s * (ymax[j + 1] - ymax[j]) == pytest.approx(ss.lateral_max_m, abs=2e-6)
+    assert ymin[j] + s * (ymin[j + 1] - ymin[j]) == pytest.approx(ss.lateral_min_m, abs=2e-6)
 
 
 def test_half_period_equations_give_the_same_branch_and_the_pitchforks_a_long_step_skips(branch):
@@ -364,7 +364,7 @@ def test_half_period_equations_give_the_same_branch_and_the_pitchforks_a_long_st
     from 189 to 203 km/h over both (an even number of sign changes). Independent check: brute
     force settles on an asymmetric cycle at 196.7 km/h (y_max + y_min = -6.1e-6 m after 30 s) and a
     symmetric one at 190 km/h."""
-    from railhopf.simulate import steady_state
+    from railhopf.simulation import steady_state
 
     sym = ContinuationOptions(symmetric=True)
     half = continue_hunting(survey(), vmin=VMIN, vmax=VMAX, options=sym)
@@ -395,14 +395,14 @@ def test_half_period_equations_give_the_same_branch_and_the_pitchforks_a_long_st
     for v_kmh, leans in ((196.7, True), (190.0, False)):
         ss = steady_state(p, rh.kmh_to_ms(v_kmh), (2 * 0.0091, 0, 0, 0), 30.0)
         assert ss.status.ok
-        assert (abs(ss.y_max_m + ss.y_min_m) > 3e-6) is leans, (v_kmh, ss.y_max_m, ss.y_min_m)
+        assert (abs(ss.lateral_max_m + ss.lateral_min_m) > 3e-6) is leans, (v_kmh, ss.lateral_max_m, ss.lateral_min_m)
 
 
 def test_full_period_view_of_a_symmetric_cycle_equals_the_full_flow(branch):
     """The half-period corrector's full-period evaluation (monodromy H^2, d x(T)/dV and the
     extremes by the symmetry) against one variational flow over the whole period, on a
     flange-contact cycle of the branch (the flange's tracked extremes count there)."""
-    from railhopf.continuation.halfperiod import _half_flow, full_period_eval
+    from railhopf.continuation.halfperiod import full_period_eval, half_eval
     from railhopf.continuation.palc import settings_of
     from railhopf.continuation.shooting import evaluate
 
@@ -412,7 +412,7 @@ def test_full_period_view_of_a_symmetric_cycle_equals_the_full_flow(branch):
     z = np.concatenate([branch.x0[k], [branch.period_s[k], branch.values[k]]])
     assert branch.max_abs_y_m[k] > 0.0091
     ev = evaluate(problem, z, settings, jacobian=True)
-    half = full_period_eval(problem, z, _half_flow(problem, z, settings, True))
+    half = full_period_eval(problem, z, half_eval(problem, z, settings, True))
     assert half.ok and ev.ok
     # both integrate the variational equations to the state's tolerance (rtol 1e-10)
     np.testing.assert_allclose(half.monodromy, ev.monodromy, atol=1e-8 * np.abs(ev.monodromy).max())
@@ -430,7 +430,7 @@ def test_stiff_flange_kr_1e10_bridged_across_grazing_to_300_kmh(branch):
     simulated on the flange-contact branch and completes to 300 km/h. Independent values: the
     grazing cycle does not touch the flange, so its speed is that of the default Kr; a
     brute-force simulation at 250 km/h settles on the branch's stable cycle there."""
-    from railhopf.simulate import steady_state
+    from railhopf.simulation import steady_state
 
     p = survey().replace(Kr=1e10)
     br = continue_hunting(p, vmin=60 / 3.6, vmax=300 / 3.6)
@@ -459,7 +459,7 @@ def test_stiff_flange_kr_1e10_bridged_across_grazing_to_300_kmh(branch):
     ss = steady_state(p, rh.kmh_to_ms(250.0), (0.006, 0, 0, 0), 20.0)
     assert ss.status.ok
     (amp,) = br.interpolate_amplitude(rh.kmh_to_ms(250.0), stable_only=True)
-    assert amp == pytest.approx(max(ss.y_max_m, -ss.y_min_m), abs=2e-6)
+    assert amp == pytest.approx(max(ss.lateral_max_m, -ss.lateral_min_m), abs=2e-6)
 
 
 def test_progress_reports_every_accepted_cycle(branch):
@@ -469,7 +469,7 @@ def test_progress_reports_every_accepted_cycle(branch):
     br = continue_hunting(survey(), vmin=VMIN, vmax=VMAX, progress=lambda n, lam, a: calls.append((n, lam, a)))
     assert [c[0] for c in calls] == list(range(1, len(calls) + 1))
     reported = {round(c[1], 12): c[2] for c in calls}
-    amp = np.maximum(np.abs(br.y_max_m), np.abs(br.y_min_m))
+    amp = np.maximum(np.abs(br.lateral_max_m), np.abs(br.lateral_min_m))
     inner = list(zip(br.values[1:-1], amp[1:-1]))  # the branch's first cycle is the start, not a step
     assert len(inner) >= 10
     for v, a in inner:
@@ -514,8 +514,8 @@ def test_ramp_start_carries_the_hunting_cycle_down():
     assert br.speed_kmh[k] == pytest.approx(160.0, abs=1e-9) and br.stable[k]
     pt, why = cycle_from_simulation(cycle_problem(p), 160 / 3.6, ContinuationOptions())
     assert pt is not None, why
-    assert br.y_max_m[k] == pytest.approx(pt.ev.y_max, abs=1e-9)
-    assert br.y_min_m[k] == pytest.approx(pt.ev.y_min, abs=1e-9)
+    assert br.lateral_max_m[k] == pytest.approx(pt.ev.y_max, abs=1e-9)
+    assert br.lateral_min_m[k] == pytest.approx(pt.ev.y_min, abs=1e-9)
     below = continue_hunting(p, vmin=140 / 3.6, vmax=170 / 3.6, start="simulation", start_value=150 / 3.6,
                              ramp_from=200 / 3.6, ramp_rate=10 / 3.6)
     assert below.status is rh.Status.NOT_FOUND
@@ -546,7 +546,7 @@ def test_soft_flange_kr_1e6_has_no_hunting_cycle_to_reach_300_kmh():
     cycle on the branch stays on it (stable, within the limit), and at 200, 250 and 300 km/h no
     bounded motion exists: every run from 0.1 mm up to twice the flange clearance derails within
     3 s, where at Kr = 1e7 the same run at 250 km/h settles on that branch's 29.6 mm cycle."""
-    from railhopf.simulate import simulate
+    from railhopf.simulation import simulate
 
     p = survey().replace(Kr=1e6)
     br = continue_hunting(p, vmin=60 / 3.6, vmax=300 / 3.6)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import railhopf as rh
-from railhopf.simulate import steady_state
+from railhopf.simulation import steady_state
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "models.md"
 

@@ -9,7 +9,7 @@ import pytest
 
 import railhopf as rh
 from railhopf.continuation import continue_hunting
-from railhopf.simulate import simulate, steady_state
+from railhopf.simulation import simulate, steady_state
 from railhopf.studies import parameter_study
 from railhopf.sweep import SweepOptions, bifurcation_diagram
 

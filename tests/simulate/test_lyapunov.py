@@ -9,7 +9,7 @@ import pytest
 from numba import njit
 
 import railhopf as rh
-from railhopf.simulate.lyapunov import lyapunov_exponents
+from railhopf.simulation.lyapunov import lyapunov_exponents
 
 from helpers import survey
 
@@ -84,7 +84,7 @@ def test_stable_hunting_cycle_has_largest_exponent_zero():
     """On a stable limit cycle (200 km/h) the largest exponent is that of the flow direction, 0;
     the next is negative. Averaged over a whole number of periods, the flow direction returns to
     itself, so the estimate is 0 but for the decay of the transient (1e-3 over 60 periods)."""
-    from railhopf.simulate import steady_state
+    from railhopf.simulation import steady_state
 
     p = survey()
     V = rh.kmh_to_ms(200.0)
@@ -137,7 +137,7 @@ def test_tangent_vector_grows_as_the_variational_matrix_applied_to_it():
     from railhopf.compiled import integrator as L
     from railhopf.compiled.engines import engine
     from railhopf.models import get_model, load_preset
-    from railhopf.simulate.lyapunov import _start_direction, _tangent_lyapunov
+    from railhopf.simulation.lyapunov import _start_direction, _tangent_lyapunov
 
     p = load_preset("dytsi", model=get_model("cooperrider-bogie"))
     m = p.model

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from railhopf.simulate import simulate
+from railhopf.simulation import simulate
 
 from helpers import rhs_python, survey
 

@@ -7,7 +7,7 @@ import pytest
 
 from railhopf.errors import ParameterError
 from railhopf.results import Status
-from railhopf.simulate import simulate, simulate_batch, steady_state
+from railhopf.simulation import simulate, simulate_batch, steady_state
 
 from helpers import survey
 

@@ -7,7 +7,7 @@ from typer.testing import CliRunner
 
 import railhopf as rh
 from railhopf.cli import app
-from railhopf.simulate import simulate
+from railhopf.simulation import simulate
 
 runner = CliRunner()
 

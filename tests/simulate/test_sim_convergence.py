@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from sim_reference import scipy_reference
 
-from railhopf.simulate import IntegratorOptions, simulate
+from railhopf.simulation import IntegratorOptions, simulate
 
 from helpers import survey
 

@@ -7,7 +7,7 @@ steps for 30 s (a hang in practice). The bound below is ~20x the steps the run n
 
 import numpy as np
 
-from railhopf.simulate import simulate
+from railhopf.simulation import simulate
 
 from helpers import survey
 

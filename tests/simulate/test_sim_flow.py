@@ -120,5 +120,5 @@ def test_flow_reports_failures_as_status_codes():
     res = flow_raw("survey-wheelset", x0, 1.0, 45.0, p, 1e-9, 1e-12, 0.0, 0.0, 5, True, True)
     assert res[0] == L.ST_MAX_STEPS and res[6] == 5
     from railhopf.results import Status
-    from railhopf.simulate import status_from_code
+    from railhopf.simulation import status_from_code
     assert status_from_code(L.ST_MAX_STEPS) is Status.MAX_STEPS and status_from_code(L.ST_SUCCESS).ok

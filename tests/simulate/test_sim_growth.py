@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import railhopf as rh
-from railhopf.simulate import IntegratorOptions, simulate
+from railhopf.simulation import IntegratorOptions, simulate
 
 from helpers import survey
 
@@ -26,8 +26,8 @@ def test_growth_rate_equals_critical_eigenvalue(speed_kmh):
     x0 = 1e-8 * np.real(vec) / abs(vec[0])
     tr = simulate(params, V, x0, 4.0, options=IntegratorOptions(rtol=1e-11, atol=1e-20))
     assert tr.status.ok and tr.max_abs_y(1.0) < 1e-6
-    sel = tr.extrema_y_t_s > 0.3  # the other modes (Re ~ -200 1/s) have died out after 0.3 s
-    sigma = np.polyfit(tr.extrema_y_t_s[sel], np.log(np.abs(tr.extrema_y_m[sel])), 1)[0]
+    sel = tr.lateral_extrema_t_s > 0.3  # the other modes (Re ~ -200 1/s) have died out after 0.3 s
+    sigma = np.polyfit(tr.lateral_extrema_t_s[sel], np.log(np.abs(tr.lateral_extrema_m[sel])), 1)[0]
     assert np.sign(sigma) == np.sign(lam.real) == (1 if speed_kmh > 160 else -1)
     # residual nonlinearity (damper, ~3e-6 relative at this amplitude) and tolerance effects
     assert abs(sigma - lam.real) < 1e-4 * abs(lam.real)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from railhopf.simulate import IntegratorOptions, measures, simulate, steady_state
+from railhopf.simulation import IntegratorOptions, measures, simulate, steady_state
 
 from helpers import rhs_python, survey
 

@@ -17,7 +17,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from sim_reference import scipy_reference
 
-from railhopf.simulate import IntegratorOptions, simulate
+from railhopf.simulation import IntegratorOptions, simulate
 
 from helpers import rhs_python, survey
 

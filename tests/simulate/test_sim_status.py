@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 import railhopf as rh
 from railhopf.errors import ParameterError
 from railhopf.results import Status
-from railhopf.simulate import IntegratorOptions, simulate, steady_state
+from railhopf.simulation import IntegratorOptions, simulate, steady_state
 
 from helpers import rhs_python, survey
 

@@ -43,7 +43,7 @@ def carry(task: RampTask) -> dict:
     each), 'extinction_ms': the start speed of the window in which the motion collapsed (None:
     it reached ``speed_to_ms`` hunting), 'envelope_m': per window, 'simulated_s', 'cpu_s'}.
     """
-    from ..simulate import simulate
+    from ..simulation import simulate
 
     cpu0 = time.thread_time()
     o = task.options

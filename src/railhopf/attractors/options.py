@@ -200,7 +200,7 @@ class AttractorOptions:
         Models with at most this many states (8) get the exponent from the full variational
         flow (d + 1 times a simulation: cheap for the wheelset); with ``lyapunov_method``
         'auto', larger ones (a vehicle) from one tangent vector (about twice a simulation,
-        ``railhopf.simulate.lyapunov``). Also the bound of a cheap model for ``fold_check``
+        ``railhopf.simulation.lyapunov``). Also the bound of a cheap model for ``fold_check``
         and for the default tolerances.
     lyapunov_method : str
         'auto' (above), 'variational', 'tangent' or 'off' (non-periodic attractors are reported
@@ -261,14 +261,14 @@ class AttractorOptions:
         if self.vmin_factor >= self.vmax_factor:
             raise ParameterError(f"{own}.vmin_factor={self.vmin_factor!r} must be below vmax_factor={self.vmax_factor!r}")
         if self.integrator is not None:
-            from ..simulate import IntegratorOptions
+            from ..simulation import IntegratorOptions
 
             if not isinstance(self.integrator, IntegratorOptions):
                 raise ParameterError(f"{own}.integrator={self.integrator!r} must be a "
-                                     "railhopf.simulate.IntegratorOptions or None")
+                                     "railhopf.simulation.IntegratorOptions or None")
 
     def lyapunov_for(self, model) -> str | None:
-        """The method of ``railhopf.simulate.lyapunov_exponents`` for this model's non-periodic
+        """The method of ``railhopf.simulation.lyapunov_exponents`` for this model's non-periodic
         attractors (None: not computed)."""
         if self.lyapunov_time_s <= 0 or self.lyapunov_method == "off":
             return None
@@ -277,7 +277,7 @@ class AttractorOptions:
         return self.lyapunov_method
 
     def integrator_for(self, model):
-        from ..simulate import IntegratorOptions
+        from ..simulation import IntegratorOptions
 
         if self.integrator is not None:
             return self.integrator

@@ -141,8 +141,8 @@ def _clearances(model, params, states):
 def run_speed(task: SpeedTask) -> dict:
     """Integrate window after window at ``task.speed_ms`` until the envelope verdict; return the
     record (JSON-able dict) of the test and of the attractor seen in its last window."""
-    from ..simulate import simulate
-    from ..simulate.lyapunov import lyapunov_exponents
+    from ..simulation import simulate
+    from ..simulation.lyapunov import lyapunov_exponents
 
     cpu0 = time.thread_time()
     o = task.options
@@ -175,8 +175,8 @@ def run_speed(task: SpeedTask) -> dict:
         if y_eq is None:
             y_eq = _centre(False, x_eq, y, lat)
         a = max(float(y.max()) - y_eq, y_eq - float(y.min()), 0.0)
-        if tr.extrema_y_m.size:
-            a = max(a, float(tr.extrema_y_m.max()) - y_eq, y_eq - float(tr.extrema_y_m.min()))
+        if tr.lateral_extrema_m.size:
+            a = max(a, float(tr.lateral_extrema_m.max()) - y_eq, y_eq - float(tr.lateral_extrema_m.min()))
         amps.append(a)
         last = tr
         if death is None:
@@ -234,8 +234,8 @@ def _describe(task, tr, y_eq, hunting, o, integ, lyapunov_exponents) -> dict:
         return out
     params, model = task.params, task.params.model
     y = tr.states[:, model.lateral_index]
-    ymax = max(float(y.max()), float(tr.extrema_y_m.max()) if tr.extrema_y_m.size else -math.inf)
-    ymin = min(float(y.min()), float(tr.extrema_y_m.min()) if tr.extrema_y_m.size else math.inf)
+    ymax = max(float(y.max()), float(tr.lateral_extrema_m.max()) if tr.lateral_extrema_m.size else -math.inf)
+    ymin = min(float(y.min()), float(tr.lateral_extrema_m.min()) if tr.lateral_extrema_m.size else math.inf)
     out.update(y_max_m=ymax, y_min_m=ymin)
     gap, surface = _clearances(model, params, tr.states)
     crossed = any(c.surface in {s.name for s in model.surfaces if s.grazing} for c in tr.crossings)
@@ -247,7 +247,7 @@ def _describe(task, tr, y_eq, hunting, o, integ, lyapunov_exponents) -> dict:
     lean = (ymax - y_eq) + (ymin - y_eq)
     if model.symmetry_for(params) is not None:
         out.update(symmetric=bool(abs(lean) <= 10 * o.rtol * amp), lean_m=lean)
-    pt, py = hunting_peaks(tr.extrema_y_t_s, tr.extrema_y_m, y_eq)
+    pt, py = hunting_peaks(tr.lateral_extrema_t_s, tr.lateral_extrema_m, y_eq)
     motion = classify_motion(py, amp, o.poincare_rtol)
     freq = float((pt.size - 1) / (pt[-1] - pt[0])) if pt.size >= 3 and pt[-1] > pt[0] else nan
     out["frequency_hz"] = freq

@@ -344,7 +344,7 @@ def continue_cmd(
     if plot:
         overlay = None
         if overlay_speeds is not None:
-            from ..simulate import steady_state
+            from ..simulation import steady_state
             from ..sweep import default_hunting_state
             from ..units import ms_to_kmh
 
@@ -353,7 +353,7 @@ def continue_cmd(
             amps = [steady_state(params, v, start, 10.0) for v in speeds]
             ok = [k for k, a in enumerate(amps) if a.status.ok]
             overlay = ([ms_to_kmh(speeds[k]) for k in ok],
-                       [max(abs(amps[k].y_max_m), abs(amps[k].y_min_m)) for k in ok])
+                       [amps[k].max_abs_y_m for k in ok])
         br.plot(plot, brute_force=overlay)
     if floquet_plot:
         br.plot_multipliers(floquet_plot)

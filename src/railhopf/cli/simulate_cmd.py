@@ -9,7 +9,7 @@ from typing import Optional
 import typer
 
 from ..errors import ParameterError
-from ..simulate import IntegratorOptions, simulate
+from ..simulation import IntegratorOptions, simulate
 from ..units import normalise_unit
 from . import _guard
 from ._common import (

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._aliases import renamed
 from ..results import Provenance, Status, to_jsonable
 from ..units import ms_to_kmh
 
@@ -134,15 +135,18 @@ class CycleBranch:
 
     Arrays have one row per converged cycle, in arclength order. ``values`` is the continuation
     parameter (speed [m/s] when ``param == 'V'``). ``floquet_multipliers[k]`` has the trivial
-    multiplier first; ``trivial_error[k] = |mu_trivial - 1|``.
+    multiplier first; ``trivial_error[k] = |mu_trivial - 1|``. ``lateral_max_m``/``lateral_min_m``
+    are the extremes of the lateral channel (the model's ``lateral`` state) over each cycle;
+    ``grazing_level_m`` the offset of the model's nearest grazing surface of that channel (the
+    flange clearance delta of the survey wheelset; nan without one).
     """
 
     param: str
     values: np.ndarray
     x0: np.ndarray
     period_s: np.ndarray
-    y_max_m: np.ndarray
-    y_min_m: np.ndarray
+    lateral_max_m: np.ndarray
+    lateral_min_m: np.ndarray
     floquet_multipliers: np.ndarray
     trivial_error: np.ndarray
     stable: np.ndarray
@@ -155,14 +159,20 @@ class CycleBranch:
     provenance: Provenance
     stats: dict = field(default_factory=dict)
     fixed_speed_ms: float = float("nan")
-    delta_m: float = float("nan")
+    grazing_level_m: float = float("nan")
     value_range: tuple = (float("nan"), float("nan"))  # the requested [vmin, vmax]
     # what switch_branch needs to continue from a point of this branch: (problem, options)
     context: tuple | None = field(default=None, repr=False, compare=False)
     # per cycle, the largest overlap [m] of its extremes with a grazing (flange) surface of any
     # body: > 0 in flange contact, < 0 the clearance left; nan for a model without such surfaces
-    flange_overlap_m: np.ndarray | None = None
-    flange_surface: tuple = ()  # per cycle, the name of the surface that overlap is measured on
+    grazing_overlap_m: np.ndarray | None = None
+    grazing_surface: tuple = ()  # per cycle, the name of the surface that overlap is measured on
+
+    y_max_m = renamed("lateral_max_m", "y_max_m")
+    y_min_m = renamed("lateral_min_m", "y_min_m")
+    delta_m = renamed("grazing_level_m", "delta_m")
+    flange_overlap_m = renamed("grazing_overlap_m", "flange_overlap_m")
+    flange_surface = renamed("grazing_surface", "flange_surface")
 
     # --- derived quantities -----------------------------------------------------------------
     @property
@@ -181,7 +191,7 @@ class CycleBranch:
 
     @property
     def max_abs_y_m(self) -> np.ndarray:
-        return np.maximum(np.abs(self.y_max_m), np.abs(self.y_min_m))
+        return np.maximum(np.abs(self.lateral_max_m), np.abs(self.lateral_min_m))
 
     @property
     def frequency_hz(self) -> np.ndarray:
@@ -254,14 +264,14 @@ class CycleBranch:
         nan / empty for a model without grazing surfaces (``has_flange`` False; None for a
         branch built without the overlaps).
         """
-        ov = self.flange_overlap_m
+        ov = self.grazing_overlap_m
         if ov is None or ov.size == 0 or not np.isfinite(ov).any():
             return {"has_flange": None if ov is None else bool(np.isfinite(ov).any()), "first_contact": [],
                     "n_cycles_in_contact": 0, "n_cycles": int(self.values.size),
                     "min_clearance_m": float("nan"), "min_clearance_at": float("nan"), "min_clearance_surface": ""}
         free = np.flatnonzero(ov <= 0)
         k = free[np.argmax(ov[free])] if free.size else None
-        names = self.flange_surface if len(self.flange_surface) == ov.size else ("",) * ov.size
+        names = self.grazing_surface if len(self.grazing_surface) == ov.size else ("",) * ov.size
         return {"has_flange": True, "first_contact": self.grazing,
                 "min_clearance_surface": names[k] if k is not None else "",
                 "n_cycles_in_contact": int(np.count_nonzero(ov > 0)), "n_cycles": int(ov.size),
@@ -288,14 +298,14 @@ class CycleBranch:
             r = _speed_fields(float(self.values[k]), self.is_speed, self.param)
             r.update({"max_abs_y_m": float(self.max_abs_y_m[k]), "period_s": float(self.period_s[k]),
                       "frequency_hz": float(1.0 / self.period_s[k]), "stable": bool(self.stable[k]),
-                      "y_max_m": float(self.y_max_m[k]), "y_min_m": float(self.y_min_m[k]),
+                      "lateral_max_m": float(self.lateral_max_m[k]), "lateral_min_m": float(self.lateral_min_m[k]),
                       "max_floquet_modulus": float(np.abs(self.floquet_multipliers[k, 1:]).max()),
                       "trivial_multiplier_error": float(self.trivial_error[k]),
                       "newton_iterations": int(self.newton_iterations[k])})
-            if self.flange_overlap_m is not None and self.flange_overlap_m.size == self.values.size:
-                r["flange_overlap_m"] = float(self.flange_overlap_m[k])
-                if len(self.flange_surface) == self.values.size:
-                    r["flange_surface"] = self.flange_surface[k]
+            if self.grazing_overlap_m is not None and self.grazing_overlap_m.size == self.values.size:
+                r["grazing_overlap_m"] = float(self.grazing_overlap_m[k])
+                if len(self.grazing_surface) == self.values.size:
+                    r["grazing_surface"] = self.grazing_surface[k]
             rows.append(r)
         return rows
 
@@ -325,7 +335,7 @@ class CycleBranch:
             "branch_points": [pt(s) for s in self.points("branch_point")],
             "nonlinear_critical_speed_kmh": self.nonlinear_critical_speed_kmh if self.is_speed else None,
             "nonlinear_critical_value": self.nonlinear_critical_value,
-            "delta_m": self.delta_m,
+            "grazing_level_m": self.grazing_level_m,
             "branch": [{k: r[k] for k in (("speed_kmh",) if self.is_speed else ("value",))
                         + ("max_abs_y_m", "period_s", "stable")} for r in self.rows()],
             "max_trivial_multiplier_error": float(np.max(self.trivial_error)) if self.trivial_error.size else None,

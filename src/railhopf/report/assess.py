@@ -299,7 +299,7 @@ def assess_stages(with_tolerances: bool) -> list[Stage]:
         Stage("linear", "Linear stability: Vc, mode shape, damping", _linear_stage,
               code=models + ("railhopf.report.assess", "railhopf.report.assess_figures"), weight=1.0),
         Stage("nonlinear", "Nonlinear critical speed (attractors)", _nonlinear_stage,
-              code=models + ("railhopf.attractors", "railhopf.simulate", "railhopf.continuation",
+              code=models + ("railhopf.attractors", "railhopf.simulation", "railhopf.continuation",
                              "railhopf.execution", "railhopf.report.assess_figures"), weight=20.0),
         Stage("sensitivity", "Elasticities of the linear critical speed", _sensitivity_stage,
               code=models + ("railhopf.sensitivity", "railhopf.report.assess"), weight=2.0),

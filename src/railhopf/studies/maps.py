@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._aliases import renamed
 from ..linear import CriticalSpeedMap
 from ..linear import critical_speed_map as _linear_map
 from ..results import Provenance, Status, to_jsonable
@@ -49,12 +50,14 @@ class AmplitudeMap:
     direction: str
     linear_critical_speed_ms: np.ndarray
     nonlinear_critical_speed_ms: np.ndarray
-    delta_m: np.ndarray
+    grazing_level_m: np.ndarray
     status: Status
     message: str
     provenance: Provenance
     study: Study = field(repr=False, default=None)
     stats: dict = field(default_factory=dict)
+
+    delta_m = renamed("grazing_level_m", "delta_m")
 
     @property
     def speeds_kmh(self) -> np.ndarray:
@@ -71,7 +74,7 @@ class AmplitudeMap:
                 amp[i, j] = p.max_abs_y_m if conv[i, j] else np.nan
         lin = np.array([d.linear_critical_speed_ms for d in study.diagrams])
         nl = np.array([d.nonlinear_critical_speed_ms for d in study.diagrams])
-        delta = np.array([d.delta_m for d in study.diagrams])
+        delta = np.array([d.grazing_level_m for d in study.diagrams])
         return cls(study.parameter, study.values, speeds, amp, conv, direction, lin, nl, delta, study.status,
                    study.message, study.provenance, study, study.stats)
 

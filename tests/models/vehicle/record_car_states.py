@@ -26,7 +26,7 @@ from railhopf.continuation import ContinuationOptions, cycle_problem
 from railhopf.continuation.cycles import _cycle_from_ramp, continue_cycles
 from railhopf.models.params import load_preset
 from railhopf.models.vehicle.builder import CONTINUATION_DEFAULTS
-from railhopf.simulate import IntegratorOptions, simulate, steady_state
+from railhopf.simulation import IntegratorOptions, simulate, steady_state
 
 OUT = Path(__file__).resolve().parent / "data" / "car_states.json"
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import railhopf as rh
-from railhopf.simulate import IntegratorOptions, simulate
+from railhopf.simulation import IntegratorOptions, simulate
 
 D_CONTACT = 8.5e4  # N s/m per wheel: ~5 % of critical damping of the bounce
 

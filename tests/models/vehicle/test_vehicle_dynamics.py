@@ -14,7 +14,7 @@ from railhopf.cli import app
 from railhopf.linear import critical_speed
 from railhopf.models import get_model
 from railhopf.models.params import load_preset
-from railhopf.simulate import IntegratorOptions, simulate
+from railhopf.simulation import IntegratorOptions, simulate
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def bogie():
 
 def _growth_rate(traj, t_from: float) -> float:
     """Slope of log |extrema of y| against time after t_from [1/s] (the hunting mode's real part)."""
-    t, v = traj.extrema_y_t_s, np.abs(traj.extrema_y_m)
+    t, v = traj.lateral_extrema_t_s, np.abs(traj.lateral_extrema_m)
     sel = t > t_from
     return float(np.polyfit(t[sel], np.log(v[sel]), 1)[0])
 
@@ -214,7 +214,7 @@ def test_bogie_branch_starts_at_the_linear_critical_speed(bogie):
     assert br.hopf.value == pytest.approx(lin.critical_speed_ms, rel=1e-6)
     assert br.hopf_type == "supercritical"
     assert br.period_s[0] == pytest.approx(2 * np.pi / br.hopf.omega_rad_s, rel=1e-2)
-    v, a = br.values, br.y_max_m
+    v, a = br.values, br.lateral_max_m
     assert np.all(np.diff(v) > 0) and np.all(np.diff(a) > 0)
     assert br.stable[0]
 
@@ -288,21 +288,21 @@ def test_car_hunting_loses_its_symmetry_below_77_ms():
     from railhopf.continuation.palc import settings_of
     from railhopf.continuation.switching import cycle_symmetry
     from railhopf.models.vehicle.builder import CONTINUATION_DEFAULTS
-    from railhopf.simulate import steady_state
+    from railhopf.simulation import steady_state
 
     p = load_preset("dytsi", model="cooperrider-car")
     rec = _recorded("asymmetric_70")
     x = np.array(rec["state"])
     ss = steady_state(p, 70.0, x, 4.0, tail_fraction=1.0)
     assert ss.status.ok
-    assert ss.y_max_m + ss.y_min_m > 3e-4  # symmetric hunting has y_max = -y_min
+    assert ss.lateral_max_m + ss.lateral_min_m > 3e-4  # symmetric hunting has y_max = -y_min
     # the recorded state is on the attractor already: 20 periods of transient, not 300
     opts = ContinuationOptions(**{**CONTINUATION_DEFAULTS, "transient_periods": 20.0})
     pr = cycle_problem(p, "V")
     pt, why = cycle_from_simulation(pr, 70.0, opts, x)
     assert pt is not None, why
-    assert pt.ev.y_max == pytest.approx(ss.y_max_m, abs=5e-5)
-    assert pt.ev.y_min == pytest.approx(ss.y_min_m, abs=5e-5)
+    assert pt.ev.y_max == pytest.approx(ss.lateral_max_m, abs=5e-5)
+    assert pt.ev.y_min == pytest.approx(ss.lateral_min_m, abs=5e-5)
     assert 1 / pt.period() == pytest.approx(4.857, abs=0.01)  # the simulated frequency
     kind, _ = cycle_symmetry(pr, pt.z, settings_of(opts))
     assert kind == "none"

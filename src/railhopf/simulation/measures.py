@@ -1,7 +1,7 @@
 """Steady-state measures of a simulated run: amplitude, RMS, frequency, Poincare section, and a
 test of convergence to a limit cycle.
 
-All take a :class:`~railhopf.simulate.trajectory.Trajectory` and a *tail* window, the last
+All take a :class:`~railhopf.simulation.trajectory.Trajectory` and a *tail* window, the last
 ``tail_fraction`` of the simulated time, where the transient is assumed to have died out.
 y is the model's lateral channel (its ``lateral`` state) and psi its yaw channel. Extremes come
 from the extrema the integrator located on its dense output (zeros of their rates, Brent to
@@ -56,7 +56,7 @@ def _max_abs(traj, ext_t, ext_v, c, tail_fraction):
 
 def max_abs_y(traj, tail_fraction: float = 0.25) -> float:
     """max |y| [m] over the tail window (located extrema, window ends included)."""
-    return _max_abs(traj, traj.extrema_y_t_s, traj.extrema_y_m, traj.model.lateral_index, tail_fraction)
+    return _max_abs(traj, traj.lateral_extrema_t_s, traj.lateral_extrema_m, traj.model.lateral_index, tail_fraction)
 
 
 def channel_maxima(traj, tail_fraction: float = 0.25) -> dict:
@@ -79,7 +79,7 @@ def max_abs_psi(traj, tail_fraction: float = 0.25) -> float:
     """max |psi| [rad] over the tail window (located extrema, window ends included)."""
     if traj.model.yaw_index < 0:
         return float("nan")
-    return _max_abs(traj, traj.extrema_psi_t_s, traj.extrema_psi_rad, traj.model.yaw_index, tail_fraction)
+    return _max_abs(traj, traj.yaw_extrema_t_s, traj.yaw_extrema_rad, traj.model.yaw_index, tail_fraction)
 
 
 def rms(traj, component: str = "y", tail_fraction: float = 0.25) -> float:

@@ -132,8 +132,7 @@ def simulate(params, speed: float, x0, duration: float, *,
     Example
     -------
     >>> import railhopf as rh
-    >>> from railhopf.simulate import simulate
-    >>> tr = simulate(rh.load_preset("survey2012"), 170 / 3.6, (0.02, 0, 0, 0), 5.0)
+    >>> tr = rh.simulate(rh.load_preset("survey2012"), 170 / 3.6, (0.02, 0, 0, 0), 5.0)
     >>> tr.status.ok
     True
     """
@@ -206,7 +205,7 @@ def simulate(params, speed: float, x0, duration: float, *,
         status=status, stop_reason="interrupted" if interrupted else _stop_reason(code, stop), t0_s=t0, t_end_s=t_end, duration_s=T, x0=x,
         final_state=state, speed_ms=V0, speed_rate=rate,
         poincare_t_s=np.concatenate(pt), poincare_states=np.concatenate(px).reshape(-1, d),
-        extrema_y_t_s=lat[0], extrema_y_m=lat[1], extrema_psi_t_s=yaw[0], extrema_psi_rad=yaw[1],
+        lateral_extrema_t_s=lat[0], lateral_extrema_m=lat[1], yaw_extrema_t_s=yaw[0], yaw_extrema_rad=yaw[1],
         provenance=_provenance(params, options, switching, speed_ms=V0, speed_rate_ms2=rate, t0_s=t0,
                                duration_s=T, x0=x, v_stop_ms=v_stop),
         model=model,
@@ -232,7 +231,8 @@ def steady_state(params, speed: float, x0, duration: float, *, tail_fraction: fl
     Returns
     -------
     SteadyState
-        ``max_abs_y_m``, ``max_abs_psi_rad``, ``frequency_hz``, ``converged_cycle``,
+        ``lateral_max_m``/``lateral_min_m``, ``yaw_max_rad``/``yaw_min_rad``, ``max_abs_y_m``,
+        ``max_abs_psi_rad``, ``frequency_hz``, ``converged_cycle``,
         ``poincare_t_s``/``poincare_states``, ``final_state``, ``status``, ``stats``.
 
     Raises
@@ -269,14 +269,14 @@ def steady_state(params, speed: float, x0, duration: float, *, tail_fraction: fl
     return SteadyState(
         status=status_from_code(code), stop_reason=_stop_reason(code, stop), speed_ms=V0, speed_rate=rate,
         t0_s=t0, t_end_s=t_end, tail_start_s=t_tail, x0=x, final_state=z[:model.dim].copy(),
-        y_max_m=float(tail[0, L.TAIL_MAX]), y_min_m=float(tail[0, L.TAIL_MIN]),
-        psi_max_rad=psi[0], psi_min_rad=psi[1],
+        lateral_max_m=float(tail[0, L.TAIL_MAX]), lateral_min_m=float(tail[0, L.TAIL_MIN]),
+        yaw_max_rad=psi[0], yaw_min_rad=psi[1],
         poincare_t_s=res.poinc_t.copy(), poincare_states=res.poinc_x.copy(),
         stats=IntegratorStats(int(s[0]), int(s[1]), int(s[2]), int(s[3])),
         provenance=_provenance(params, options, switching, speed_ms=V0, speed_rate_ms2=rate, t0_s=t0,
                                duration_s=T, x0=x, v_stop_ms=v_stop, tail_fraction=f),
         model=model,
-        extrema_y_t_s=ext_y[0], extrema_y_m=ext_y[1],
+        lateral_extrema_t_s=ext_y[0], lateral_extrema_m=ext_y[1],
     )
 
 

@@ -1,8 +1,7 @@
 """Nonlinear time simulation of any model: compiled DOP853 with exact switching.
 
 >>> import railhopf as rh
->>> from railhopf.simulate import simulate, IntegratorOptions
->>> tr = simulate(rh.load_preset("survey2012"), 170 / 3.6, (0.02, 0, 0, 0), 5.0)
+>>> tr = rh.simulate(rh.load_preset("survey2012"), 170 / 3.6, (0.02, 0, 0, 0), 5.0)
 >>> tr.status.ok and tr.max_abs_y() > 0.0091
 True
 
@@ -22,12 +21,16 @@ The compiled kernels are in ``railhopf.compiled.integrator`` (``flow`` for shoot
 variational equations, ``integrate`` for everything else); see docs/integrator.md.
 """
 
+from .. import _aliases
 from . import measures
 from .batch import default_workers, simulate_batch
 from .lyapunov import LyapunovResult, lyapunov_exponents
 from .options import IntegratorOptions, status_from_code
 from .simulation import simulate, steady_state
 from .trajectory import Crossing, IntegratorStats, SteadyState, Trajectory
+
+# every submodule is imported above: the old names railhopf.simulate[.<module>] become these modules
+_aliases.alias_simulation()
 
 __all__ = [
     "IntegratorOptions", "simulate", "steady_state", "simulate_batch", "Trajectory", "SteadyState", "Crossing",

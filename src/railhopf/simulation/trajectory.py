@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._aliases import renamed
 from ..results import Provenance, Status, to_jsonable
 from ..units import ms_to_kmh
 from . import measures as M
@@ -81,9 +82,10 @@ class Trajectory:
     """A simulated run of a model; ``states[:, i]`` is the model's state i (``state_names``).
 
     ``t_s``/``states`` are the stored samples (uniform ``save_dt`` grid from the dense output, or
-    every step end); extrema of the lateral channel y (the model's ``lateral`` state: y of the
-    leading wheelset) and of the yaw channel psi, and the Poincare points, were located by the
-    integrator on its dense output. ``status`` says whether the run reached its end (``t_end_s`` is where it
+    every step end); the extrema of the lateral channel (``lateral_extrema_t_s``/``_m``: the model's
+    ``lateral`` state, e.g. y of the leading wheelset) and of the yaw channel (``yaw_extrema_t_s``/
+    ``_rad``: its ``yaw`` state, empty when it has none), and the Poincare points, were located by
+    the integrator on its dense output. ``status`` says whether the run reached its end (``t_end_s`` is where it
     stopped; ``stop_reason`` is ``end_time``, ``v_stop``, ``diverged``, ``max_steps`` or
     ``step_too_small``). The speed at time t is ``speed_ms + speed_rate * (t - t0_s)``.
     """
@@ -103,12 +105,17 @@ class Trajectory:
     speed_rate: float
     poincare_t_s: np.ndarray
     poincare_states: np.ndarray
-    extrema_y_t_s: np.ndarray
-    extrema_y_m: np.ndarray
-    extrema_psi_t_s: np.ndarray
-    extrema_psi_rad: np.ndarray
+    lateral_extrema_t_s: np.ndarray
+    lateral_extrema_m: np.ndarray
+    yaw_extrema_t_s: np.ndarray
+    yaw_extrema_rad: np.ndarray
     provenance: Provenance = field(repr=False, default=None)
     model: object = field(repr=False, default=None)
+
+    extrema_y_t_s = renamed("lateral_extrema_t_s", "extrema_y_t_s")
+    extrema_y_m = renamed("lateral_extrema_m", "extrema_y_m")
+    extrema_psi_t_s = renamed("yaw_extrema_t_s", "extrema_psi_t_s")
+    extrema_psi_rad = renamed("yaw_extrema_rad", "extrema_psi_rad")
 
     # --- convenience views ---
     @property
@@ -157,7 +164,7 @@ class Trajectory:
     def n_switches(self) -> int:
         return self.stats.n_switch
 
-    # --- measures (railhopf.simulate.measures) ---
+    # --- measures (railhopf.simulation.measures) ---
     def max_abs_y(self, tail_fraction: float = 0.25) -> float:
         """max |y| [m] over the last ``tail_fraction`` of the run."""
         return M.max_abs_y(self, tail_fraction)
@@ -246,12 +253,14 @@ class Trajectory:
 class SteadyState:
     """Steady measures of a run whose time history was not stored (``steady_state``).
 
-    Over the tail window [``tail_start_s``, ``t_end_s``]: ``max_abs_y_m`` (lateral channel),
-    ``max_abs_psi_rad`` (yaw channel) and the extremes, located on the dense output; all
+    Over the tail window [``tail_start_s``, ``t_end_s``]: the extremes of the lateral channel
+    (``lateral_max_m``, ``lateral_min_m``: the model's ``lateral`` state) and of the yaw channel
+    (``yaw_max_rad``, ``yaw_min_rad``: its ``yaw`` state, nan when it has none), located on the
+    dense output, and ``max_abs_y_m``, ``max_abs_psi_rad`` from them; all
     Poincare points of the run (maxima of the lateral channel with a positive value) with their
     times; ``frequency_hz`` from the Poincare times in the tail;
-    ``converged_cycle`` as :func:`railhopf.simulate.measures.is_converged_cycle`; every located
-    extremum of the lateral channel (``extrema_y_t_s``, ``extrema_y_m``).
+    ``converged_cycle`` as :func:`railhopf.simulation.measures.is_converged_cycle`; every located
+    extremum of the lateral channel (``lateral_extrema_t_s``, ``lateral_extrema_m``).
     """
 
     status: Status
@@ -263,17 +272,24 @@ class SteadyState:
     tail_start_s: float
     x0: np.ndarray
     final_state: np.ndarray
-    y_max_m: float
-    y_min_m: float
-    psi_max_rad: float
-    psi_min_rad: float
+    lateral_max_m: float
+    lateral_min_m: float
+    yaw_max_rad: float
+    yaw_min_rad: float
     poincare_t_s: np.ndarray
     poincare_states: np.ndarray
     stats: IntegratorStats
     provenance: Provenance = field(repr=False, default=None)
     model: object = field(repr=False, default=None)
-    extrema_y_t_s: np.ndarray = field(repr=False, default_factory=lambda: np.empty(0))
-    extrema_y_m: np.ndarray = field(repr=False, default_factory=lambda: np.empty(0))
+    lateral_extrema_t_s: np.ndarray = field(repr=False, default_factory=lambda: np.empty(0))
+    lateral_extrema_m: np.ndarray = field(repr=False, default_factory=lambda: np.empty(0))
+
+    y_max_m = renamed("lateral_max_m", "y_max_m")
+    y_min_m = renamed("lateral_min_m", "y_min_m")
+    psi_max_rad = renamed("yaw_max_rad", "psi_max_rad")
+    psi_min_rad = renamed("yaw_min_rad", "psi_min_rad")
+    extrema_y_t_s = renamed("lateral_extrema_t_s", "extrema_y_t_s")
+    extrema_y_m = renamed("lateral_extrema_m", "extrema_y_m")
 
     @property
     def message(self) -> str:
@@ -281,11 +297,11 @@ class SteadyState:
 
     @property
     def max_abs_y_m(self) -> float:
-        return max(abs(self.y_max_m), abs(self.y_min_m))
+        return max(abs(self.lateral_max_m), abs(self.lateral_min_m))
 
     @property
     def max_abs_psi_rad(self) -> float:
-        return max(abs(self.psi_max_rad), abs(self.psi_min_rad))
+        return max(abs(self.yaw_max_rad), abs(self.yaw_min_rad))
 
     @property
     def speed_kmh(self) -> float:
@@ -314,8 +330,8 @@ class SteadyState:
             "t0_s": self.t0_s, "t_end_s": self.t_end_s, "tail_start_s": self.tail_start_s,
             "x0": self.x0, "final_state": self.final_state,
             "max_abs_y_m": self.max_abs_y_m, "max_abs_psi_rad": self.max_abs_psi_rad,
-            "y_max_m": self.y_max_m, "y_min_m": self.y_min_m,
-            "psi_max_rad": self.psi_max_rad, "psi_min_rad": self.psi_min_rad,
+            "lateral_max_m": self.lateral_max_m, "lateral_min_m": self.lateral_min_m,
+            "yaw_max_rad": self.yaw_max_rad, "yaw_min_rad": self.yaw_min_rad,
             "frequency_hz": self.frequency_hz, "converged_cycle": self.converged_cycle,
             "n_poincare_points": int(self.poincare_t_s.size),
             "n_steps": self.stats.n_accepted, "n_rejected": self.stats.n_rejected, "n_rhs": self.stats.n_rhs,

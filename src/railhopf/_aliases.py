@@ -1,0 +1,71 @@
+"""Old names of renamed API, kept for one release: result fields (:func:`renamed`, a read-only
+property that warns) and the module names of the subpackage ``railhopf.simulate`` (now
+``railhopf.simulation``, so that ``railhopf.simulate`` is the function).
+
+Every old name has an entry in ``sys.modules`` from ``import railhopf`` on, so the import system never
+loads an old name itself: that would run a file a second time as another module (with classes of
+its own) and set the attribute on the parent, so ``railhopf.simulate`` would become a module again.
+Until ``railhopf.simulation`` is imported an entry is a placeholder that imports it on first use;
+the package then puts its own module objects under the old names (:func:`alias_simulation`).
+
+``from railhopf.simulate import simulate`` and ``from railhopf.simulate.trajectory import
+Trajectory`` keep working; ``import railhopf.simulate.trajectory`` followed by attribute access
+through ``railhopf.simulate`` does not, since that attribute is the function.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+import warnings
+
+
+def renamed(new: str, old: str) -> property:
+    """The read-only property ``old`` of a result: attribute ``new``, with a DeprecationWarning."""
+
+    def get(self):
+        warnings.warn(f"{type(self).__name__}.{old} is deprecated (removed in the next release): use {new}",
+                      DeprecationWarning, stacklevel=2)
+        return getattr(self, new)
+
+    return property(get, doc=f"Deprecated: ``{new}``.")
+
+
+OLD = "railhopf.simulate"
+NEW = "railhopf.simulation"
+SUBMODULES = ("batch", "lyapunov", "measures", "options", "simulation", "trajectory")
+
+
+def _names():
+    return [("", "")] + [(f".{s}", f".{s}") for s in SUBMODULES]
+
+
+class _Placeholder(types.ModuleType):
+    """An old module name before the new package is imported: any attribute imports it."""
+
+    def __init__(self, name: str, target: str):
+        super().__init__(name, f"Deprecated alias of {target}.")
+        self._target = target
+        # the import system reads __spec__ on every import of the name: from here it imports the target
+        del self.__spec__
+
+    def __getattr__(self, attr):
+        if attr == "_target":
+            raise AttributeError(attr)
+        return getattr(importlib.import_module(self._target), attr)
+
+
+def install_placeholders() -> None:
+    """Reserve the old names (``import railhopf``; cheap: nothing is imported)."""
+    for old, new in _names():
+        sys.modules.setdefault(OLD + old, _Placeholder(OLD + old, NEW + new))
+
+
+def alias_simulation() -> None:
+    """The old names point at the modules of ``railhopf.simulation`` (all of them imported)."""
+    for old, new in _names():
+        sys.modules[OLD + old] = sys.modules[NEW + new]
+
+
+__all__: list[str] = []
