@@ -96,10 +96,38 @@ def test_second_run_is_cached(dossier, tmp_path):
     assert len(again["verdict"]) == 1
 
 
+def test_top_speed_and_threshold_reach_the_search(dossier, tmp_path):
+    """--top and --threshold go to the attractor search (a curve needs them: there the default
+    start at 1.05 Vc can lie below the hunting): only the nonlinear stage is recomputed."""
+    src, s = dossier
+    out = tmp_path / "top"
+    shutil.copytree(src, out)
+    # 150 km/h is below the fold of cycles (156.53 km/h): no hunting to start from, said so
+    r = runner.invoke(app, ["assess", "--out", str(out), "--top", "150", "--json"])
+    assert r.exit_code == 3, r.output
+    low = json.loads(r.stdout)
+    assert {st["stage"]: st["status"] for st in low["stages"]} == {"linear": "cached", "nonlinear": "computed",
+                                                                  "sensitivity": "cached"}
+    assert low["nonlinear_critical_speed_ms"] is None and "vmax=41.6667 m/s" in low["nonlinear_message"]
+    assert low["provenance"]["options"]["top_speed_ms"] == pytest.approx(150 / 3.6, rel=1e-12)
+    # started at 170 km/h instead of 168 (1.05 Vc) the bracket still holds the fold
+    r = runner.invoke(app, ["assess", "--out", str(out), "--top", "170", "--json"])
+    assert r.exit_code == 0, r.output
+    hi = json.loads(r.stdout)
+    lo_b, hi_b = hi["nonlinear_bracket_kmh"]
+    assert lo_b <= 156.531 <= hi_b and hi_b - lo_b <= 0.1 * 3.6 + 1e-9
+    # a threshold above the survey's hunting amplitude (about 8 mm at 170 km/h): nothing hunts
+    r = runner.invoke(app, ["assess", "--out", str(out), "--top", "170", "--threshold", "0.05", "--json"])
+    assert r.exit_code == 3, r.output
+    assert json.loads(r.stdout)["nonlinear_critical_speed_ms"] is None
+
+
 @pytest.mark.parametrize("args, message", [
     (["--model", "no-such-model"], "no-such-model"),
     (["--operating-speed", "0"], "--operating-speed"),
     (["--operating-speed", "-5"], "--operating-speed"),
+    (["--top", "0"], "--top"),
+    (["--threshold", "-1e-3"], "--threshold"),
 ])
 def test_bad_input_is_exit_2(tmp_path, args, message):
     r = runner.invoke(app, ["assess", "--out", str(tmp_path / "o"), *args])

@@ -7,6 +7,7 @@ verdict per operating speed. Exit code 3 when a stage failed or a critical speed
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import List, Optional
@@ -67,6 +68,11 @@ def assess_cmd(
                                           "(default 64; --quick 32; a power of two for pce)."),
     resolution: Optional[float] = typer.Option(None, "--resolution", help="Bracket width of the nonlinear critical "
                                                "speed [m/s] (default 0.1; --quick 0.5)."),
+    top: Optional[float] = typer.Option(None, "--top", help="The speed at which the attractor search starts "
+                                        "hunting (in --unit; default 1.05 times the linear critical speed). In a "
+                                        "curve, give a speed where the vehicle hunts."),
+    threshold: Optional[float] = typer.Option(None, "--threshold", help="The amplitude [m] about the equilibrium "
+                                              "below which motion is not hunting (default 1e-4)."),
     quick: bool = typer.Option(False, "--quick", help="A preview: coarser speeds, fewer samples, resolution 0.5 m/s."),
     no_cache: bool = typer.Option(False, "--no-cache", help="Recompute every stage even if its inputs are unchanged."),
     force: bool = typer.Option(False, "--force", help="Write into an --out folder that holds other files."),
@@ -76,6 +82,12 @@ def assess_cmd(
 
     Exit code 3 when a stage failed or a critical speed was not found (the report says why)."""
     ops = tuple(speed_arg(v, unit, "--operating-speed") for v in (operating_speed or ()))
+    top_ms = speed_arg(top, unit, "--top") if top is not None else None
+    if threshold is not None and not (math.isfinite(threshold) and threshold > 0):
+        from ..errors import ParameterError
+
+        raise ParameterError(f"--threshold={threshold!r} m is not allowed: a hunting amplitude is a finite number "
+                             "> 0 m (e.g. 1e-3 for 1 mm)")
     if tolerances is not None:
         _guard.check_input_file(tolerances, "--tolerances")
     if tolerance_method not in TOLERANCE_METHODS:
@@ -86,7 +98,8 @@ def assess_cmd(
     _guard.check_output_dir(out, "--out", force=force, owned=OWNED)
     params = params_spec.resolve()
     opts = AssessOptions(operating_speeds_ms=ops, tolerances=tolerances, tolerance_method=tolerance_method,
-                         samples=samples, quick=quick, resolution_ms=resolution, use_cache=not no_cache)
+                         samples=samples, quick=quick, resolution_ms=resolution, top_speed_ms=top_ms,
+                         hunting_threshold_m=threshold, use_cache=not no_cache)
     with _guard.clean_on_failure(out):
         res = assess(params, out, options=opts, progress=StageLines())
     s = res.summary

@@ -19,6 +19,7 @@ the page never recomputes a number.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import time
@@ -64,6 +65,10 @@ class AssessOptions:
     ``tolerance_method`` : 'pce' (default) or 'lhs'; ``samples``: model runs of that study
     (default 64, quick 32; a power of two for 'pce'). ``quick`` : coarser speeds, fewer samples, resolution 0.5 m/s.
     ``resolution_ms`` : bracket width of the nonlinear critical speed (default 0.1, quick 0.5).
+    ``top_speed_ms`` : the speed [m/s] at which the attractor search starts hunting (default 1.05 times
+    the linear critical speed; in a curve, give a speed where the vehicle hunts).
+    ``hunting_threshold_m`` : the amplitude about the equilibrium below which motion is not hunting
+    (default: the attractor search's, 1e-4 m).
     ``use_cache=False`` recomputes every stage.
     """
 
@@ -73,6 +78,8 @@ class AssessOptions:
     samples: int | None = None
     quick: bool = False
     resolution_ms: float | None = None
+    top_speed_ms: float | None = None
+    hunting_threshold_m: float | None = None
     seed: int = 0
     use_cache: bool = True
 
@@ -92,6 +99,10 @@ class AssessOptions:
                                  f"Sobol' design is balanced only then): {lo} or {2 * lo}, or use 'lhs'")
         if self.resolution_ms is not None and not (math.isfinite(self.resolution_ms) and self.resolution_ms > 0):
             raise ParameterError(f"resolution_ms={self.resolution_ms!r} must be finite and > 0 m/s")
+        for name, unit in (("top_speed_ms", "m/s"), ("hunting_threshold_m", "m")):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"{name}={v!r} is not allowed: it must be a finite number > 0 {unit}")
 
     @property
     def resolution(self) -> float:
@@ -215,10 +226,14 @@ def _linear_stage(ctx) -> dict:
 
 
 def _nonlinear_stage(ctx) -> dict:
-    from ..attractors import nonlinear_critical_speed
+    from ..attractors import AttractorOptions, nonlinear_critical_speed
     from . import assess_figures as F
 
-    r = nonlinear_critical_speed(ctx.params, resolution_ms=ctx.options["resolution_ms"])
+    o = AttractorOptions()
+    if ctx.options.get("hunting_threshold_m") is not None:
+        o = dataclasses.replace(o, hunting_threshold_m=ctx.options["hunting_threshold_m"])
+    r = nonlinear_critical_speed(ctx.params, vmax=ctx.options.get("top_speed_ms"),
+                                 resolution_ms=ctx.options["resolution_ms"], options=o)
     d = r.to_dict()
     d.pop("provenance", None)
     rows = list(d["attractors"])
@@ -345,6 +360,10 @@ def _stage_options(name: str, options: AssessOptions, ident: dict, tol_text) -> 
         o["damping_points"] = QUICK_DAMPING_POINTS if options.quick else DAMPING_POINTS
     elif name == "nonlinear":
         o["resolution_ms"] = options.resolution
+        # only when given, so that a dossier cached before these options existed stays valid
+        for key in ("top_speed_ms", "hunting_threshold_m"):
+            if getattr(options, key) is not None:
+                o[key] = float(getattr(options, key))
     elif name == "tolerances":
         o.update(tolerances_text=tol_text, method=options.tolerance_method, samples=options.n_samples,
                  seed=options.seed, operating_speeds_ms=[float(v) for v in options.operating_speeds_ms])
@@ -538,7 +557,8 @@ def build_summary(params, outcomes, options: AssessOptions, run_time: float) -> 
                        "options": {"quick": options.quick, "resolution_ms": options.resolution,
                                    "tolerances": None if options.tolerances is None else str(options.tolerances),
                                    "tolerance_method": options.tolerance_method, "samples": options.n_samples,
-                                   "seed": options.seed},
+                                   "seed": options.seed, "top_speed_ms": options.top_speed_ms,
+                                   "hunting_threshold_m": options.hunting_threshold_m},
                        "versions": software_versions()},
         "run_time_s": run_time,
         "compute_time_s": sum(o.compute_seconds for o in outcomes),
