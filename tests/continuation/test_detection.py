@@ -13,21 +13,24 @@ from railhopf.continuation import detection
 from railhopf.continuation.palc import BranchPoint
 from railhopf.results import Status
 
+#: the discretisation the fake cycles are on (the location only asks which equations)
+DISC = SimpleNamespace(equations="full-period")
+
 
 def _locate(monkeypatch, lam_of_s, bound):
-    def correct(problem, a, s, options, guess=None):
+    def correct(disc, a, s, options, guess=None):
         return SimpleNamespace(converged=True, z=np.array([0.0, lam_of_s(s)]))
 
     def make_point(problem, res, t_prev, t=None):
-        return BranchPoint(res.z, np.asarray(t_prev, float), None, None, 0)
+        return BranchPoint(res.z, np.asarray(t_prev, float), None, None, 0, DISC)
 
     monkeypatch.setattr(detection, "correct", correct)
     monkeypatch.setattr(detection, "make_point", make_point)
     problem = SimpleNamespace(z_scale=np.ones(2))
     options = SimpleNamespace(locate_max_iter=60, locate_tol=1e-10)
     t = np.array([0.0, 1.0])
-    a = BranchPoint(np.array([0.0, lam_of_s(0.0)]), t, None, None, 0)
-    b = BranchPoint(np.array([0.0, 2.0]), t, None, None, 0)  # arclength 2 from a along t
+    a = BranchPoint(np.array([0.0, lam_of_s(0.0)]), t, None, None, 0, DISC)
+    b = BranchPoint(np.array([0.0, 2.0]), t, None, None, 0, DISC)  # arclength 2 from a along t
     return detection.locate("bound", problem, a, b, options, bound=bound)
 
 

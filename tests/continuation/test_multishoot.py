@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from railhopf.continuation import continue_hunting, cycle_problem, floquet_multipliers
-from railhopf.continuation.multishoot import evaluate_multi, newton_multi, split
+from railhopf.continuation.multishoot import evaluate_multi, split
+from railhopf.continuation.newton import newton
+from railhopf.continuation.po import MultipleShooting
 from railhopf.continuation.shooting import IntegratorSettings, evaluate
 
 from helpers import survey
@@ -58,15 +60,17 @@ def test_agrees_with_single_shooting_on_a_mild_cycle(cycle):
     mu_s = floquet_multipliers(single.monodromy, single.jacobian[:4, 4])
     np.testing.assert_allclose(np.abs(mu_m.multipliers), np.abs(mu_s.multipliers), atol=1e-7)
     assert mu_m.trivial_error < 1e-7  # as on the single-shooting branch
-    # Newton on the multiple-shooting system, speed fixed, from a perturbed start: the same cycle
-    c = np.zeros(Z.size)
+    # Newton on the multiple-shooting system, speed fixed, from a perturbed start (cut into
+    # segments along its own orbit): the same cycle
+    c = np.zeros(z.size)
     c[-1] = 1.0
-    Z0 = Z + 1e-3 * np.concatenate([np.tile(pr.x_scale, M), [pr.T_scale, 0.0]]) * np.sin(np.arange(Z.size))
-    Zs, ok, iters, _ = newton_multi(pr, Z0, M, c, z[-1], st)
-    assert ok and iters <= 8
+    z0 = z + 1e-3 * np.concatenate([pr.x_scale, [pr.T_scale, 0.0]]) * np.sin(np.arange(z.size))
+    res = newton(MultipleShooting(pr, st, M), z0, c, z[-1], max_iter=12, max_update=np.inf, stall=False)
+    assert res.converged and res.iterations <= 8, res.reason
+    assert res.disc.segments == M and res.ev.monodromy.shape == (4, 4)
     # both solved to a scaled Newton update of 1e-9
-    np.testing.assert_allclose(Zs[:4] / pr.x_scale, z[:4] / pr.x_scale, atol=1e-7)
-    assert Zs[-2] == pytest.approx(z[-2], rel=1e-8)
+    np.testing.assert_allclose(res.z[:4] / pr.x_scale, z[:4] / pr.x_scale, atol=1e-7)
+    assert res.z[-2] == pytest.approx(z[-2], rel=1e-8)
 
 
 def test_auto_switches_to_multiple_shooting_on_strongly_unstable_bautin_cycles():

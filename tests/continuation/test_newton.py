@@ -1,4 +1,4 @@
-"""The quasi-Newton corrector (newton_reuse) against exact Newton on the same shooting problem."""
+"""The quasi-Newton corrector (newton_reuse) against exact Newton on the same single-shooting equations."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import numpy as np
 
 from railhopf.continuation import continue_hunting, cycle_problem
 from railhopf.continuation.newton import newton, newton_reuse
+from railhopf.continuation.po import SingleShooting
 from railhopf.continuation.shooting import IntegratorSettings, evaluate, flow_counts
 
 from helpers import survey
@@ -29,9 +30,9 @@ def test_reuse_converges_to_the_exact_newton_solution_with_fewer_variational_flo
     c[-1] = 1.0  # the speed fixed at the cycle's own speed
     guess = z + 1e-3 * S * np.array([1.0, 0.0, -1.0, 0.5, 0.3, 0.0])
     n0 = flow_counts()
-    exact = newton(pr, guess, c, z[-1], st)
+    exact = newton(SingleShooting(pr, st), guess, c, z[-1])
     n1 = flow_counts()
-    quasi = newton_reuse(pr, guess, c, z[-1], st, J_nb)
+    quasi = newton_reuse(SingleShooting(pr, st), guess, c, z[-1], J_nb)
     n2 = flow_counts()
     assert exact.converged and quasi.converged, (exact.reason, quasi.reason)
     # both stop at a scaled update below 1e-9; the cycle is the same to that tolerance
@@ -52,7 +53,7 @@ def test_plain_mode_returns_the_cycle_without_monodromy():
     guess = z + 1e-4 * pr.z_scale * np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])
     J_nb = evaluate(pr, z_nb, st).jacobian
     n0 = flow_counts()
-    res = newton_reuse(pr, guess, c, z[-1], st, J_nb, check=False)
+    res = newton_reuse(SingleShooting(pr, st), guess, c, z[-1], J_nb, check=False)
     n1 = flow_counts()
     assert res.converged
     assert n1[1] == n0[1]  # no variational flow at all
@@ -81,7 +82,7 @@ def test_restarts_reach_the_same_cycle_on_plain_flows():
     runs = {}
     for restarts in (0, 3):
         n0 = flow_counts()
-        res = newton_reuse(pr, guess, c, z[-1], st, J_far, restarts=restarts)
+        res = newton_reuse(SingleShooting(pr, st), guess, c, z[-1], J_far, restarts=restarts)
         n1 = flow_counts()
         assert res.converged, res.reason
         runs[restarts] = (res, n1[1] - n0[1], n1[0] - n0[0])

@@ -12,7 +12,8 @@ from ..results import Provenance, Status
 from . import floquet as FQ
 from .branch import CycleBranch, SpecialPoint
 from .detection import changes_sign, crossing_multiplier, locate, tracked_multiplier
-from .halfperiod import cycle_symmetry, symmetric_corrector
+from .halfperiod import cycle_symmetry
+from .po import symmetric_corrector
 from .shooting import flow_counts, settings_of
 from .stops import backwards, clip_end
 
@@ -54,8 +55,9 @@ def special_points(problem, pts, options) -> list:
             if kind == "grazing" and not has_grazing:
                 continue
             # on the full-period equations a multiplier through +1 next to a fold is the fold's;
-            # on the half-period ones (half_map) the symmetry-breaking test is the map's own
-            if kind == "branch_point" and (not symmetric or (a.half_map is None and _fold_changes(problem, pts, k))):
+            # on the half-period ones the symmetry-breaking test is the half-period map's own
+            if kind == "branch_point" and (not symmetric or (a.disc.equations == "full-period"
+                                                              and _fold_changes(problem, pts, k))):
                 continue
             if changes_sign(kind, a, b, problem):
                 corrector = None
@@ -63,7 +65,8 @@ def special_points(problem, pts, options) -> list:
                     # on a branch of symmetric cycles, locate on the half-period equations: the
                     # pitchfork is regular there, while the full-period corrector near it can
                     # land on the asymmetric cycles
-                    if a.half_map is not None or cycle_symmetry(problem, a.z, settings_of(options))[0] == "spatio-temporal":
+                    if (a.disc.equations == "half-period"
+                            or cycle_symmetry(problem, a.z, settings_of(options))[0] == "spatio-temporal"):
                         corrector = symmetric_corrector
                 pt, status, iters, gabs = locate(kind, problem, a, b, options,
                                                  after=grazed if kind == "fold" else None, corrector=corrector)
@@ -75,13 +78,9 @@ def special_points(problem, pts, options) -> list:
                 lams = (a.lam(), b.lam(), ref.lam())
                 extra = {}
                 if kind in ("branch_point", "period_doubling", "neimark_sacker"):
-                    mu = FQ.critical_multiplier(kind, ref.floquet)
-                    if kind == "branch_point" and ref.half_map is not None:
-                        # nu^2 of H's eigenvalue nearest -1: on a cycle whose monodromy is only
-                        # accurate to ~1e-3 (the car) the trivial and the critical multiplier, both
-                        # near +1, can merge into a complex pair; H keeps them apart (+1 and -1)
-                        nu = np.linalg.eigvals(ref.half_map)
-                        mu = complex(nu[int(np.argmin(np.abs(nu + 1.0)))] ** 2)
+                    # (of the equations the point was located on: a branch point located on the
+                    # half-period equations has its multiplier from the half-period map)
+                    mu = ref.disc.critical_multiplier(kind, ref)
                     if kind == "neimark_sacker":
                         # the pair nearest the circle can be another one that stays on it (an
                         # undamped mode): report the pair that crosses, followed to the located
@@ -102,6 +101,15 @@ def special_points(problem, pts, options) -> list:
     specials.sort(key=lambda sp: (sp.index, float(pts[sp.index].t @ ((np.concatenate(
         [sp.x0, [sp.period_s, sp.value]]) - pts[sp.index].z) / problem.z_scale))))
     return specials
+
+
+def _equations(pts) -> str:
+    """'full-period' or 'half-period' when every cycle is on those equations (no cycle:
+    'full-period'), else 'half- and full-period'."""
+    kinds = {p.disc.equations for p in pts}
+    if len(kinds) > 1:
+        return "half- and full-period"
+    return kinds.pop() if kinds else "full-period"
 
 
 def lateral_text(problem) -> str:
@@ -141,8 +149,7 @@ def assemble_branch(problem, options, pts, runs, hopf, start, prov, t_start, cou
         "n_cycles_multiple_shooting": sum(r.n_multiple for r in runs),
         "max_segments": max(r.max_segments for r in runs),
         # the symmetric cycles on their half-period equations (ContinuationOptions.symmetric)
-        "equations": ("half-period" if pts and all(p.half_map is not None for p in pts)
-                      else "full-period" if not any(p.half_map is not None for p in pts) else "half- and full-period"),
+        "equations": _equations(pts),
         "n_flows_plain": flow_counts()[0] - counts0[0],
         "n_flows_variational": flow_counts()[1] - counts0[1],
         "end": why_end,
@@ -170,8 +177,8 @@ def _branch_of(problem, options, pts, specials, hopf, start, status, msg, prov, 
         np.array([p.iterations for p in pts]),
         tuple(specials), hopf, start, status, msg, prov, stats, problem.speed, problem.grazing_level,
         value_range, (problem, options),
-        flange_overlap_m=np.array([g for g, _ in flanges], dtype=float),
-        flange_surface=tuple(name for _, name in flanges),
+        grazing_overlap_m=np.array([g for g, _ in flanges], dtype=float),
+        grazing_surface=tuple(name for _, name in flanges),
     )
 
 

@@ -38,7 +38,8 @@ from ..results import Status
 from . import floquet as FQ
 from .newton import NewtonResult, newton_reuse
 from .palc import BranchPoint, correct, make_point
-from .shooting import evaluate, settings_of
+from .po import SingleShooting
+from .shooting import settings_of
 
 
 def test_function(kind: str, pt: BranchPoint, problem, bound: float = float("nan")) -> float:
@@ -50,9 +51,7 @@ def test_function(kind: str, pt: BranchPoint, problem, bound: float = float("nan
     if kind == "neimark_sacker":
         return FQ.neimark_sacker_test(pt.floquet)
     if kind == "branch_point":
-        if pt.half_map is not None:
-            return FQ.symmetry_breaking_test(pt.half_map)
-        return FQ.branch_point_test(pt.floquet)
+        return pt.disc.branch_point_test(pt)
     if kind == "grazing":
         return problem.grazing_test(pt.ev.tail)
     if kind == "bound":
@@ -65,7 +64,7 @@ test_function.__test__ = False
 
 
 def changes_sign(kind: str, a: BranchPoint, b: BranchPoint, problem, bound=float("nan")) -> bool:
-    if kind == "branch_point" and (a.half_map is None) != (b.half_map is None):
+    if kind == "branch_point" and a.disc.equations != b.disc.equations:
         return False  # two different test functions
     ga, gb = test_function(kind, a, problem, bound), test_function(kind, b, problem, bound)
     if not (np.isfinite(ga) and np.isfinite(gb)):
@@ -146,16 +145,18 @@ def _correct_plain(problem, a, b, s, s_hi, options):
     frac = s / s_hi if s_hi != 0 else 0.5
     c = a.t / S
     near = a if frac < 0.5 else b
-    return newton_reuse(problem, a.z + frac * (b.z - a.z), c, float(c @ a.z + s), settings_of(options),
-                        near.ev.jacobian, tol=options.newton_tol, max_iter=2 * options.newton_max_iter, check=False)
+    return newton_reuse(SingleShooting(problem, settings_of(options)), a.z + frac * (b.z - a.z), c,
+                        float(c @ a.z + s), near.ev.jacobian, tol=options.newton_tol,
+                        max_iter=2 * options.newton_max_iter, check=False)
 
 
 def _finish(problem, a, res, options):
     """The located point as a branch point: one variational evaluation (monodromy, tangent)."""
-    ev = evaluate(problem, res.z, settings_of(options), jacobian=True)
+    disc = SingleShooting(problem, settings_of(options))
+    ev = disc.evaluate(res.z, True)
     if not ev.ok:
         return None
-    return make_point(problem, NewtonResult(res.z, True, res.iterations, ev, res.n_rhs + ev.n_rhs), a.t)
+    return make_point(problem, NewtonResult(res.z, True, res.iterations, ev, res.n_rhs + ev.n_rhs, "", disc, ev), a.t)
 
 
 def _correct_at_coordinate(problem, a, b, j, value, options):
@@ -166,8 +167,8 @@ def _correct_at_coordinate(problem, a, b, j, value, options):
     # more iterations than on the branch: just past grazing the shooting map is only C^1 with a
     # huge second derivative (Kr), and Newton converges linearly there
     near = a if frac < 0.5 else b
-    return newton_reuse(problem, a.z + frac * (b.z - a.z), c, float(value), settings_of(options), near.ev.jacobian,
-                        tol=options.newton_tol, max_iter=4 * options.newton_max_iter,
+    return newton_reuse(SingleShooting(problem, settings_of(options)), a.z + frac * (b.z - a.z), c, float(value),
+                        near.ev.jacobian, tol=options.newton_tol, max_iter=4 * options.newton_max_iter,
                         restarts=options.quasi_newton_restarts)
 
 
@@ -189,7 +190,7 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
 
     ``corrector(problem, a, s, guess, options) -> NewtonResult``: the corrector on the plane
     through a (default ``palc.correct``; a branch point on symmetric cycles uses the
-    half-period equations, ``switching.symmetric_corrector``).
+    half-period equations, ``po.symmetric_corrector``).
 
     Returns (point or None, status, iterations, final |g|).
     """
@@ -241,7 +242,7 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
                 if corrector is not None:
                     res = corrector(problem, a, s, a.z + frac * (b.z - a.z), options)
                 else:
-                    res = correct(problem, a, s, options, guess=a.z + frac * (b.z - a.z))
+                    res = correct(a.disc, a, s, options, guess=a.z + frac * (b.z - a.z))
             if res.converged:
                 break
             # the corrector failed far from the start of the bracket (a poor linear guess across
@@ -254,11 +255,11 @@ def locate(kind: str, problem, a: BranchPoint, b: BranchPoint, options, bound=fl
             g = problem.grazing_test(res.ev.tail)
         else:
             pt = out = make_point(problem, res, a.t)
-            if a.half_map is None and pt.half_map is not None:
+            if a.disc.equations == "full-period" and pt.disc.equations == "half-period":
                 # the symmetric corrector on a full-period branch: keep the branch's test function,
                 # and return the located cycle with its half-period map (its multiplier is
                 # reported from it, as on a half-period branch)
-                pt = dataclasses.replace(pt, half_map=None, half_jacobian=None)
+                pt = dataclasses.replace(pt, disc=a.disc, disc_ev=pt.ev)
             g = g_of(pt)
         if plain:
             out = pt

@@ -27,6 +27,7 @@ from .bridge import bridge_grazing
 from .options import ContinuationOptions
 from .palc import BranchPoint, run
 from .plan import default_options, hunting_plan
+from .po import discretisation
 from .problem import CycleProblem, cycle_problem
 from .reasons import StopReason, range_text, speed_text
 from .shooting import flow_counts
@@ -151,7 +152,7 @@ def continue_cycles(problem: CycleProblem, *, vmin: float, vmax: float, start="h
         first, note = on_half_period(problem, first, options)
         saved = checkpoints(hopf)
         saved.begin((), first)
-        runs.append(trim(run(problem, first, options,
+        runs.append(trim(run(discretisation(problem, options, first), first, options,
                              bounds_stop(problem, options, vmin, vmax, first, progress, saved.kept))))
         pts = runs[0].points
         why_end = runs[0].reason

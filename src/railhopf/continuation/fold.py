@@ -60,6 +60,7 @@ from .detection import changes_sign, locate
 from .newton import _solve, newton, newton_reuse, scaled_jacobian
 from .options import ContinuationOptions
 from .palc import run, settings_of
+from .po import SingleShooting, discretisation
 from .problem import cycle_problem
 from .reasons import StopReason
 from .shooting import _flow, flow_counts
@@ -248,11 +249,11 @@ def _from_hopf(problem, vmin, vmax, options, clock, out: dict | None = None) -> 
             return StopReason.RANGE
         if pt.amplitude_y() < amin or pt.max_abs_y() > amax:
             return StopReason.AMPLITUDE
-        if pt.floquet.max_modulus > options.multiplier_cap(problem, pt):
+        if pt.floquet.max_modulus > pt.disc.multiplier_cap(options):
             return StopReason.MULTIPLIER_CAP
         return None
 
-    r = run(problem, first, options, stop)
+    r = run(discretisation(problem, options, first), first, options, stop)
     n_cycles = len(r.points)
     base = {"start": "hopf", "n_cycles": n_cycles, "n_newton_iterations": r.n_newton, "n_rejected_steps": r.n_rejected}
     if r.stop is not StopReason.FOLD:
@@ -534,14 +535,14 @@ def _cycle_at_amplitude(problem, guess, a, J0, settings, options, contacts=None)
     c[i] = 1.0
     zg = np.array(guess, float)
     zg[i] = a
-    res = newton_reuse(problem, zg, c, float(a), settings, J0, tol=options.newton_tol,
-                       max_iter=2 * options.newton_max_iter)
+    single = SingleShooting(problem, settings)
+    res = newton_reuse(single, zg, c, float(a), J0, tol=options.newton_tol, max_iter=2 * options.newton_max_iter)
     why = _not_converged(problem, res)
     if why:
         # once more by exact Newton from the guess (a variational flow per iteration): the
         # quasi-Newton iterations from a Jacobian of another penetration can cycle just past
         # grazing, where the second derivative of the flow is unbounded
-        res = newton(problem, zg, c, float(a), settings, tol=options.newton_tol, max_iter=2 * options.newton_max_iter)
+        res = newton(single, zg, c, float(a), tol=options.newton_tol, max_iter=2 * options.newton_max_iter)
         why2 = _not_converged(problem, res)
         if why2:
             return None, f"{why}; exact Newton: {why2}"

@@ -15,8 +15,9 @@ shooting (shooting.py). Multiple shooting is for cycles whose monodromy is badly
 (strongly unstable cycles: a single flow over the whole period amplifies the integration error
 and the Newton error by the largest multiplier; over a segment only by its m-th root).
 
-Limitations: not yet used by the continuation driver (which runs single shooting); a parameter
-other than the speed is not supported here (dphi/dlam is the speed's variational equation).
+``po.multiple.MultipleShooting`` is their discretisation (``ContinuationOptions.shooting='auto'``
+hands the steps from strongly unstable cycles to it). Limitation: a parameter other than the
+speed is not supported here (dphi/dlam is the speed's variational equation).
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..compiled.linalg import solve as _kernel_solve
 from .shooting import IntegratorSettings, ShootingEval, _flow
 
 
@@ -44,6 +44,7 @@ class MultiEval:
     n_rhs: int = 0
     n_steps: int = 0
     n_switch: int = 0
+    status_code: int = 0      # of the flow that failed (-1: invalid unknowns), as ShootingEval's
 
 
 def split(problem, z, m: int, settings: IntegratorSettings = IntegratorSettings()) -> np.ndarray:
@@ -76,11 +77,13 @@ def evaluate_multi(problem, Z, m: int, settings: IntegratorSettings = Integrator
     tail = None
     n_rhs = n_steps = n_sw = 0
     ok = T > 0 and bool(np.isfinite(Z).all())
+    code = 0 if ok else -1
     for k in range(m):
         if not ok:
             break
         res = _flow(problem, X[k], T / m, lam, settings, jacobian)
         ok = int(res[0]) == 0
+        code = int(res[0])
         xe = np.asarray(res[1], float)
         ends[k] = xe
         tk = np.asarray(res[10], float)
@@ -103,7 +106,9 @@ def evaluate_multi(problem, Z, m: int, settings: IntegratorSettings = Integrator
     r[n] = X[0, problem.phase_index]
     J[n, problem.phase_index] = 1.0
     ok = ok and bool(np.isfinite(r).all()) and (not jacobian or bool(np.isfinite(J).all()))
-    return MultiEval(ok, r, J, M, ends, phis, svecs, tail, n_rhs, n_steps, n_sw)
+    if not ok and code == 0:
+        code = -1  # non-finite residual or Jacobian
+    return MultiEval(ok, r, J, M, ends, phis, svecs, tail, n_rhs, n_steps, n_sw, code)
 
 
 def as_single(problem, Z, m: int, mev: MultiEval):
@@ -132,30 +137,4 @@ def as_single(problem, Z, m: int, mev: MultiEval):
                         float(mev.tail[i, 1]), mev.n_rhs, mev.n_steps, mev.n_switch, mev.tail)
 
 
-def newton_multi(problem, Z0, m: int, c, b: float, settings: IntegratorSettings = IntegratorSettings(), *,
-                 tol: float = 1e-9, max_iter: int = 12):
-    """Newton on the multiple-shooting equations closed by c . Z = b (scaled as single shooting:
-    each x_k by x_scale, T and lam by their scales). Returns (Z, converged, iterations, MultiEval)."""
-    xs = np.asarray(problem.x_scale, float)
-    S = np.concatenate([np.tile(xs, m), [problem.T_scale, problem.lam_scale]])
-    Sr = np.concatenate([np.tile(xs, m), [xs[problem.phase_index]]])
-    Z = np.array(Z0, float)
-    c = np.asarray(c, float)
-    ev = None
-    for it in range(1, max_iter + 1):
-        ev = evaluate_multi(problem, Z, m, settings)
-        if not ev.ok:
-            return Z, False, it, ev
-        A = np.vstack([(ev.jacobian / Sr[:, None]) * S[None, :], (c * S)[None, :]])
-        rhs = -np.concatenate([ev.residual / Sr, [c @ Z - b]])
-        dw = _kernel_solve(np.ascontiguousarray(A), np.ascontiguousarray(rhs))
-        if not np.isfinite(dw).all():
-            return Z, False, it, ev
-        Z = Z + dw * S
-        if float(np.max(np.abs(dw))) < tol:
-            ev = evaluate_multi(problem, Z, m, settings)
-            return Z, ev.ok, it, ev
-    return Z, False, max_iter, ev
-
-
-__all__ = ["MultiEval", "split", "evaluate_multi", "as_single", "newton_multi"]
+__all__ = ["MultiEval", "split", "evaluate_multi", "as_single"]

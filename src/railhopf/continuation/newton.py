@@ -1,10 +1,13 @@
-"""Newton's method on the bordered shooting system.
+"""Newton's method on the bordered equations of a periodic-orbit discretisation.
 
-The d + 1 shooting equations F(z) = 0 (shooting.py) in the d + 2 unknowns z = (x0, T, lam) are
-closed by one *linear* extra equation c . z = b: the pseudo-arclength plane
+The equations F(w) = 0 of a discretisation (``po``: single shooting, d + 1 equations in the
+d + 2 unknowns z = (x0, T, lam); multiple shooting; the half-period equations of a symmetric
+cycle) are closed by one *linear* extra equation c . z = b: the pseudo-arclength plane
 (t . (z - z_k) = ds, palc.py), a fixed amplitude x0[0] = eps (the start at a Hopf point) or a
 fixed parameter lam = lam0 (a single cycle). Everything is solved in scaled variables
-w = z / problem.z_scale so that a tolerance means the same for y [m], T [s] and V [m/s].
+(the unknowns divided by the discretisation's ``z_scale``) so that a tolerance means the same
+for y [m], T [s] and V [m/s]. The one exact and the one quasi-Newton (Broyden) iteration here
+see a discretisation only through its protocol (``po.base.Discretisation``).
 
 Convergence: the scaled Newton update is below ``tol`` (infinity norm), or below 1e3 tol and no
 longer shrinking (the integrator's noise floor, reached for unstable cycles whose large
@@ -28,7 +31,7 @@ import numpy as np
 from ..compiled.linalg import solve as _kernel_solve
 from ..simulate.options import status_from_code
 from .floquet import floquet_multipliers
-from .shooting import ShootingEval, evaluate
+from .shooting import ShootingEval
 
 
 def _solve(M, r):
@@ -41,12 +44,22 @@ def _solve(M, r):
 
 @dataclass
 class NewtonResult:
+    """A corrector's result: the cycle z = (x0, T, lam), whether it converged, the iterations and
+    right-hand-side evaluations spent, the reason of a failure, and ``ev``, the full-period
+    evaluation of the cycle (monodromy, extremes; None where a failed discretisation has none).
+
+    ``disc`` is the discretisation that corrected it and ``disc_ev`` that discretisation's own
+    evaluation at the accepted cycle (None on failure): its ``jacobian``, of the discretisation's
+    equations in z, gives the branch's tangent and the next corrector's start."""
+
     z: np.ndarray
     converged: bool
     iterations: int
     ev: ShootingEval | None
     n_rhs: int
     reason: str = ""
+    disc: object = None
+    disc_ev: object = None
 
 
 def residual_scale(problem) -> np.ndarray:
@@ -54,13 +67,14 @@ def residual_scale(problem) -> np.ndarray:
 
 
 def scaled_jacobian(problem, J: np.ndarray) -> np.ndarray:
-    """dR/dw with R = F / residual_scale and w = z / z_scale."""
+    """dR/dw with R = F / residual_scale and w = z / z_scale (``problem``: a CycleProblem or a
+    discretisation, anything with the two scales; so are the ``problem`` of the helpers below)."""
     return (J / problem.residual_scale[:, None]) * problem.z_scale[None, :]
 
 
 def bordered_matrix(problem, J: np.ndarray, c) -> np.ndarray:
-    """[J_w; c_w]: the scaled Jacobian of the equations (``J`` unscaled, (d+1, d+2): the shooting
-    equations or the half-period ones) bordered by the scaled extra equation c . z = b."""
+    """[J_w; c_w]: the scaled Jacobian of the equations (``J`` unscaled: the shooting equations,
+    the multiple-shooting or the half-period ones) bordered by the scaled extra equation c . z = b."""
     return np.vstack([scaled_jacobian(problem, J), (np.asarray(c, float) * problem.z_scale)[None, :]])
 
 
@@ -74,9 +88,9 @@ def bordered_update(problem, J: np.ndarray, r: np.ndarray, z, c, b: float):
         return M, None
 
 
-def _exact_update(problem, ev: ShootingEval, z, c, b: float):
-    """:func:`bordered_update` of a variational evaluation ``ev`` at z."""
-    return bordered_update(problem, ev.jacobian, ev.residual, z, c, b)
+def _exact_update(disc, e, w, c, b: float):
+    """:func:`bordered_update` of a variational evaluation ``e`` of ``disc`` at w."""
+    return bordered_update(disc, e.jacobian, e.residual, w, c, b)
 
 
 def quasi_update(M: np.ndarray, R: np.ndarray, c, z, b: float) -> np.ndarray:
@@ -132,8 +146,24 @@ def trivial_error(ev: ShootingEval) -> float:
     return floquet_multipliers(ev.monodromy, ev.jacobian[:d, d]).trivial_error
 
 
-def refine(problem, res: NewtonResult, c, b: float, settings, trivial_tol: float | None,
-           max_iter: int = 8) -> NewtonResult:
+def _accepted(disc, w, iterations: int, e, n_rhs: int) -> NewtonResult:
+    """The converged result at w from the discretisation's variational evaluation ``e`` there."""
+    ev = disc.cycle(w, e)
+    if not ev.ok:
+        return NewtonResult(disc.point(w), False, iterations, ev, n_rhs, "non-finite full-period evaluation", disc)
+    return NewtonResult(disc.point(w), True, iterations, ev, n_rhs, "", disc, disc.local(e, ev))
+
+
+def _failed(disc, w, iterations: int, e, n_rhs: int, reason: str) -> NewtonResult:
+    return NewtonResult(disc.point(w), False, iterations, disc.as_eval(e) if e is not None else None, n_rhs, reason,
+                        disc)
+
+
+def _integration_failed(disc, e) -> str:
+    return f"integration failed{disc.where}: {_flow_message(e.status_code)}"
+
+
+def refine(disc, res: NewtonResult, c, b: float, trivial_tol: float | None, max_iter: int = 8) -> NewtonResult:
     """Exact Newton iterations beyond convergence for a point that fails the Floquet check.
 
     A converged ``res`` whose trivial multiplier is farther than ``trivial_tol`` from 1 is not yet
@@ -146,114 +176,109 @@ def refine(problem, res: NewtonResult, c, b: float, settings, trivial_tol: float
     if (trivial_tol is None or not res.converged or res.ev is None
             or not trivial_error(res.ev) > trivial_tol):  # (nan: no monodromy, nothing to check)
         return res
-    S = problem.z_scale
-    _, dw = _exact_update(problem, res.ev, res.z, c, b)
+    S = disc.z_scale
+    c = disc.border(np.asarray(c, float))
+    _, dw = _exact_update(disc, res.disc_ev, disc.unknowns(res.z), c, b)
     if dw is None or not np.all(np.isfinite(dw)):
         return res
     best, best_step = res, float(np.max(np.abs(dw)))
     n_rhs, iterations = res.n_rhs, res.iterations
     for _ in range(max_iter):
-        z = best.z + dw * S
-        ev = evaluate(problem, z, settings, jacobian=True)
-        n_rhs += ev.n_rhs
+        w = disc.unknowns(best.z) + dw * S
+        e = disc.evaluate(w, True)
+        n_rhs += e.n_rhs
         iterations += 1
-        if not ev.ok:
+        if not e.ok:
             break
-        _, dw_new = _exact_update(problem, ev, z, c, b)
+        _, dw_new = _exact_update(disc, e, w, c, b)
         if dw_new is None:
             break
         step = float(np.max(np.abs(dw_new)))
         if not step <= 0.5 * best_step:
             break
-        best, best_step, dw = NewtonResult(z, True, iterations, ev, n_rhs), step, dw_new
-        if trivial_error(ev) <= trivial_tol:
+        best, best_step, dw = _accepted(disc, w, iterations, e, n_rhs), step, dw_new
+        if trivial_error(best.ev) <= trivial_tol:
             break
-    return NewtonResult(best.z, True, iterations, best.ev, n_rhs, best.reason)
+    return NewtonResult(best.z, True, iterations, best.ev, n_rhs, best.reason, best.disc, best.disc_ev)
 
 
-def newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: int = 10,
-           max_update: float = 2.0, trivial_tol: float | None = None) -> NewtonResult:
-    """Solve F(z) = 0, c . z = b from z0 (then :func:`refine` with ``trivial_tol``)."""
-    res = _newton(problem, z0, c, b, settings, tol=tol, max_iter=max_iter, max_update=max_update)
-    return refine(problem, res, c, b, settings, trivial_tol, max_iter)
-
-
-def _newton(problem, z0, c, b: float, settings, *, tol: float = 1e-9, max_iter: int = 10,
-            max_update: float = 2.0) -> NewtonResult:
-    """Solve F(z) = 0, c . z = b from z0.
+def newton(disc, z0, c, b: float, *, tol: float = 1e-9, max_iter: int = 10, max_update: float = 2.0,
+           trivial_tol: float | None = None, stall: bool = True) -> NewtonResult:
+    """Solve the equations of ``disc`` and c . z = b from the cycle z0 by exact Newton (then
+    :func:`refine` with ``trivial_tol``).
 
     Parameters
     ----------
-    problem : CycleProblem
+    disc : po.base.Discretisation   the equations (and the integrator settings of their flows)
     z0 : ndarray (d+2,)  initial guess (x0, T, lam)
     c : ndarray (d+2,), b : float   the linear extra equation c . z = b (unscaled)
-    settings : IntegratorSettings
     tol : float   scaled update tolerance (infinity norm)
     max_iter : int   linear solves allowed
     max_update : float   a scaled update larger than this is taken as divergence
+    stall : bool   an update that stops shrinking quadratically while already small counts as
+        converged (the integrator's noise floor; unstable cycles with large multipliers amplify
+        the integration error and cannot reach tol)
 
     Returns
     -------
     NewtonResult (``converged`` False with a ``reason`` on failure; never raises for that).
     """
-    S = problem.z_scale
-    z = np.array(z0, float)
-    c = np.asarray(c, float)
+    res = _newton(disc, z0, c, b, tol=tol, max_iter=max_iter, max_update=max_update, stall=stall)
+    return refine(disc, res, c, b, trivial_tol, max_iter)
+
+
+def _newton(disc, z0, c, b: float, *, tol: float, max_iter: int, max_update: float, stall: bool) -> NewtonResult:
+    S = disc.z_scale
+    w = disc.unknowns(z0)
+    c = disc.border(np.asarray(c, float))
     n_rhs = 0
-    ev = None
+    e = None
     prev_step = np.inf
     for it in range(max_iter + 1):
-        ev = evaluate(problem, z, settings, jacobian=True)
-        n_rhs += ev.n_rhs
-        if not ev.ok:
-            return NewtonResult(z, False, it, ev, n_rhs, f"integration failed: {_flow_message(ev.status_code)}")
+        e = disc.evaluate(w, True)
+        n_rhs += e.n_rhs
+        if not e.ok:
+            return _failed(disc, w, it, e, n_rhs, _integration_failed(disc, e))
         if it == max_iter:
             break
-        _, dw = _exact_update(problem, ev, z, c, b)
+        _, dw = _exact_update(disc, e, w, c, b)
         if dw is None:
-            return NewtonResult(z, False, it, ev, n_rhs, "singular bordered Jacobian")
+            return _failed(disc, w, it, e, n_rhs, "singular bordered Jacobian")
         if not np.all(np.isfinite(dw)):
-            return NewtonResult(z, False, it, ev, n_rhs, "non-finite Newton update")
+            return _failed(disc, w, it, e, n_rhs, "non-finite Newton update")
         step = float(np.max(np.abs(dw)))
         if step > max_update:
-            return NewtonResult(z, False, it, ev, n_rhs, f"Newton update {step:.3g} (scaled) too large")
-        z = z + dw * S
-        # converged: below tol, or at the integrator's noise floor (the update has stopped
-        # shrinking quadratically while already small; unstable cycles with large multipliers
-        # amplify the integration error and cannot reach tol)
-        noise_floor = it >= 2 and at_noise_floor(step, prev_step, tol)
+            return _failed(disc, w, it, e, n_rhs, f"Newton update {step:.3g} (scaled) too large")
+        w = w + dw * S
+        noise_floor = stall and it >= 2 and at_noise_floor(step, prev_step, tol)
         prev_step = step
         if step < tol or noise_floor:
-            ev = evaluate(problem, z, settings, jacobian=True)
-            n_rhs += ev.n_rhs
-            if not ev.ok:
-                return NewtonResult(z, False, it + 1, ev, n_rhs, f"integration failed: {_flow_message(ev.status_code)}")
-            return NewtonResult(z, True, it + 1, ev, n_rhs)
-    return NewtonResult(z, False, max_iter, ev, n_rhs, f"no convergence in {max_iter} iterations")
+            e = disc.evaluate(w, True)
+            n_rhs += e.n_rhs
+            if not e.ok:
+                return _failed(disc, w, it + 1, e, n_rhs, _integration_failed(disc, e))
+            return _accepted(disc, w, it + 1, e, n_rhs)
+    return _failed(disc, w, max_iter, e, n_rhs, f"no convergence in {max_iter} iterations")
 
 
-def newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: float = 1e-9, max_iter: int = 10,
-                 max_update: float = 2.0, check: bool = True, restarts: int = 0,
-                 trivial_tol: float | None = None) -> NewtonResult:
-    """Solve F(z) = 0, c . z = b from z0, reusing the shooting Jacobian ``J0`` of a nearby point
-    (then :func:`refine` with ``trivial_tol``; details in :func:`_newton_reuse`)."""
-    res = _newton_reuse(problem, z0, c, b, settings, J0, tol=tol, max_iter=max_iter, max_update=max_update,
-                        check=check, restarts=restarts)
-    return refine(problem, res, c, b, settings, trivial_tol, max_iter)
-
-
-def _newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: float = 1e-9, max_iter: int = 10,
-                  max_update: float = 2.0, check: bool = True, restarts: int = 0) -> NewtonResult:
-    """Solve F(z) = 0, c . z = b from z0, reusing the shooting Jacobian ``J0`` of a nearby point.
+def newton_reuse(disc, z0, c, b: float, J0: np.ndarray | None, *, tol: float = 1e-9, max_iter: int = 10,
+                 max_update: float = 2.0, check: bool = True, restarts: int = 0, refresh: bool = True,
+                 carry_floor: bool = True, trivial_tol: float | None = None) -> NewtonResult:
+    """Solve the equations of ``disc`` and c . z = b from z0, reusing the Jacobian ``J0`` of a
+    nearby point (then :func:`refine` with ``trivial_tol``).
 
     Quasi-Newton phase: every iteration costs one *plain* flow (no variational equations, ~3-4x
     cheaper), the bordered matrix starts from ``J0`` and is improved by Broyden's ("good")
-    rank-one update of its shooting rows after each step (the border row c is exact). When the
+    rank-one update of its equations' rows after each step (the border row c is exact). When the
     scaled update is below ``tol`` (or stalls at the integrator's noise floor), the point is
     evaluated once with the variational equations; the exact Newton update there is the
     convergence check (below ``tol``: accepted, and the monodromy matrix and the Jacobian
     returned belong to the accepted point). Otherwise, or if the quasi-Newton phase does not
-    converge in ``max_iter`` flows, exact Newton (:func:`newton`) takes over from the last iterate.
+    converge in ``max_iter`` flows, exact Newton iterations (each a variational flow) take over
+    from the last iterate; without ``J0`` only those run.
+
+    ``refresh``: a quasi-Newton phase that contracts slowly (the reused Jacobian is too far off)
+    gets the exact Jacobian of one variational flow at its iterate, once, before Broyden goes on.
 
     ``restarts`` > 0: when the variational check does not confirm convergence, take its exact
     Newton update and go back to quasi-Newton iterations from that exact Jacobian, up to
@@ -261,116 +286,132 @@ def _newton_reuse(problem, z0, c, b: float, settings, J0: np.ndarray, *, tol: fl
     tens of plain ones (a vehicle: 66 + 66^2 equations, the Jacobian by complex steps) this
     spends plain flows where exact Newton would spend variational ones.
 
-    Parameters and return as :func:`newton`; ``J0`` is the (d+1, d+2) unscaled shooting
-    Jacobian of a point close to the solution (e.g. the previous cycle of the branch).
+    ``carry_floor``: the exact phase goes on from the quasi-Newton phase's last update, so a
+    quasi-Newton stall at the noise floor and a first exact update that does not shrink below it
+    count as converged; without it the exact phase starts its own history (the noise floor only
+    from its third update on).
+
+    Parameters and return as :func:`newton`; ``J0`` is the unscaled Jacobian of the equations of
+    ``disc`` at a point close to the solution (e.g. the previous cycle of the branch).
     ``check=False``: return the quasi-Newton result as it is, with the *plain* evaluation of its
     last iterate (no monodromy; for iterations that only need the cycle itself, such as the
     location of grazing, whose test function is the cycle's amplitude). Should the quasi-Newton
-    phase stall, exact Newton still takes over (and its evaluation has the monodromy).
+    phase stall, the exact iterations still take over (and their evaluation has the monodromy).
     """
-    S = problem.z_scale
-    Sr = residual_scale(problem)
-    z = np.array(z0, float)
-    c = np.asarray(c, float)
-    M = bordered_matrix(problem, J0, c)
+    res = _newton_reuse(disc, z0, c, b, J0, tol=tol, max_iter=max_iter, max_update=max_update, check=check,
+                        restarts=restarts, refresh=refresh, carry_floor=carry_floor)
+    return refine(disc, res, c, b, trivial_tol, max_iter)
+
+
+def _newton_reuse(disc, z0, c, b: float, J0, *, tol: float, max_iter: int, max_update: float, check: bool,
+                  restarts: int, refresh: bool, carry_floor: bool) -> NewtonResult:
+    S = disc.z_scale
+    Sr = disc.residual_scale
+    w = disc.unknowns(z0)
+    c = disc.border(np.asarray(c, float))
     n_rhs = 0
-    R_prev = None
-    dw = None
     prev_step = np.inf
     floor = False
     it = 0
-    refreshes = 0
-    it = 0
-    budget = max_iter
-    while True:
-        while it < budget:
-            it += 1
-            ev = evaluate(problem, z, settings, jacobian=False)
-            n_rhs += ev.n_rhs
-            if not ev.ok:
-                break
-            R = ev.residual / Sr
-            bs = broyden_step(M, R, R_prev, dw, c, z, b, max_update)
-            if bs is None:
-                break
-            dw_new, step = bs
-            z = z + dw_new * S
-            R_prev, dw = R, dw_new
-            ratio = step / prev_step if np.isfinite(prev_step) else 1.0
-            # (a stall is only taken for the noise floor when the variational check follows)
-            noise_floor = check and quasi_stalled(step, ratio, tol, it)
-            prev_step = step
-            # the update to come is about ratio * step (superlinear convergence): stop when that is
-            # below tol; the variational evaluation below checks it
-            if step < tol or step * min(ratio, 1.0) < tol or noise_floor:
-                floor = noise_floor
-                if not check:
-                    ev = evaluate(problem, z, settings, jacobian=False)
-                    return NewtonResult(z, ev.ok, it, ev, n_rhs + ev.n_rhs, "" if ev.ok else "integration failed")
-                break
-            if ratio > 0.5 and it >= 2 and check:
-                # slow contraction: the reused Jacobian is too far off. Refresh it once with a
-                # variational flow at the current iterate (then Broyden again), else exact Newton
-                # (without the check, the plain iterations go on: Broyden catches up)
-                if refreshes >= 1:
+    if J0 is not None:
+        M = bordered_matrix(disc, J0, c)
+        R_prev = None
+        dw = None
+        refreshes = 0
+        budget = max_iter
+        while True:
+            while it < budget:
+                it += 1
+                e = disc.evaluate(w, False)
+                n_rhs += e.n_rhs
+                if not e.ok:
                     break
-                refreshes += 1
-                evj = evaluate(problem, z, settings, jacobian=True)
-                n_rhs += evj.n_rhs
-                if not evj.ok:
+                R = e.residual / Sr
+                bs = broyden_step(M, R, R_prev, dw, c, w, b, max_update)
+                if bs is None:
                     break
-                M, dw_new = _exact_update(problem, evj, z, c, b)
-                R_prev, dw, prev_step = None, None, np.inf
-                if dw_new is None:
-                    break
-                step = float(np.max(np.abs(dw_new)))
-                if not np.isfinite(step) or step > max_update:
-                    break
-                if step < tol:
-                    return NewtonResult(z, True, it, evj, n_rhs)
-                z = z + dw_new * S
+                dw_new, step = bs
+                w = w + dw_new * S
+                R_prev, dw = R, dw_new
+                ratio = step / prev_step if np.isfinite(prev_step) else 1.0
+                # (a stall is only taken for the noise floor when the variational check follows)
+                noise_floor = check and quasi_stalled(step, ratio, tol, it)
                 prev_step = step
-        if restarts <= 0 or not check:
-            break
-        # the check as a restart point: exact update, then quasi-Newton again from its Jacobian
-        ev = evaluate(problem, z, settings, jacobian=True)
-        n_rhs += ev.n_rhs
-        if not ev.ok:
-            break
-        Mx, dw_x = _exact_update(problem, ev, z, c, b)
-        if dw_x is None:
-            break
-        step = float(np.max(np.abs(dw_x)))
-        if step < tol or (floor and at_noise_floor(step, prev_step, tol)):
-            return NewtonResult(z, True, it, ev, n_rhs)
-        if not np.isfinite(step) or step > max_update:
-            break
-        restarts -= 1
-        z = z + dw_x * S
-        M = Mx
-        R_prev, dw, prev_step, floor = None, None, step, False
-        budget = it + max_iter
+                # the update to come is about ratio * step (superlinear convergence): stop when that is
+                # below tol; the variational evaluation below checks it
+                if step < tol or step * min(ratio, 1.0) < tol or noise_floor:
+                    floor = noise_floor
+                    if not check:
+                        e = disc.evaluate(w, False)
+                        return NewtonResult(disc.point(w), e.ok, it, disc.as_eval(e), n_rhs + e.n_rhs,
+                                            "" if e.ok else "integration failed", disc)
+                    break
+                if refresh and ratio > 0.5 and it >= 2 and check:
+                    # slow contraction: the reused Jacobian is too far off. Refresh it once with a
+                    # variational flow at the current iterate (then Broyden again), else the exact
+                    # phase (without the check, the plain iterations go on: Broyden catches up)
+                    if refreshes >= 1:
+                        break
+                    refreshes += 1
+                    ej = disc.evaluate(w, True)
+                    n_rhs += ej.n_rhs
+                    if not ej.ok:
+                        break
+                    M, dw_new = _exact_update(disc, ej, w, c, b)
+                    R_prev, dw, prev_step = None, None, np.inf
+                    if dw_new is None:
+                        break
+                    step = float(np.max(np.abs(dw_new)))
+                    if not np.isfinite(step) or step > max_update:
+                        break
+                    if step < tol:
+                        return _accepted(disc, w, it, ej, n_rhs)
+                    w = w + dw_new * S
+                    prev_step = step
+            if restarts <= 0 or not check:
+                break
+            # the check as a restart point: exact update, then quasi-Newton again from its Jacobian
+            e = disc.evaluate(w, True)
+            n_rhs += e.n_rhs
+            if not e.ok:
+                break
+            Mx, dw_x = _exact_update(disc, e, w, c, b)
+            if dw_x is None:
+                break
+            step = float(np.max(np.abs(dw_x)))
+            if step < tol or (floor and at_noise_floor(step, prev_step, tol)):
+                return _accepted(disc, w, it, e, n_rhs)
+            if not np.isfinite(step) or step > max_update:
+                break
+            restarts -= 1
+            w = w + dw_x * S
+            M = Mx
+            R_prev, dw, prev_step, floor = None, None, step, False
+            budget = it + max_iter
+    if not carry_floor:
+        prev_step, floor = np.inf, False
     # exact phase: variational flows; the first one checks the quasi-Newton result
+    e = None
     for k in range(max_iter + 1):
-        ev = evaluate(problem, z, settings, jacobian=True)
-        n_rhs += ev.n_rhs
-        if not ev.ok:
-            return NewtonResult(z, False, it + k, ev, n_rhs, f"integration failed: {_flow_message(ev.status_code)}")
-        _, dw = _exact_update(problem, ev, z, c, b)
+        e = disc.evaluate(w, True)
+        n_rhs += e.n_rhs
+        if not e.ok:
+            return _failed(disc, w, it + k, e, n_rhs, _integration_failed(disc, e))
+        _, dw = _exact_update(disc, e, w, c, b)
         if dw is None:
-            return NewtonResult(z, False, it + k, ev, n_rhs, "singular bordered Jacobian")
+            return _failed(disc, w, it + k, e, n_rhs, "singular bordered Jacobian")
         step = float(np.max(np.abs(dw)))
         if not np.isfinite(step):
-            return NewtonResult(z, False, it + k, ev, n_rhs, "non-finite Newton update")
+            return _failed(disc, w, it + k, e, n_rhs, "non-finite Newton update")
         if step < tol or ((floor or k >= 2) and at_noise_floor(step, prev_step, tol)):
-            return NewtonResult(z, True, it + k, ev, n_rhs)
+            return _accepted(disc, w, it + k, e, n_rhs)
         if step > max_update:
-            return NewtonResult(z, False, it + k, ev, n_rhs, f"Newton update {step:.3g} (scaled) too large")
+            return _failed(disc, w, it + k, e, n_rhs, f"Newton update {step:.3g} (scaled) too large")
         if k == max_iter:
             break
-        z = z + dw * S
+        w = w + dw * S
         prev_step = step
-    return NewtonResult(z, False, it + max_iter, ev, n_rhs, f"no convergence in {max_iter} iterations")
+    return _failed(disc, w, it + max_iter, e, n_rhs, f"no convergence in {max_iter} iterations")
 
 
 def tangent(problem, J: np.ndarray, t_prev: np.ndarray) -> np.ndarray:

@@ -40,9 +40,9 @@ class ContinuationOptions:
     max_period_factor : stop when T exceeds this times the period scale (20; towards a homoclinic)
     max_multiplier : with shooting='single', stop when a Floquet multiplier exceeds this modulus
         (1e4): beyond it single shooting loses accuracy and the steps shrink; with 'auto' the
-        cap is 1e12 where multiple shooting applies (``multiplier_cap``)
+        cap is 1e12 where multiple shooting may take over (``po.Auto.multiplier_cap``)
     shooting : 'single' (default) or 'auto': with 'auto' the corrector switches from single to
-        multiple shooting (``multishoot.py``) on a cycle whose largest Floquet multiplier
+        multiple shooting (``po.MultipleShooting``) on a cycle whose largest Floquet multiplier
         exceeds ``multiple_shooting_above``, with m = ceil(log10 |mu|_max) + 1 segments (each
         segment's monodromy then amplifies errors by at most ~10); ``CycleBranch.stats``
         reports 'single' or 'single+multiple'
@@ -58,7 +58,7 @@ class ContinuationOptions:
     detect : kinds of special points to detect and locate
     symmetric : follow a spatio-temporally symmetric start cycle (x(t + T/2) = S x(t), the hunting
         of a vehicle on straight track) on the half-period equations S phi(T/2) - x0 = 0
-        (``switching.symmetric_newton``), whose solutions are the symmetric cycles only (False).
+        (the discretisation ``po.HalfPeriod``), whose solutions are the symmetric cycles only (False).
         A symmetry-breaking pitchfork is then a regular point: the branch goes through it, and
         the point is detected where a multiplier of the half-period map H = S dphi(T/2)/dx0
         crosses -1 (on the full-period equations the Jacobian is singular there, and the
@@ -120,16 +120,6 @@ class ContinuationOptions:
         unknown = [k for k in self.detect if k not in DETECT_ALL]
         if unknown:
             raise ParameterError(f"ContinuationOptions.detect has unknown kinds {unknown}; allowed: {DETECT_ALL}")
-
-    def multiple_shooting_applies(self, problem, point) -> bool:
-        """Whether the corrector may take multiple shooting from ``point``: 'auto', continuation in
-        the speed, a full-period cycle (not on the half-period equations)."""
-        return self.shooting == "auto" and problem.is_speed and getattr(point, "half_map", None) is None
-
-    def multiplier_cap(self, problem, point) -> float:
-        """Largest multiplier modulus the branch is followed to at ``point``: 1e12 where multiple
-        shooting may take over (``multiple_shooting_applies``), else ``max_multiplier``."""
-        return max(self.max_multiplier, 1e12) if self.multiple_shooting_applies(problem, point) else self.max_multiplier
 
     @property
     def amplitude_floor(self) -> float:

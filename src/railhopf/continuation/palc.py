@@ -2,10 +2,12 @@
 
 Predictor: a step ds along the unit tangent t_k (scaled variables w = z / z_scale), plus the
 curvature term ds^2/2 (t_k - t_{k-1}) / s_{k-1} on a smooth stretch.
-Corrector: the quasi-Newton corrector of newton.py (plain flows from the previous cycle's
-Jacobian extrapolated along the branch, Broyden updates, one variational flow for the check)
-on F(w) = 0 together with the plane t_k . (w - w_k) = ds, which stays regular at a fold of
-cycles, so the branch turns around folds without any special treatment.
+Corrector: the corrector of the branch's discretisation (``po``: single or multiple shooting,
+the half-period equations), for single shooting the quasi-Newton one of newton.py (plain flows
+from the previous cycle's Jacobian extrapolated along the branch, Broyden updates, one
+variational flow for the check), on F(w) = 0 together with the plane t_k . (w - w_k) = ds,
+which stays regular at a fold of cycles, so the branch turns around folds without any special
+treatment. The loop does not know which discretisation it runs on.
 Step control: ds grows (at most x2) so that consecutive tangents turn by about half of
 ``max_angle_rad`` after a corrector of at most ``target_iterations`` + 1 iterations, shrinks
 after a slower one, is halved after a failure or when the tangents turn by more than
@@ -17,6 +19,7 @@ The new tangent solves [J_w; t_k^T] t = [0; 1], which keeps the orientation thro
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -24,9 +27,7 @@ import numpy as np
 
 from ..results import Status
 from .floquet import FloquetResult, floquet_multipliers
-from .halfperiod import symmetric_solve
-from .multishoot import as_single, newton_multi, split
-from .newton import NewtonResult, newton, newton_reuse, tangent
+from .newton import NewtonResult, tangent
 from .reasons import StopReason
 from .shooting import ShootingEval, settings_of
 
@@ -40,10 +41,11 @@ class BranchPoint:
     ev: ShootingEval
     floquet: FloquetResult
     iterations: int
-    # H = S dphi(T/2)/dx0 when the cycle was corrected on the half-period equations of a
-    # symmetric cycle (ContinuationOptions.symmetric); the branch then stays on those equations
-    half_map: np.ndarray | None = None
-    half_jacobian: np.ndarray | None = None  # of the half-period equations (the corrector's next start)
+    # the discretisation the cycle's branch is followed on (po), and what the cycle's corrector
+    # kept of its own evaluation there (NewtonResult.disc_ev): its Jacobian gives the tangent
+    # and the next corrector's start, and the half-period equations keep H = S dphi(T/2)/dx0
+    disc: object = None
+    disc_ev: object = None
 
     def lam(self) -> float:
         return float(self.z[-1])
@@ -62,13 +64,17 @@ class BranchPoint:
 
 
 def jacobian_of(res: NewtonResult) -> np.ndarray:
-    """The Jacobian whose null space is the branch's tangent: the half-period equations' for a
-    symmetric cycle corrected on them, else the shooting Jacobian."""
-    J = getattr(res, "half_jacobian", None)
-    return res.ev.jacobian if J is None else J
+    """The Jacobian whose null space is the branch's tangent: that of the equations the cycle was
+    corrected on (the half-period equations' for a symmetric cycle on them, else the shooting
+    Jacobian)."""
+    return res.disc_ev.jacobian
 
 
-def make_point(problem, res: NewtonResult, t_prev: np.ndarray | None, t: np.ndarray | None = None) -> BranchPoint:
+def make_point(problem, res: NewtonResult, t_prev: np.ndarray | None, t: np.ndarray | None = None,
+               disc=None) -> BranchPoint:
+    """The branch point of a converged corrector ``res`` (on ``disc``'s branch; default the
+    discretisation that corrected it), with its tangent ``t`` (or the one oriented along
+    ``t_prev``)."""
     if t is None:
         try:
             t = tangent(problem, jacobian_of(res), t_prev)
@@ -81,20 +87,24 @@ def make_point(problem, res: NewtonResult, t_prev: np.ndarray | None, t: np.ndar
     d = res.ev.monodromy.shape[0]
     f_end = res.ev.jacobian[:d, d]  # f(phi(T)) = f(x0) on the cycle: the trivial eigenvector
     return BranchPoint(res.z.copy(), t, res.ev, floquet_multipliers(res.ev.monodromy, f_end), res.iterations,
-                       getattr(res, "half_map", None), getattr(res, "half_jacobian", None))
+                       disc if disc is not None else res.disc, res.disc_ev)
 
 
-def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess=None, prev: BranchPoint | None = None,
+def correct(disc, base: BranchPoint, ds: float, options, guess=None, prev: BranchPoint | None = None,
             reuse: bool = True) -> NewtonResult:
-    """Corrector on the plane t_base . (w - w_base) = ds from the predictor (or ``guess``).
+    """Corrector on the plane t_base . (w - w_base) = ds from the predictor (or ``guess``), on
+    the discretisation ``disc.at(base)`` (the branch's ``disc``, or the one its policy picks
+    for the step from ``base``).
 
     The predictor is the tangent step, plus the curvature term ds^2/2 (t_base - t_prev)/s_prev
     when the previous cycle ``prev`` is given (second-order extrapolation of the branch). With
-    ``reuse`` the corrector starts from the base point's shooting Jacobian (plain flows and
-    Broyden updates, one variational flow at the end: :func:`newton_reuse`)."""
+    ``reuse`` the corrector starts from the base point's Jacobian (plain flows and Broyden
+    updates, one variational flow at the end: ``newton.newton_reuse``), extrapolated along the
+    branch where the discretisation allows it."""
+    problem = disc.problem
+    step = disc.at(base)
     S = problem.z_scale
-    settings = settings or settings_of(options)
-    J0 = base.ev.jacobian
+    J0 = base.disc_ev.jacobian
     smooth = False
     if prev is not None:
         s_prev = float(np.linalg.norm((base.z - prev.z) / S))
@@ -105,43 +115,12 @@ def correct(problem, base: BranchPoint, ds: float, options, settings=None, guess
             z_pred = z_pred + 0.5 * ds * ds * (base.t - prev.t) / s_prev * S
     else:
         z_pred = guess
-    if smooth and reuse:
+    if smooth and reuse and step.extrapolates:
         # the Jacobian extrapolated linearly along the branch: O(ds^2) off at the predictor
         # instead of O(ds), so the quasi-Newton iterations start closer
-        J0 = J0 + (ds / s_prev) * (J0 - prev.ev.jacobian)
+        J0 = J0 + (ds / s_prev) * (J0 - prev.disc_ev.jacobian)
     c = base.t / S
-    if base.half_map is not None:
-        return symmetric_solve(problem, z_pred, c, float(c @ base.z + ds), options, settings=settings,
-                               J0=base.half_jacobian if reuse else None)
-    if options.multiple_shooting_applies(problem, base) and base.floquet.max_modulus > options.multiple_shooting_above:
-        return correct_multiple(problem, z_pred, c, float(c @ base.z + ds), base.floquet.max_modulus, options,
-                                settings)
-    if reuse:
-        return newton_reuse(problem, z_pred, c, float(c @ base.z + ds), settings, J0,
-                            tol=options.newton_tol, max_iter=options.newton_max_iter,
-                            restarts=options.quasi_newton_restarts, trivial_tol=options.trivial_tol)
-    return newton(problem, z_pred, c, float(c @ base.z + ds), settings, tol=options.newton_tol,
-                  max_iter=options.newton_max_iter, trivial_tol=options.trivial_tol)
-
-
-def correct_multiple(problem, z_pred, c, b, max_modulus, options, settings) -> NewtonResult:
-    """The corrector by multiple shooting (exact Newton on the segments' equations), for a cycle
-    whose monodromy amplifies errors too much for one flow; returns the single-shooting view of
-    the converged cycle (monodromy = product of the segments')."""
-    d = problem.dim
-    m = int(min(16, max(2, math.ceil(math.log10(max_modulus)) + 1)))
-    Z0 = split(problem, z_pred, m, settings)
-    cz = np.zeros(m * d + 2)
-    cz[:d] = c[:d]
-    cz[-2:] = c[-2:]
-    Z, ok, iters, mev = newton_multi(problem, Z0, m, cz, b, settings, tol=options.newton_tol,
-                                     max_iter=max(options.newton_max_iter, 10))
-    z = np.concatenate([Z[:d], Z[-2:]])
-    ev = as_single(problem, Z, m, mev) if mev is not None else None
-    reason = "" if ok else f"multiple shooting ({m} segments) did not converge"
-    res = NewtonResult(z, bool(ok and ev is not None and ev.ok), iters, ev, ev.n_rhs if ev else 0, reason)
-    res.segments = m
-    return res
+    return step.correct(z_pred, c, float(c @ base.z + ds), options, J0=J0 if reuse else None)
 
 
 @dataclass(frozen=True)
@@ -221,11 +200,12 @@ def _jumped(problem, base: BranchPoint, z_new: np.ndarray, t_new: np.ndarray, ds
     return chord > 3.0 * abs(ds) / max(float(t_new @ base.t), 0.1)
 
 
-def run(problem, first: BranchPoint, options, stop) -> PalcRun:
-    """Follow the branch from ``first`` along ``first.t`` until ``stop(point) -> StopReason | None``
-    returns a reason, the step falls below ``ds_min`` or ``max_points`` cycles are on the branch."""
-    settings = settings_of(options)
-    pts = [first]
+def run(disc, first: BranchPoint, options, stop) -> PalcRun:
+    """Follow the branch from ``first`` along ``first.t`` on the discretisation ``disc`` (``po``)
+    until ``stop(point) -> StopReason | None`` returns a reason, the step falls below ``ds_min``
+    or ``max_points`` cycles are on the branch. Every cycle of the run carries ``disc``."""
+    problem = disc.problem
+    pts = [dataclasses.replace(first, disc=disc)]
     ds = options.ds
     cos_max = math.cos(options.max_angle_rad)
     n_rej = n_newton = n_rhs = 0
@@ -242,7 +222,7 @@ def run(problem, first: BranchPoint, options, stop) -> PalcRun:
         a, ta = base.z[i] / S[i], base.t[i]
         if a * ta < 0:
             ds = max(options.ds_min, min(ds, 0.5 * abs(a / ta)))
-        res = correct(problem, base, ds, options, settings, prev=pts[-2] if len(pts) > 1 else None)
+        res = correct(disc, base, ds, options, prev=pts[-2] if len(pts) > 1 else None)
         n_newton += res.iterations
         n_rhs += res.n_rhs
         ok = res.converged
@@ -276,9 +256,9 @@ def run(problem, first: BranchPoint, options, stop) -> PalcRun:
                 return PalcRun(pts, Status.STEP_TOO_SMALL, None, _stuck_message(problem, base, res, options),
                                n_rej, n_newton, n_rhs, n_multi, max_seg)
             continue
-        pt = make_point(problem, res, base.t, t_new)
+        pt = make_point(problem, res, base.t, t_new, disc)
         pts.append(pt)
-        seg = getattr(res, "segments", 0)
+        seg = res.disc.segments
         if seg:
             n_multi += 1
             max_seg = max(max_seg, seg)

@@ -19,10 +19,11 @@ from ..simulate import IntegratorOptions, steady_state
 from ..simulate.options import status_from_code
 from . import equilibria
 from .branch import HopfPoint
-from .halfperiod import cycle_symmetry, symmetric_solve
+from .halfperiod import cycle_symmetry
 from .newton import newton, null_tangent
 from .options import ContinuationOptions
 from .palc import BranchPoint, make_point
+from .po import HalfPeriod, SingleShooting
 from .problem import CycleProblem
 from .reasons import Outcome, StartFailure, speed_text
 from .shooting import _flow, integrate, settings_of
@@ -55,7 +56,7 @@ def cycle_at_hopf(problem: CycleProblem, hopf: HopfPoint, options: ContinuationO
         z0 = np.concatenate([x_eq + eps * hopf.eigenvector.real,
                              [2 * math.pi / hopf.omega_rad_s, lam_guess]])
         z0[problem.phase_index] = x_eq[problem.phase_index]
-        res = newton(problem, z0, c, x_eq[i] + eps, settings_of(options), tol=options.newton_tol,
+        res = newton(SingleShooting(problem, settings_of(options)), z0, c, x_eq[i] + eps, tol=options.newton_tol,
                      max_iter=max(options.newton_max_iter, 12), max_update=50.0,
                      trivial_tol=options.trivial_tol)
         if res.converged:
@@ -76,7 +77,7 @@ def cycle_at(problem: CycleProblem, lam: float, x0, period_guess: float, options
     z0[problem.phase_index] = 0.0
     c = np.zeros(d + 2)
     c[-1] = 1.0
-    res = newton(problem, z0, c, lam, settings_of(options), tol=options.newton_tol,
+    res = newton(SingleShooting(problem, settings_of(options)), z0, c, lam, tol=options.newton_tol,
                  max_iter=max(options.newton_max_iter, 12), max_update=50.0, trivial_tol=options.trivial_tol)
     if not res.converged:
         return Outcome.failed(StartFailure.NEWTON, f"Newton from the simulated state did not converge: {res.reason}")
@@ -291,7 +292,7 @@ def on_half_period(problem, first: BranchPoint, options):
     if kind != "spatio-temporal":
         return first, f"the start cycle is not spatio-temporally symmetric ({kind}): " + full
     c = first.t / problem.z_scale
-    res = symmetric_solve(problem, first.z, c, float(c @ first.z), options, settings=settings)
+    res = HalfPeriod(problem, settings).correct(first.z, c, float(c @ first.z), options)
     if not res.converged:
         return first, f"the start cycle does not converge on the half-period equations ({res.reason}): " + full
     return make_point(problem, res, first.t), ""

@@ -8,11 +8,9 @@ import dataclasses
 
 import numpy as np
 
-from .halfperiod import symmetric_solve
-from .newton import newton_reuse
 from .palc import BranchPoint, PalcRun, make_point, run
+from .po import discretisation
 from .reasons import DROPPED, StopReason
-from .shooting import settings_of
 
 
 def bounds_stop(problem, options, lmin, lmax, first: BranchPoint, progress=None, kept=None):
@@ -60,7 +58,7 @@ def bounds_stop(problem, options, lmin, lmax, first: BranchPoint, progress=None,
             return StopReason.AMPLITUDE_CAP
         if pt.period() > Tmax:
             return StopReason.PERIOD_CAP
-        if pt.floquet.max_modulus > options.multiplier_cap(problem, pt):
+        if pt.floquet.max_modulus > pt.disc.multiplier_cap(options):
             return StopReason.MULTIPLIER_CAP
         return None
 
@@ -88,14 +86,10 @@ def clip_end(problem, pts, stop: StopReason | None, options, lmin, lmax):
     c[-1] = 1.0
     near = a if frac < 0.5 else b
     guess = a.z + frac * (b.z - a.z)
-    if a.half_map is not None:  # a branch of symmetric cycles stays on their half-period equations
-        res = symmetric_solve(problem, guess, c, bound, options, J0=near.half_jacobian)
-    else:
-        res = newton_reuse(problem, guess, c, bound, settings_of(options), near.ev.jacobian,
-                           tol=options.newton_tol, max_iter=options.newton_max_iter,
-                           restarts=options.quasi_newton_restarts)
+    # on the branch's equations, quasi-Newton from the nearer cycle (without the Floquet check)
+    res = a.disc.correct(guess, c, bound, options, J0=near.disc_ev.jacobian, floquet_check=False)
     if res.converged:
-        return pts[:-1] + [make_point(problem, res, a.t)]
+        return pts[:-1] + [make_point(problem, res, a.t, disc=a.disc)]
     return pts[:-1]
 
 
@@ -110,12 +104,13 @@ def both_ways(problem, first: BranchPoint, options, vmin, vmax, progress, checkp
     every cycle kept."""
     stop = bounds_stop(problem, options, vmin, vmax, first, progress,
                        checkpoints.kept if checkpoints is not None else None)
+    disc = discretisation(problem, options, first)
     if checkpoints is not None:
         checkpoints.begin((), first, against=True)
-    back = trim(run(problem, dataclasses.replace(first, t=-first.t), options, stop))
+    back = trim(run(disc, dataclasses.replace(first, t=-first.t), options, stop))
     if checkpoints is not None:
         checkpoints.begin(backwards(back.points[1:]), first)
-    return back, trim(run(problem, first, options, stop))
+    return back, trim(run(disc, first, options, stop))
 
 
 __all__ = ["bounds_stop", "trim", "clip_end", "backwards", "both_ways"]

@@ -40,16 +40,10 @@ import numpy as np
 from ..errors import ParameterError
 from ..results import Provenance, Status
 from .assemble import Checkpoints, assemble_branch, empty_branch
-from .halfperiod import (
-    SYMMETRY_TOL,
-    cycle_symmetry,
-    full_period_eval,
-    symmetric_corrector,
-    symmetric_newton,
-    symmetric_solve,
-)
+from .halfperiod import cycle_symmetry
 from .newton import newton, tangent
 from .palc import make_point, run
+from .po import SingleShooting, discretisation
 from .reasons import DROPPED, StopReason
 from .shooting import _flow, evaluate, flow_counts, settings_of
 from .stops import bounds_stop, trim
@@ -218,7 +212,8 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
     # the first cycle; a failed corrector (the new branch bends sharply, e.g. at a flange) is
     # retried with a step 4 and 16 times shorter
     for ds_try in (ds, ds / 4, ds / 16):
-        res = newton(problem, z + ds_try * dw * S, c, float(c @ z + ds_try), settings, tol=options.newton_tol,
+        res = newton(SingleShooting(problem, settings), z + ds_try * dw * S, c, float(c @ z + ds_try),
+                     tol=options.newton_tol,
                      max_iter=max(options.newton_max_iter, 12), max_update=50.0)
         if res.converged:
             break
@@ -256,7 +251,7 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
             saved.kept(pt)
         return why
 
-    r = trim(run(problem, first, options, stop))
+    r = trim(run(discretisation(problem, options, first), first, options, stop))
     if r.stop is StopReason.SYMMETRIC and len(r.points) > 1:
         r = dataclasses.replace(r, points=r.points[:-1])  # past the symmetric cycle, on the mirror image
     out = assemble_branch(problem, options, r.points, [r], None, start, prov, t_start, counts0, (vmin, vmax), r.reason,
@@ -265,5 +260,4 @@ def switch_branch(branch, point, *, vmin: float | None = None, vmax: float | Non
     return out
 
 
-__all__ = ["SYMMETRY_TOL", "cycle_symmetry", "asymmetry", "full_period_eval", "symmetric_newton", "symmetric_solve",
-           "symmetric_corrector", "pitchfork_direction", "doubling_direction", "switch_branch"]
+__all__ = ["asymmetry", "pitchfork_direction", "doubling_direction", "switch_branch"]
