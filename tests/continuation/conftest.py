@@ -1,18 +1,15 @@
-"""Fixtures of the continuation tests: the scipy stand-in integrator, swapped in for the tests
-that need an integrator independent of the compiled one."""
+"""Fixtures of the continuation tests: the scipy stand-in integrator, for the tests that need
+an integrator independent of the compiled one (a problem takes it as its flow:
+``problem.with_flow(standin_flow)``)."""
 
 from __future__ import annotations
 
 import pytest
 
-from railhopf.continuation import shooting
-
 
 @pytest.fixture
 def standin_flow():
-    """Swap in the scipy stand-in (tests/continuation/flow_standin.py) for one test."""
+    """The scipy stand-in flow kernel (tests/continuation/flow_standin.py)."""
     from .flow_standin import flow
 
-    shooting.set_flow(flow)
-    yield flow
-    shooting.set_flow(None)
+    return flow

@@ -13,7 +13,6 @@ from railhopf.continuation import (
     ContinuationOptions,
     continue_hunting,
     cycle_problem,
-    shooting,
     stability_map,
 )
 
@@ -201,9 +200,7 @@ def test_no_saltation_needed_monodromy_equals_finite_differences(branch, standin
     # restart at the y-extremum event that a +-h perturbation of yd0 moves to t = 0+ or leaves
     # out costs some cycles (measured: the one at 201.33 km/h) 7e-5 of |Phi| in the finite
     # differences of that column, independently of the monodromy under test)
-    shooting.set_flow(None)
     pt, why = cycle_at(pr, 200 / 3.6, branch.x0[k], branch.period_s[k], ContinuationOptions())
-    shooting.set_flow(standin_flow)
     assert pt is not None, why
     x0, T, V = pt.z[:4], pt.z[4], pt.z[5]
     out = standin_flow(pr.model, x0, T, V, pr.p, 1e-11, 1e-13, 1e-4, T / 8, 10**6, True, True)
@@ -222,6 +219,29 @@ def test_no_saltation_needed_monodromy_equals_finite_differences(branch, standin
     # dominates and varies from cycle to cycle, 1e-7..7e-5)
     np.testing.assert_allclose(Phi, fd, atol=1e-6 * np.abs(Phi).max())
     assert floquet_multipliers(Phi).trivial_error < 1e-8
+
+
+def test_a_problem_carries_its_own_flow(branch, standin_flow):
+    """CycleProblem.flow: a problem's shooting flows go through its own kernel, and a problem
+    without one keeps the compiled engine's (no process-wide state). The two integrators give
+    the same end state of a branch cycle to their tolerances (rtol 1e-10)."""
+    from railhopf.continuation.shooting import IntegratorSettings, evaluate
+
+    calls = []
+
+    def counted(*args):
+        calls.append(args[2])
+        return standin_flow(*args)
+
+    pr = cycle_problem(survey())
+    k = int(np.argmin(np.abs(branch.speed_kmh - 200.0)))
+    z = np.concatenate([branch.x0[k], [branch.period_s[k], branch.values[k]]])
+    st = IntegratorSettings()
+    own = evaluate(pr.with_flow(counted), z, st, jacobian=False)
+    compiled = evaluate(pr, z, st, jacobian=False)
+    assert own.ok and compiled.ok
+    assert calls == [z[4]]  # one flow over the period, by the problem's kernel only
+    assert np.abs((own.xT - compiled.xT) / pr.x_scale).max() < 1e-6
 
 
 def test_simulation_start_below_the_fold_is_not_found_with_the_reason(branch):

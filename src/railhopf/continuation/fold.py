@@ -448,11 +448,12 @@ def _amplitude_tangent(problem, J) -> np.ndarray:
 
 
 class _Packed:
-    """What the shooting flow reads of a CycleProblem (``model``, ``evaluate_at``), with another
+    """What the shooting flow reads of a CycleProblem (``model``, ``flow``, ``evaluate_at``), with another
     packed parameter vector."""
 
     def __init__(self, problem, p):
         self.model = problem.model
+        self.flow = problem.flow
         self._p = p
 
     def evaluate_at(self, lam):

@@ -39,6 +39,12 @@ class CycleProblem:
         Typical period [s] and parameter step (same unit as the parameter).
     label : str
         Human name of the problem (for provenance and plots).
+    flow : callable, optional
+        The flow kernel of the shooting flows, ``flow(model, x0, T, V, p, rtol, atol, h0, hmax,
+        max_steps, switching, variational)`` returning what the compiled ``integrator.flow``
+        returns (an independent integrator to cross-check against, the flow of a smoothed
+        model); None: the model's compiled engine. A field of the problem, not process-wide
+        state, so that problems with different flows can run side by side (thread runner).
     """
 
     params: object
@@ -48,6 +54,7 @@ class CycleProblem:
     T_scale: float = 1.0
     lam_scale: float = 1.0
     label: str = ""
+    flow: object = None
 
     def __post_init__(self):
         # what the shooting code reads on every flow is computed once (a model property lookup
@@ -202,6 +209,10 @@ class CycleProblem:
 
     def with_params(self, params) -> "CycleProblem":
         return dataclasses.replace(self, params=params)
+
+    def with_flow(self, flow) -> "CycleProblem":
+        """The same problem with the flow kernel ``flow`` (see ``flow``; None: the compiled one)."""
+        return dataclasses.replace(self, flow=flow)
 
 
 def cycle_problem(params, param: str = "V", *, speed: float | None = None) -> CycleProblem:

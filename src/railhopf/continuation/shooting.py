@@ -24,11 +24,12 @@ from __future__ import annotations
 
 import math
 import threading
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-_FLOW = None  # None: the flow of the model's compiled engine
+_FLOW = None  # set_flow's process-wide flow (deprecated); None: the problem's own
 _COUNTS = threading.local()  # flows per thread: plain and variational (statistics of a run)
 
 
@@ -38,10 +39,15 @@ def flow_counts() -> tuple[int, int]:
 
 
 def set_flow(fn) -> None:
-    """Replace the flow kernel by ``fn(model, x0, T, V, p, rtol, atol, h0, hmax, max_steps,
-    switching, variational)`` returning what ``_loop.flow`` returns (tests: an independent scipy
-    integrator); None restores the compiled one."""
+    """Deprecated: give the problem its flow instead (``CycleProblem.flow``,
+    ``problem.with_flow(fn)``). Replaces, process-wide, the flow kernel of every problem that
+    has none of its own by ``fn`` (the signature of ``CycleProblem.flow``); None restores the
+    compiled one."""
     global _FLOW
+    if fn is not None:
+        warnings.warn("shooting.set_flow is deprecated: give the problem its flow (CycleProblem.flow, "
+                      "problem.with_flow(fn)); a process-wide flow is wrong under the thread runner",
+                      DeprecationWarning, stacklevel=2)
     _FLOW = fn
 
 
@@ -78,7 +84,8 @@ class ShootingEval:
 
 
 def _flow(problem, x0, T, lam, s: IntegratorSettings, variational: bool):
-    """The integrator's flow (a plain tuple with the fields of ``railhopf.compiled.integrator.Flow``)."""
+    """The integrator's flow (a plain tuple with the fields of ``railhopf.compiled.integrator.Flow``):
+    the problem's own flow kernel when it has one, else the compiled engine's."""
     V, p = problem.evaluate_at(lam)
     c = _COUNTS
     if variational:
@@ -88,8 +95,9 @@ def _flow(problem, x0, T, lam, s: IntegratorSettings, variational: bool):
     T = float(T)
     x0 = np.ascontiguousarray(x0, dtype=np.float64)
     rest = (T, float(V), p, s.rtol, s.atol, min(1e-3, T / 100.0), T / 8.0, s.max_steps, True, variational)
-    if _FLOW is not None:
-        return tuple(_FLOW(problem.model, x0, *rest))
+    fn = problem.flow if problem.flow is not None else _FLOW
+    if fn is not None:
+        return tuple(fn(problem.model, x0, *rest))
     eng = problem.__dict__.get("_engine")
     if eng is None:
         from ..compiled.engines import engine
