@@ -50,6 +50,16 @@ own time.
 
 Status codes (mapped once to ``railhopf.results.Status`` in ``railhopf.simulate.options``):
 ST_SUCCESS, ST_DIVERGED, ST_MAX_STEPS, ST_STEP_TOO_SMALL, ST_BAD_SPEED.
+
+Where things are: ``integrate`` sets up the work arrays (bundled as ``Eval``, ``Work``,
+``Records``, ``Setup``) and grows the outputs; ``_step_loop`` runs the steps, each made of
+``_attempt_step`` (trial and error norm), ``_aim_at_switch`` (the switch aiming),
+``_control_step`` (step-size control), ``_land_on_switch``, ``_commit_events`` (extrema,
+crossings, tail statistics), ``_store_samples`` and ``_commit_step``. Below them: the step
+(``_rk_step``, ``_rk_step45``), the dense output (``_dense``, ``_dense_eval``), the event
+location (``_locate_switch``, ``_extrema``, ``_brent``) and f itself (``_fz``). Everything that
+calls the model's kernels stays in this one module: it is the template of the specialised
+engines (``engines.py``).
 """
 
 from __future__ import annotations
