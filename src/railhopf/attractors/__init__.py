@@ -16,11 +16,11 @@ envelope_verdict(amplitudes, death_level, rtol)   the persistence test on window
 """
 
 from .options import DEFAULT_STARTS, AttractorOptions, Start
-from .persistence import envelope_verdict, run_speed, trend_verdict
+from .persistence import Verdict, envelope_verdict, run_speed, trend_verdict
 from .result import NonlinearCriticalSpeedResult
 from .search import nonlinear_critical_speed
 
 nonlinear_critical_speed_by_attractors = nonlinear_critical_speed
 
 __all__ = ["nonlinear_critical_speed", "nonlinear_critical_speed_by_attractors", "AttractorOptions", "Start",
-           "DEFAULT_STARTS", "NonlinearCriticalSpeedResult", "envelope_verdict", "trend_verdict", "run_speed"]
+           "DEFAULT_STARTS", "NonlinearCriticalSpeedResult", "Verdict", "envelope_verdict", "trend_verdict", "run_speed"]

@@ -29,6 +29,7 @@ show that doubling it moves the nonlinear critical speed by less than its resolu
 
 from __future__ import annotations
 
+import enum
 import math
 import time
 from dataclasses import dataclass
@@ -38,7 +39,17 @@ import numpy as np
 from ..results import Status
 from ..sweep import classify_motion, hunting_peaks
 
-PERSISTS, DIES, UNDECIDED = "persists", "dies", "undecided"
+
+class Verdict(enum.StrEnum):
+    """What a persistence test concluded about the hunting at its speed (not a numerical outcome:
+    that is the record's ``status``); the values are what the attractor table and JSON show."""
+
+    PERSISTS = "persists"
+    DIES = "dies"
+    UNDECIDED = "undecided"
+
+
+PERSISTS, DIES, UNDECIDED = Verdict.PERSISTS, Verdict.DIES, Verdict.UNDECIDED
 
 #: a drop of the envelope beyond this fraction, not slowing down, is a collapse under way
 COLLAPSE_DROP = 0.05
@@ -268,5 +279,5 @@ def _describe(task, tr, y_eq, hunting, o, integ, lyapunov_exponents) -> dict:
     return out
 
 
-__all__ = ["envelope_verdict", "trend_verdict", "run_speed", "SpeedTask", "equilibrium", "PERSISTS", "DIES",
+__all__ = ["Verdict", "envelope_verdict", "trend_verdict", "run_speed", "SpeedTask", "equilibrium", "PERSISTS", "DIES",
            "UNDECIDED", "COLLAPSE_DROP"]
