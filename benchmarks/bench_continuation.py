@@ -239,23 +239,20 @@ def smoothed_problem(params, s):
 
 def smoothing_study_ours(params, s_list, auto_rows):
     """Fold of AUTO's smoothed model found by our shooting (scipy flows), next to AUTO's."""
-    from railhopf.continuation import ContinuationOptions, continue_cycles, shooting
+    from railhopf.continuation import ContinuationOptions, continue_cycles
 
     auto_fold = {r["s"]: r.get("fold_ms", float("nan")) for r in auto_rows}
-    try:
-        for s in s_list:
-            prob, flow = smoothed_problem(params, s)
-            shooting.set_flow(flow)
-            t0 = time.perf_counter()
-            br = continue_cycles(prob, vmin=VMIN, vmax=165 / 3.6, options=ContinuationOptions(detect=("fold",)))
-            dt = time.perf_counter() - t0
-            f = min((p.speed_kmh for p in br.folds), default=float("nan"))
-            fa = auto_fold.get(s, float("nan")) * 3.6
-            print(f"  smoothed model s={s:g} by our shooting (scipy DOP853): Hopf {br.hopf.value * 3.6:.6f} km/h, "
-                  f"fold {f:.6f} km/h; AUTO-07p {fa:.6f} km/h (difference {f - fa:+.2e} km/h); "
-                  f"{dt:.1f} s [{br.status.code}]")
-    finally:
-        shooting.set_flow(None)
+    for s in s_list:
+        prob, flow = smoothed_problem(params, s)
+        t0 = time.perf_counter()
+        br = continue_cycles(prob.with_flow(flow), vmin=VMIN, vmax=165 / 3.6,
+                             options=ContinuationOptions(detect=("fold",)))
+        dt = time.perf_counter() - t0
+        f = min((p.speed_kmh for p in br.folds), default=float("nan"))
+        fa = auto_fold.get(s, float("nan")) * 3.6
+        print(f"  smoothed model s={s:g} by our shooting (scipy DOP853): Hopf {br.hopf.value * 3.6:.6f} km/h, "
+              f"fold {f:.6f} km/h; AUTO-07p {fa:.6f} km/h (difference {f - fa:+.2e} km/h); "
+              f"{dt:.1f} s [{br.status.code}]")
 
 
 def down_sweep(params, v_start_kmh=158.0, v_end_kmh=155.0, dv_kmh=0.02, settle_s=20.0):

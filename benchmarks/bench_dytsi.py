@@ -240,7 +240,7 @@ def run_railhopf(speeds, durations: dict, tail: float, rtol: float, atol: float,
     """railhopf's half: each speed from the start state (or, ``sequential``, from the previous
     speed's final state, DYTSI's type="first")."""
     rh, model, params = railhopf_setup()
-    from railhopf.simulate import IntegratorOptions, simulate
+    from railhopf.simulation import IntegratorOptions, simulate
 
     opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=DT_STORE, method=RAILHOPF["method"])
     il = model.lateral_index
@@ -454,7 +454,7 @@ def run_dytsi_curve(exe: str, speeds, entry: float, duration: float, tail: float
 def curve(args, speeds):
     rh, model, params = railhopf_setup()
     from railhopf.models.vehicle import cant_deficiency
-    from railhopf.simulate import IntegratorOptions, simulate
+    from railhopf.simulation import IntegratorOptions, simulate
 
     names = model.state_names
     pc = params.replace(curve_radius=CURVE_RADIUS, cant=CURVE_CANT)

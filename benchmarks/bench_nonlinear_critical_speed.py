@@ -36,7 +36,7 @@ import railhopf as rh
 from railhopf.attractors import AttractorOptions, Start, nonlinear_critical_speed
 from railhopf.execution.runners import make_runner
 from railhopf.models import get_model, load_preset
-from railhopf.simulate import simulate
+from railhopf.simulation import simulate
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -139,7 +139,7 @@ def classify(p, opts: AttractorOptions, speeds, duration: float, top: float | No
     from railhopf.attractors.persistence import SpeedTask, equilibrium, run_speed
     from railhopf.attractors.search import ChainTask, follow_chain
     from railhopf.linear import critical_speed
-    from railhopf.simulate.lyapunov import lyapunov_exponents
+    from railhopf.simulation.lyapunov import lyapunov_exponents
 
     model = p.model
     plain = dataclasses.replace(opts, lyapunov_method="off")

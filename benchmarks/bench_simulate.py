@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import railhopf as rh  # noqa: E402
-from railhopf.simulate import simulate, simulate_batch  # noqa: E402
+from railhopf.simulation import simulate, simulate_batch  # noqa: E402
 
 from helpers import rhs_python  # noqa: E402
 
@@ -54,7 +54,7 @@ def cold_start_times():
     """(first call in a process with an empty numba cache, first call in a second process)."""
     code = (
         "import time; t0 = time.perf_counter();"
-        "import railhopf as rh; from railhopf.simulate import simulate;"
+        "import railhopf as rh; from railhopf.simulation import simulate;"
         "t1 = time.perf_counter(); simulate(rh.load_preset('survey2012'), 170/3.6, (0.02,0,0,0), 20.0);"
         "t2 = time.perf_counter(); print(t1 - t0, t2 - t1)"
     )

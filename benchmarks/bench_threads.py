@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 import railhopf as rh
-from railhopf.simulate import simulate_batch
+from railhopf.simulation import simulate_batch
 
 
 @njit(nogil=True, cache=True)

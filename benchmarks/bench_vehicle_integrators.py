@@ -48,7 +48,7 @@ def _pchip_car() -> str:
 
 
 def ours(rh, name: str, speeds, duration: float) -> None:
-    from railhopf.simulate import IntegratorOptions, simulate
+    from railhopf.simulation import IntegratorOptions, simulate
 
     model = rh.get_model(name)
     params = rh.load_preset("dytsi", model=name)
@@ -94,7 +94,7 @@ def modes(rh, v: float) -> None:
 def scipy_side(rh, v: float, window: float) -> None:
     from scipy.integrate import solve_ivp
 
-    from railhopf.simulate import IntegratorOptions, simulate
+    from railhopf.simulation import IntegratorOptions, simulate
 
     model = rh.get_model("cooperrider-car")
     params = rh.load_preset("dytsi", model="cooperrider-car")

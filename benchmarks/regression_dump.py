@@ -20,7 +20,7 @@ import warnings
 import numpy as np
 
 import railhopf as rh
-from railhopf.simulate import simulate, steady_state
+from railhopf.simulation import simulate, steady_state
 
 CASES = ((170 / 3.6, 0.02, 20.0), (200 / 3.6, 0.02, 10.0), (140 / 3.6, 0.001, 30.0), (156 / 3.6, 0.015, 10.0))
 
@@ -31,10 +31,10 @@ def results() -> dict:
     for V, y0, T in CASES:
         tr = simulate(p, V, (y0, 0, 0, 0), T)
         out[(V, y0, "simulate")] = (tr.states, tr.t_s, tuple(tr.stats.to_dict().values()),
-                                    [(c.t_s, c.surface, c.direction) for c in tr.crossings], tr.extrema_y_m,
-                                    tr.extrema_psi_rad, tr.poincare_states)
+                                    [(c.t_s, c.surface, c.direction) for c in tr.crossings], tr.lateral_extrema_m,
+                                    tr.yaw_extrema_rad, tr.poincare_states)
         ss = steady_state(p, V, (y0, 0, 0, 0), T)
-        out[(V, y0, "steady")] = (ss.y_max_m, ss.y_min_m, ss.psi_max_rad, ss.psi_min_rad, ss.final_state,
+        out[(V, y0, "steady")] = (ss.lateral_max_m, ss.lateral_min_m, ss.yaw_max_rad, ss.yaw_min_rad, ss.final_state,
                                   tuple(ss.stats.to_dict().values()))
     return out
 

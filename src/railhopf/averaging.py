@@ -739,7 +739,7 @@ class CycleComparison:
 
 def _simulate(params, speed, x0, duration, rtol):
     """(t [s], states (n, 4), name, ok, message) of a run from x0 with railhopf.simulate."""
-    from .simulate import IntegratorOptions, simulate
+    from .simulation import IntegratorOptions, simulate
 
     save_dt = 1e-4  # ~2000 samples per hunting period: interpolation error in max|y| ~1e-7
     tr = simulate(params, speed, x0, duration, options=IntegratorOptions(rtol=rtol, atol=rtol * 1e-3, save_dt=save_dt))

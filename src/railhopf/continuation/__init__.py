@@ -1,6 +1,6 @@
 """Path-following of periodic orbits (hunting limit cycles) and of the equilibrium branch.
 
-Single shooting with the event-aware integrator of ``railhopf.simulate`` (variational equations
+Single shooting with the event-aware integrator of ``railhopf.simulation`` (variational equations
 alongside), pseudo-arclength continuation with adaptive steps, Floquet multipliers, detection
 and location of folds of cycles, period doubling, Neimark-Sacker, branch points (symmetry-breaking
 pitchforks) and grazing (first flange contact), branch switching at branch points and period

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiled.linalg import solve as _kernel_solve
-from ..simulate.options import status_from_code
+from ..simulation.options import status_from_code
 from .floquet import floquet_multipliers
 from .shooting import ShootingEval
 

@@ -15,8 +15,8 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from ..simulate import IntegratorOptions, steady_state
-from ..simulate.options import status_from_code
+from ..simulation import IntegratorOptions, steady_state
+from ..simulation.options import status_from_code
 from . import equilibria
 from .branch import HopfPoint
 from .halfperiod import cycle_symmetry
