@@ -50,16 +50,6 @@ own time.
 
 Status codes (mapped once to ``railhopf.results.Status`` in ``railhopf.simulate.options``):
 ST_SUCCESS, ST_DIVERGED, ST_MAX_STEPS, ST_STEP_TOO_SMALL, ST_BAD_SPEED.
-
-Where things are: ``integrate`` sets up the work arrays (bundled as ``Eval``, ``Work``,
-``Records``, ``Setup``) and grows the outputs; ``_step_loop`` runs the steps, each made of
-``_attempt_step`` (trial and error norm), ``_aim_at_switch`` (the switch aiming),
-``_control_step`` (step-size control), ``_land_on_switch``, ``_commit_events`` (extrema,
-crossings, tail statistics), ``_store_samples`` and ``_commit_step``. Below them: the step
-(``_rk_step``, ``_rk_step45``), the dense output (``_dense``, ``_dense_eval``), the event
-location (``_locate_switch``, ``_extrema``, ``_brent``) and f itself (``_fz``). Everything that
-calls the model's kernels stays in this one module: it is the template of the specialised
-engines (``engines.py``).
 """
 
 from __future__ import annotations
@@ -102,25 +92,6 @@ Run = namedtuple("Run", ["status", "stop_reason", "t_end", "z_end", "stats", "ts
 Flow = namedtuple("Flow", ["status", "xT", "Phi", "dxdV", "y_max", "y_min", "n_accepted", "n_rejected", "n_rhs",
                            "n_switch", "tail"])
 
-# --- the work arrays, bundled: a (named) tuple of arrays is passed as its members, so a helper
-# taking a bundle costs what it cost with the arrays one by one, and inside the helpers the
-# fields are plain array values -----------------------------------------------------------------
-#: what evaluating f in the integrator's current mode needs (see _fz): the Jacobian J (d, d), work
-#: vectors fv, xw (d) and gw (ns), the side memory ``side`` (ns, +1/-1 per surface) and the
-#: surfaces g_k = x[swc[k]] - gc[k]
-Eval = namedtuple("Eval", ["J", "fv", "xw", "side", "gw", "swc", "gc"])
-#: the work arrays of the step: the stages Kst (16 rows for DOP853, 7 for RK45), the dense-output
-#: coefficients F (7, n), a stage argument tmp (n), an interpolated state xs, the switch values
-#: gv (scratch), gnew (at the step end) and gext (at an extremum), and the Eval bundle ev
-Work = namedtuple("Work", ["Kst", "F", "tmp", "xs", "gv", "gnew", "gext", "ev"])
-#: the event records (grown outside the step loop): crossings (time, surface, direction),
-#: Poincare points (time, state) and extrema (time, slot in ``track``, value), as in :data:`Run`
-Records = namedtuple("Records", ["cross_t", "cross_k", "cross_dir", "poinc_t", "poinc_x", "ext_t", "ext_k", "ext_v"])
-#: the run's settings as the step loop reads them (those of :func:`integrate`; hmax inf for none,
-#: n_grid the number of grid samples, m the components in the error norm)
-Setup = namedtuple("Setup", ["t0", "t1", "rtol", "atol", "hmax", "max_steps", "switching", "record", "save_dt", "n_grid",
-                             "t_tail", "meth", "m"])
-
 # --- tableau as compile-time constants -----------------------------------------------------
 _C = np.ascontiguousarray(T.C, dtype=np.float64)
 _A = np.ascontiguousarray(T.A, dtype=np.float64)
@@ -136,10 +107,9 @@ _FM = {"reassoc", "contract"}
 # Every helper that allocates nothing is compiled with _nrt=False (no reference counting): with
 # NRT on, each call with array arguments inside the step loop did an atomic incref/decref per
 # array, which was ~70 % of the run time (measured with gdb samples: NRT_incref/NRT_decref).
-# Only integrate, flow and _grow1/_grow2 allocate and keep NRT. The units of the step loop
-# (_attempt_step ... _commit_step) are inline="always": numba inlines them at the IR level, so
-# they cost no call (a call with ~20 arrays cost ~0.3 us, half of a 20 s run when it was made on
-# every step); only the step itself and the event helpers are real calls.
+# Only integrate, flow and _grow1/_grow2 allocate and keep NRT. What runs on every step stays
+# inline in integrate; helpers with many array arguments are called only for events (a call
+# with ~20 arrays cost ~0.3 us, half of a 20 s run when it was made on every step).
 _NST = 12           # stages of the step
 _NEXT = 16          # stages including the dense-output extension
 _C45 = np.ascontiguousarray(T.RK45_C, dtype=np.float64)
@@ -207,13 +177,13 @@ def _swv(kf):
 
 # --- right-hand side of the (possibly augmented) system ---------------------------------------
 @njit(cache=True, fastmath=_FM, inline="always", error_model="numpy", _nrt=False)
-def _fz(kf, d, variational, z, V, p, out, mode, ev):
+def _fz(kf, d, variational, z, V, p, out, J, mode, fv, xw, side, gw, swc, gc):
     """f(z) for plain or variational mode (layout in the module docstring), evaluated in the
     integrator's current *mode* when switching is on.
 
-    ``kf`` = (rhs, jac, dfdV, switch_values) of the model; ``ev`` the :data:`Eval` bundle, in which
-    surface k is g_k = x[swc[k]] - gc[k]. ``mode`` > 0 selects mode-aware evaluation with ``mode``
-    surfaces; ``side`` (ns) is the side memory of the integrator. The stages of
+    ``kf`` = (rhs, jac, dfdV, switch_values) of the model; surface k is g_k = x[swc[k]] - gc[k].
+    ``mode`` > 0 selects mode-aware evaluation with ``mode`` surfaces; ``fv`` (d), ``xw`` (d) and
+    ``gw`` (ns) are work arrays, ``side`` (ns) is the side memory of the integrator. The stages of
     a step that ends on (or starts from) a surface are low-order approximations and can lie up to
     ~1e-6 m on the far side of it. Evaluated there, f and J would belong to the other mode: f is
     continuous, but the kink still costs the step its order and an error that the embedded
@@ -224,7 +194,6 @@ def _fz(kf, d, variational, z, V, p, out, mode, ev):
     The extension is exact for a piecewise-affine law (the flange) and second-order accurate for
     a kink only in the second derivative (the damper surface psid = 0).
     """
-    J, fv, xw, side, gw, swc, gc = ev
     rhs = _rhs(kf)
     if mode == 0 and not variational:  # the common case without switching: nothing but f
         rhs(z, V, p, out)
@@ -282,14 +251,12 @@ def _fz(kf, d, variational, z, V, p, out, mode, ev):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _speed(t, ramp):
-    """V(t) of the ramp (V0, dVdt, t0)."""
-    V0, dVdt, t0 = ramp
+def _speed(t, V0, dVdt, t0):
     return V0 + dVdt * (t - t0)
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
-def _rk_step(kf, d, variational, t, z, f, h, ramp, p, Kst, znew, fnew, tmp, mode, ev):
+def _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw, swc, gc):
     """One DOP853 step of length h from (t, z) with f = f(z); stages into Kst[0:13]."""
     n = z.shape[0]
     for i in range(n):
@@ -301,7 +268,7 @@ def _rk_step(kf, d, variational, t, z, f, h, ramp, p, Kst, znew, fnew, tmp, mode
                 acc += _A[s, j] * Kst[j, i]
             tmp[i] = z[i] + h * acc
         # stage into fnew (scratch until the end) and copy: cheaper than a row view per stage
-        _fz(kf, d, variational, tmp, _speed(t + _C[s] * h, ramp), p, fnew, mode, ev)
+        _fz(kf, d, variational, tmp, _speed(t + _C[s] * h, V0, dVdt, t0), p, fnew, J, mode, fv, xw, side, gw, swc, gc)
         for i in range(n):
             Kst[s, i] = fnew[i]
     for i in range(n):
@@ -309,7 +276,7 @@ def _rk_step(kf, d, variational, t, z, f, h, ramp, p, Kst, znew, fnew, tmp, mode
         for j in range(_NST):
             acc += _B[j] * Kst[j, i]
         znew[i] = z[i] + h * acc
-    _fz(kf, d, variational, znew, _speed(t + h, ramp), p, fnew, mode, ev)
+    _fz(kf, d, variational, znew, _speed(t + h, V0, dVdt, t0), p, fnew, J, mode, fv, xw, side, gw, swc, gc)
     for i in range(n):
         Kst[_NST, i] = fnew[i]
 
@@ -336,10 +303,8 @@ def _error_norm(Kst, h, z, znew, rtol, atol, m):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _build_dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W):
-    """Coefficients W.F (7 x n) of the 7th-order interpolant on the step just taken."""
-    Kst, F, tmp = W.Kst, W.F, W.tmp
-    ev = W.ev
+def _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc, gc):
+    """Coefficients F (7 x n) of the 7th-order interpolant on the step just taken."""
     n = z.shape[0]
     for s in range(_NST + 1, _NEXT):
         for i in range(n):
@@ -347,7 +312,7 @@ def _build_dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W):
             for j in range(s):
                 acc += _A[s, j] * Kst[j, i]
             tmp[i] = z[i] + h * acc
-        _fz(kf, d, variational, tmp, _speed(t + _C[s] * h, ramp), p, Kst[s], mode, ev)
+        _fz(kf, d, variational, tmp, _speed(t + _C[s] * h, V0, dVdt, t0), p, Kst[s], J, mode, fv, xw, side, gw, swc, gc)
     for i in range(n):
         dy = znew[i] - z[i]
         F[0, i] = dy
@@ -363,7 +328,8 @@ def _build_dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W):
 # RK45 has its own step, error norm and dense output, so that the DOP853 functions stay as they
 # were (a step function holding both methods inlined the model's kernels twice as often)
 @njit(cache=True, fastmath=_FM, error_model="numpy", _nrt=False)
-def _rk_step45(kf, d, variational, t, z, f, h, ramp, p, Kst, znew, fnew, tmp, mode, ev):
+def _rk_step45(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw, side, gw, swc,
+               gc):
     """One RK45 step of length h from (t, z) with f = f(z); stages into Kst[0:7], the last
     f(t + h, znew) (first same as last)."""
     n = z.shape[0]
@@ -375,7 +341,7 @@ def _rk_step45(kf, d, variational, t, z, f, h, ramp, p, Kst, znew, fnew, tmp, mo
             for j in range(s):
                 acc += _A45[s, j] * Kst[j, i]
             tmp[i] = z[i] + h * acc
-        _fz(kf, d, variational, tmp, _speed(t + _C45[s] * h, ramp), p, fnew, mode, ev)
+        _fz(kf, d, variational, tmp, _speed(t + _C45[s] * h, V0, dVdt, t0), p, fnew, J, mode, fv, xw, side, gw, swc, gc)
         for i in range(n):
             Kst[s, i] = fnew[i]
     for i in range(n):
@@ -420,12 +386,14 @@ def _method_of(Kst):
 
 
 @njit(cache=True, inline="always", error_model="numpy", _nrt=False)
-def _dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, meth):
+def _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc, gc,
+           meth):
     """The dense output of the step just taken, by its method; returns the RHS evaluations made."""
     if meth == METHOD_RK45:
-        _build_dense45(z, f, znew, fnew, h, W.Kst, W.F)
+        _build_dense45(z, f, znew, fnew, h, Kst, F)
         return 0
-    _build_dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W)
+    _build_dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc,
+                 gc)
     return _NEXT - _NST - 1
 
 
@@ -541,11 +509,11 @@ def _rms_scaled(v, z, rtol, atol, m):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _initial_step(kf, d, variational, z0, f0, t1, hmax, rtol, atol, ramp, p, tmp, f1, mode, ev, m, order):
+def _initial_step(kf, d, variational, t0, z0, f0, t1, hmax, rtol, atol, V0, dVdt, p, tmp, f1, J, mode, fv, xw, side, gw, swc, gc, m,
+                  order):
     """First step size of Hairer et al. (Sec. II.4), as scipy's select_initial_step; ``order``
     that of the error estimator (7 for DOP853, 4 for RK45)."""
     n = z0.shape[0]
-    t0 = ramp[2]
     interval = abs(t1 - t0)
     d0 = _rms_scaled(z0, z0, rtol, atol, m)
     d1 = _rms_scaled(f0, z0, rtol, atol, m)
@@ -556,7 +524,7 @@ def _initial_step(kf, d, variational, z0, f0, t1, hmax, rtol, atol, ramp, p, tmp
     h0 = min(h0, interval)
     for i in range(n):
         tmp[i] = z0[i] + h0 * f0[i]
-    _fz(kf, d, variational, tmp, _speed(t0 + h0, ramp), p, f1, mode, ev)
+    _fz(kf, d, variational, tmp, _speed(t0 + h0, V0, dVdt, t0), p, f1, J, mode, fv, xw, side, gw, swc, gc)
     for i in range(n):
         tmp[i] = f1[i] - f0[i]
     d2 = _rms_scaled(tmp, z0, rtol, atol, m) / h0
@@ -611,7 +579,8 @@ def _record_crossing(ct, ck, cdir, n_cr, t, k, side):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, ns, ilat):
+def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw,
+                   swc, gc, ns, ilat, gnew, gv, gext, xs_buf):
     """Earliest crossing of a switching surface in the trial step [t, t + h].
 
     A surface k is crossed when its value at the step end is on the other side than ``side[k]``,
@@ -623,14 +592,13 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W,
     the surface the step went (|g| at the end or at the extremum), and the RHS evaluations spent
     on the dense output and whether F was built.
     """
-    F, xs_buf, gv, gnew, gext = W.F, W.xs, W.gv, W.gnew, W.gext
-    side = W.ev.side
     nr = 0
     built = False
     _swv(kf)(znew, p, gnew)
     theta_e = -1.0
     if _sign_change(f[ilat], fnew[ilat]):
-        nr = _dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, _method_of(W.Kst))
+        nr = _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
+                          side, gw, swc, gc, _method_of(Kst))
         built = True
         theta_e = _brent(1, ilat, 1.0, 0.0, 1.0, T_ROOT_TOL / h, kf, d, p, F, z, xs_buf, gv)
         _dense_eval(F, z, theta_e, d, xs_buf)
@@ -652,7 +620,8 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W,
         if hi < 0.0:
             continue
         if not built:
-            nr = _dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, _method_of(W.Kst))
+            nr = _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
+                              xw, side, gw, swc, gc, _method_of(Kst))
             built = True
         lo = 0.0
         glo = _event_value(0, k, side[k], 0.0, kf, d, p, F, z, xs_buf, gv)
@@ -679,22 +648,21 @@ def _locate_switch(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _extrema(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, dense_ok, track, t_tail, tail, rec, n_e, n_pc):
+def _extrema(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw, side, gw, swc, gc,
+             dense_ok, track, t_tail, tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc):
     """Locate every interior extremum of the tracked components in the committed step [t, t+h].
 
     The maxima of the lateral channel (track[0]) with a positive value are Poincare points
-    (section d x_lat / dt = 0 from + to -); both are written to ``rec`` (:data:`Records`).
-    Returns ``(dense_ok, n_e, n_pc, n_rhs)``.
+    (section d x_lat / dt = 0 from + to -). Returns ``(dense_ok, n_e, n_pc, n_rhs)``.
     """
-    F, xs_buf, gv = W.F, W.xs, W.gv
-    et, ek, ext_v, pt, px = rec.ext_t, rec.ext_k, rec.ext_v, rec.poinc_t, rec.poinc_x
     nr = 0
     for j in range(track.shape[0]):
         c = track[j]
         if not _sign_change(f[c], fnew[c]):
             continue
         if not dense_ok:
-            nr += _dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, _method_of(W.Kst))
+            nr += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
+                               xw, side, gw, swc, gc, _method_of(Kst))
             dense_ok = True
         th = _brent(1, c, 1.0, 0.0, 1.0, T_ROOT_TOL / h, kf, d, p, F, z, xs_buf, gv)
         te = t + th * h
@@ -710,7 +678,7 @@ def _extrema(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, dense
                 tail[j, TAIL_MIN] = v
         et[n_e] = te
         ek[n_e] = j
-        ext_v[n_e] = v
+        ev[n_e] = v
         n_e += 1
         if j == 0 and f[c] > 0.0 and v > 0.0:
             pt[n_pc] = te
@@ -731,318 +699,6 @@ def _out_of_bounds(z, n, d, xlim):
         if abs(z[i]) > xlim[i]:
             bad = True
     return bad
-
-
-# --- the units of the step loop ------------------------------------------------------------------
-# Each is inline="always" (inlined into integrate at the IR level: no call, no argument passing)
-# and compiled with integrate's flags, so lifting code into them changes no result.
-@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
-def _attempt_step(kf, d, variational, t, t1, z, f, h_abs, ramp, p, znew, fnew, mode, W, rtol, atol, m, meth):
-    """One trial step of length h_abs from (t, z), cut to end at t1: state and f at its end into
-    znew/fnew, its stages into W.Kst. Returns ``(h, t_new, err)``, err the method's error norm."""
-    t_new = t + h_abs
-    if t_new > t1:
-        t_new = t1
-    h = t_new - t
-    if meth == METHOD_RK45:
-        _rk_step45(kf, d, variational, t, z, f, h, ramp, p, W.Kst, znew, fnew, W.tmp, mode, W.ev)
-        err = _error_norm45(W.Kst, h, z, znew, rtol, atol, m)
-    else:
-        _rk_step(kf, d, variational, t, z, f, h, ramp, p, W.Kst, znew, fnew, W.tmp, mode, W.ev)
-        err = _error_norm(W.Kst, h, z, znew, rtol, atol, m)
-    return h, t_new, err
-
-
-@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
-def _aim_at_switch(kf, d, variational, t, z, f, znew, fnew, h, h_abs, min_step, ramp, p, mode, W, ns, ilat,
-                   n_aim, flipped, k_aim, aim_limited, t_cross, rec, n_cr, n_rej, n_rhs):
-    """The switch aiming of one trial [t, t + h]: locate its earliest crossing on the interpolant
-    and decide what the step does next.
-
-    A trial that crosses a surface has an error estimate polluted by the kink, so it is neither
-    accepted nor rejected on it: it is retried with the length that ends on the crossing. The
-    retry's own crossing estimate is far more accurate (little of it lies beyond the kink); the
-    iteration stops when the step ends on the surface to within T_ROOT_TOL, typically after 2-3
-    trials. A trial that only touched a surface, or whose crossing lies at t itself, switches
-    side at t (recorded, fresh f) and retries.
-
-    The aiming state of the step: ``n_aim`` trials spent aiming, ``flipped`` the surface last
-    switched at t (-1: none), ``k_aim`` the surface aimed at and ``aim_limited`` whether the step
-    length was set by aiming. Returns ``(retry, h_abs, k_star, t_cross, dense_ok, n_aim, flipped,
-    k_aim, aim_limited, n_cr, n_rej, n_rhs)``: retry with step h_abs, or go on to the step control
-    with this trial, which ends on surface k_star at t_cross (-1: on none).
-    """
-    side, swc = W.ev.side, W.ev.swc
-    gnew = W.gnew
-    k_star, theta_star, touch_k, touch_hi, touch_g, nr, dense_ok = _locate_switch(
-        kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, ns, ilat)
-    n_rhs += nr
-    k_now = touch_k
-    frac = touch_hi
-    far = touch_g
-    if k_now < 0 and k_star >= 0 and theta_star * h <= max(T_ZERO_LEN, min_step):
-        k_now = k_star
-        frac = 1.0
-        far = abs(gnew[k_star]) if side[k_star] * gnew[k_star] < 0.0 else 0.0
-    if (k_now >= 0 and k_now == flipped and frac * h / TOUCH_SAMPLES > T_TOUCH_MIN
-            and far > PROJ_OFFSET * (1.0 + abs(z[swc[k_now]]))):
-        # the surface just switched at t is to be switched back at t (a touch that was not
-        # bracketed, or a crossing at t itself): the excursion into the new side is shorter than
-        # the trial resolves (a flange touch of a few 1e-5 s with a stiff contact), while the
-        # trial ends (or turns) more than the projection window beyond the surface. Switching
-        # back would alternate sides at one instant until MAX_AIMS and then step across the
-        # kink; retry on this side with a step 16 times shorter instead, which brackets the
-        # exit. (Rounding-level excursions, e.g. at an equilibrium on a surface, are switched
-        # back as before.)
-        return (True, frac * h / TOUCH_SAMPLES, -1, t_cross, dense_ok, n_aim + 1, flipped, k_aim, True, n_cr,
-                n_rej + 1, n_rhs)
-    if k_now >= 0:
-        n_cr = _record_crossing(rec.cross_t, rec.cross_k, rec.cross_dir, n_cr, t, k_now, side)
-        # fresh first stage on the new side (its variational part changes)
-        _fz(kf, d, variational, z, _speed(t, ramp), p, f, mode, W.ev)
-        return True, h_abs, -1, t_cross, dense_ok, n_aim + 1, k_now, k_aim, aim_limited, n_cr, n_rej, n_rhs + 1
-    if k_star >= 0:
-        dt_star = theta_star * h
-        if h - dt_star > T_ROOT_TOL:
-            return True, dt_star, -1, t_cross, dense_ok, n_aim + 1, flipped, k_star, True, n_cr, n_rej + 1, n_rhs
-        t_cross = t + dt_star  # this trial ends on the surface
-    return False, h_abs, k_star, t_cross, dense_ok, n_aim, flipped, k_aim, aim_limited, n_cr, n_rej, n_rhs
-
-
-@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
-def _control_step(err, h_abs, rejected, meth):
-    """scipy's step-size control of a trial of length h_abs with error norm err (``rejected``:
-    a trial of this step was rejected before). Returns ``(accepted, h_abs, h_next)``: accepted
-    with the proposal h_next for the next step, or rejected with the length h_abs to retry."""
-    if err < 1.0:  # False for NaN: a non-finite trial is rejected
-        if err == 0.0:
-            factor = MAX_FACTOR
-        else:
-            factor = min(MAX_FACTOR, SAFETY * (err ** ERR_EXP if meth == METHOD_DOP853 else err ** ERR_EXP45))
-        if rejected:
-            factor = min(1.0, factor)
-        return True, h_abs, h_abs * factor
-    if math.isfinite(err):
-        h_abs *= max(MIN_FACTOR, SAFETY * (err ** ERR_EXP if meth == METHOD_DOP853 else err ** ERR_EXP45))
-    else:
-        h_abs *= MIN_FACTOR
-    return False, h_abs, h_abs
-
-
-@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
-def _land_on_switch(kf, p, znew, fnew, W, k_star, k_aim, aim_limited, t_new, t_cross):
-    """Whether the accepted step [t, t_new] ends on a surface, and which and when: ``(truncated,
-    k_star, t_cross)``. A step aimed at surface k_aim that stopped a hair short of it (within
-    T_LAND, moving towards it) switches there rather than spend a trial on a zero-length step."""
-    if k_star >= 0:
-        return True, k_star, t_cross
-    if aim_limited and k_aim >= 0:
-        side, swc, gnew = W.ev.side, W.ev.swc, W.gnew
-        _swv(kf)(znew, p, gnew)
-        gd = fnew[swc[k_aim]]  # dg/dt (g = x_c - const)
-        gk = gnew[k_aim]
-        if side[k_aim] * gk > 0.0 and side[k_aim] * gd < 0.0 and abs(gk) <= abs(gd) * T_LAND:
-            return True, k_aim, t_new + abs(gk / gd)
-    return False, k_star, t_cross
-
-
-@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
-def _commit_events(kf, d, variational, t, z, f, znew, fnew, h, t_new, ramp, p, mode, W, meth, dense_ok, track, t_tail,
-                   tail, ns, switching, rec, n_e, n_pc, n_cr, n_rhs):
-    """The events of the accepted step [t, t_new]: the extrema of the tracked components (and the
-    Poincare points), the crossings when they are not located by the step control (switching
-    off), and the tail statistics. Builds the dense output only if one is needed and returns
-    ``(dense_ok, n_e, n_pc, n_cr, n_rhs)``."""
-    any_extremum = False
-    for j in range(track.shape[0]):
-        if _sign_change(f[track[j]], fnew[track[j]]):
-            any_extremum = True
-    if any_extremum:
-        dense_ok, n_e, n_pc, nr = _extrema(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, dense_ok, track,
-                                           t_tail, tail, rec, n_e, n_pc)
-        n_rhs += nr
-    if ns > 0 and not switching:
-        side, gnew = W.ev.side, W.gnew
-        _swv(kf)(znew, p, gnew)
-        for k in range(ns):
-            if side[k] * gnew[k] < 0.0:
-                if not dense_ok:
-                    n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, meth)
-                    dense_ok = True
-                glo = _event_value(0, k, side[k], 0.0, kf, d, p, W.F, z, W.xs, W.gv)
-                th = 0.0
-                if glo > 0.0:
-                    th = _brent(0, k, side[k], 0.0, 1.0, T_ROOT_TOL / h, kf, d, p, W.F, z, W.xs, W.gv)
-                n_cr = _record_crossing(rec.cross_t, rec.cross_k, rec.cross_dir, n_cr, t + th * h, k, side)
-    # the tail window: its start inside the step, and the step end within it
-    if t < t_tail and t_tail < t_new:
-        if not dense_ok:
-            n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, meth)
-            dense_ok = True
-        _dense_eval(W.F, z, (t_tail - t) / h, d, W.xs)
-        _tail_update(tail, W.xs, track)
-    if t_new >= t_tail:
-        _tail_update(tail, znew, track)
-    return dense_ok, n_e, n_pc, n_cr, n_rhs
-
-
-@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
-def _store_samples(kf, d, variational, t, z, f, znew, fnew, h, t_new, t0, t1, ramp, p, mode, W, meth, dense_ok, record,
-                   save_dt, n_grid, ts, xs, n_saved, n_rhs):
-    """The stored samples of the accepted step [t, t_new]: its end (REC_STEPS), or the grid points
-    inside it from the dense output (REC_GRID). Returns ``(dense_ok, n_saved, n_rhs)``."""
-    if record == REC_STEPS:
-        ts[n_saved] = t_new
-        for i in range(d):
-            xs[n_saved, i] = znew[i]
-        n_saved += 1
-    elif record == REC_GRID:
-        at_end = t_new >= t1
-        while n_saved < n_grid:
-            tg = t0 + n_saved * save_dt
-            if tg > t_new and not at_end:
-                break
-            if tg >= t_new:
-                for i in range(d):
-                    xs[n_saved, i] = znew[i]
-            else:
-                if not dense_ok:
-                    n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, ramp, p, mode, W, meth)
-                    dense_ok = True
-                _dense_eval(W.F, z, max(0.0, (tg - t) / h), d, W.xs)
-                for i in range(d):
-                    xs[n_saved, i] = W.xs[i]
-            ts[n_saved] = tg
-            n_saved += 1
-    return dense_ok, n_saved, n_rhs
-
-
-@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
-def _commit_step(kf, d, variational, t_new, z, f, znew, fnew, ramp, p, mode, W, truncated, k_star, t_cross, rec, n_cr,
-                 n_rhs):
-    """Move (z, f) to the end of the accepted step; one that ends on surface k_star records the
-    crossing and restarts on the new side. Returns ``(n_cr, n_rhs)``."""
-    if truncated:
-        n_cr = _record_crossing(rec.cross_t, rec.cross_k, rec.cross_dir, n_cr, t_cross, k_star, W.ev.side)
-    for i in range(z.shape[0]):
-        z[i] = znew[i]
-        f[i] = fnew[i]
-    if truncated:
-        # restart on the new side: fresh first stage, no reuse of the FSAL stage (its variational
-        # part used the Jacobian of the old side)
-        _fz(kf, d, variational, z, _speed(t_new, ramp), p, f, mode, W.ev)
-        n_rhs += 1
-    return n_cr, n_rhs
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _step_loop(kf, d, variational, ns, track, p, ramp, mode, setup, z, f, znew, fnew, W, rec, ts, xs, tail, xlim, t, h_abs,
-               counts):
-    """The step loop of :func:`integrate`, from (t, z, f) with the step proposal h_abs, until the
-    end time, a failure, or output arrays too short for one more step (``need_grow``).
-
-    ``counts`` = (n_acc, n_rej, n_rhs, n_cr, n_pc, n_e, n_saved). Returns ``(status, need_grow, t,
-    h_abs, counts)``. Compiled without reference counting (it allocates nothing): the bundles
-    passed to the inlined units of the loop would otherwise be reference-counted member by
-    member at each of them, on every step.
-    """
-    t0, t1, rtol, atol, hmax_eff, max_steps, switching, record, save_dt, n_grid, t_tail, meth, m = setup
-    n_acc, n_rej, n_rhs, n_cr, n_pc, n_e, n_saved = counts
-    n = z.shape[0]
-    nt = track.shape[0]
-    ilat = track[0]
-    n_stage_rhs = _NST45 if meth == METHOD_RK45 else _NST
-    err_locate = ERR_LOCATE45 if meth == METHOD_RK45 else ERR_LOCATE
-    cr_room = MAX_AIMS + ns + 2
-    status = ST_SUCCESS
-    need_grow = False
-    while True:
-        if not (t < t1):
-            break
-        if n_acc >= max_steps:
-            status = ST_MAX_STEPS
-            break
-        if (n_cr + cr_room > rec.cross_t.shape[0] or n_pc + 1 > rec.poinc_t.shape[0]
-                or n_e + nt > rec.ext_t.shape[0] or (record == REC_STEPS and n_saved + 1 > ts.shape[0])):
-            need_grow = True
-            break
-        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
-        if h_abs > hmax_eff:
-            h_abs = hmax_eff
-        elif h_abs < min_step:
-            h_abs = min_step
-
-        # --- attempt steps until one is accepted ---
-        ok = False
-        rejected = False
-        h = h_abs
-        t_new = t
-        h_next = h_abs
-        h_pre = h_abs  # step proposal of the smooth region, restored after a switch
-        n_aim = 0
-        flipped = -1  # the surface last switched at t in this step's trials
-        aim_limited = False  # the accepted step length was set by aiming at a crossing
-        k_aim = -1
-        k_star = -1
-        t_cross = t
-        dense_ok = False
-        while True:
-            if not (h_abs >= min_step):  # also True for a NaN step
-                h = h_abs
-                break
-            h, t_new, err = _attempt_step(kf, d, variational, t, t1, z, f, h_abs, ramp, p, znew, fnew, mode, W,
-                                          rtol, atol, m, meth)
-            h_abs = abs(h)
-            n_rhs += n_stage_rhs
-            dense_ok = False
-            k_star = -1
-            # The stages beyond a surface use the current mode's extension, so a trial is one
-            # smooth mode and its estimate is honest. One far outside the tolerance (a stiff
-            # flange mode entered with the free motion's step: err ~1e13) has an interpolant
-            # that places crossings anywhere: aiming on it would spend every trial up to
-            # MAX_AIMS and then step across the exit. The step control cuts it first.
-            if ns > 0 and switching and n_aim < MAX_AIMS and err <= err_locate:
-                (retry, h_abs, k_star, t_cross, dense_ok, n_aim, flipped, k_aim, aim_limited, n_cr, n_rej,
-                 n_rhs) = _aim_at_switch(kf, d, variational, t, z, f, znew, fnew, h, h_abs, min_step, ramp, p,
-                                         mode, W, ns, ilat, n_aim, flipped, k_aim, aim_limited, t_cross, rec,
-                                         n_cr, n_rej, n_rhs)
-                if retry:
-                    continue
-            ok, h_abs, h_next = _control_step(err, h_abs, rejected, meth)
-            if ok:
-                break
-            rejected = True
-            aim_limited = False
-            n_rej += 1
-        if not ok:
-            # a collapsing step on a finite state is step_too_small; a NaN step means the
-            # state overflowed (inf - inf in the error norm): that is divergence
-            status = ST_STEP_TOO_SMALL if math.isfinite(h) else ST_DIVERGED
-            break
-        truncated, k_star, t_cross = _land_on_switch(kf, p, znew, fnew, W, k_star, k_aim, aim_limited, t_new,
-                                                     t_cross)
-        if aim_limited and h_next < RESTART_FRACTION * h_pre:
-            # the length was set by aiming at a crossing, not by the error: do not let the short
-            # step shrink the next one; restart from (a fraction of) the smooth region's proposal
-            h_next = RESTART_FRACTION * h_pre
-
-        # --- the accepted step [t, t_new]: events, samples, commit ---
-        dense_ok, n_e, n_pc, n_cr, n_rhs = _commit_events(kf, d, variational, t, z, f, znew, fnew, h, t_new, ramp,
-                                                          p, mode, W, meth, dense_ok, track, t_tail, tail, ns,
-                                                          switching, rec, n_e, n_pc, n_cr, n_rhs)
-        dense_ok, n_saved, n_rhs = _store_samples(kf, d, variational, t, z, f, znew, fnew, h, t_new, t0, t1, ramp,
-                                                  p, mode, W, meth, dense_ok, record, save_dt, n_grid, ts, xs,
-                                                  n_saved, n_rhs)
-        n_cr, n_rhs = _commit_step(kf, d, variational, t_new, z, f, znew, fnew, ramp, p, mode, W, truncated, k_star,
-                                   t_cross, rec, n_cr, n_rhs)
-        t = t_new
-        h_abs = h_next
-        n_acc += 1
-        if _out_of_bounds(z, n, d, xlim):
-            status = ST_DIVERGED
-            break
-
-    return status, need_grow, t, h_abs, (n_acc, n_rej, n_rhs, n_cr, n_pc, n_e, n_saved)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -1069,14 +725,20 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     n = z0.shape[0]
     m = d  # components in the error norm and the first-step heuristic
     meth = METHOD_RK45 if method == METHOD_RK45 else METHOD_DOP853
-    est_order = 4 if meth == METHOD_RK45 else 7  # of the error estimator (the first-step heuristic)
+    if meth == METHOD_RK45:
+        est_order = 4
+        n_stage_rhs = _NST45
+    else:
+        est_order = 7
+        n_stage_rhs = _NST
+    err_locate = ERR_LOCATE45 if meth == METHOD_RK45 else ERR_LOCATE
     nt = track.shape[0]
+    ilat = track[0]
     status = ST_SUCCESS
     stop_reason = STOP_END_TIME
     n_acc = 0
     n_rej = 0
     n_rhs = 0
-    ramp = (V0, dVdt, t0)
 
     # --- speed ramp: end time from v_stop, guard against V <= 0 ---
     if dVdt != 0.0 and v_stop > 0.0:
@@ -1086,7 +748,7 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
             stop_reason = STOP_V_STOP
     bad_speed = False
     if speed_positive:
-        bad_speed = V0 <= 0.0 or _speed(t1, ramp) <= 0.0
+        bad_speed = V0 <= 0.0 or _speed(t1, V0, dVdt, t0) <= 0.0
 
     # --- work arrays ---
     z = z0.copy()
@@ -1097,20 +759,24 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     # the method is told to the event helpers by the stages' row count, not by an argument: one
     # more argument to _locate_switch and _extrema made every DOP853 step ~20 % slower (measured)
     Kst = np.empty((_NST45 + 1 if meth == METHOD_RK45 else _NEXT, n))
+    F = np.empty((7, n))
+    J = np.empty((d, d))
+    xs_buf = np.empty(max(n, 4))
     nsw = max(ns, 1)
     mode = ns if switching else 0  # mode-aware evaluation of f and J (see _fz)
+    fv = np.empty(d)
+    xw = np.empty(d)
     side = np.ones(nsw)
     gw = np.empty(nsw)
     gv = np.empty(nsw)
     gnew = np.empty(nsw)
+    gext = np.empty(nsw)
     # offsets of the surfaces, g_k(x) = x[swc[k]] - gc[k]: from g at x = 0, exactly
     gc = np.zeros(nsw)
     if ns > 0:
         _swv(kf)(np.zeros(n), p, gw)
         for k in range(ns):
             gc[k] = -gw[k]
-    ev = Eval(np.empty((d, d)), np.empty(d), np.empty(d), side, gw, swc, gc)
-    W = Work(Kst, np.empty((7, n)), tmp, np.empty(max(n, 4)), gv, gnew, np.empty(nsw), ev)
     tail = np.empty((nt, 2))
     for j in range(nt):
         tail[j, TAIL_MAX] = -np.inf
@@ -1131,15 +797,21 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     ts = np.empty(cap)
     xs = np.empty((cap, d))
     n_saved = 0
-    rec = Records(np.empty(64), np.empty(64, dtype=np.int64), np.empty(64, dtype=np.int64), np.empty(64),
-                  np.empty((64, d)), np.empty(64), np.empty(64, dtype=np.int64), np.empty(64))
+    ct = np.empty(64)
+    ck = np.empty(64, dtype=np.int64)
+    cdir = np.empty(64, dtype=np.int64)
     n_cr = 0
+    pt = np.empty(64)
+    px = np.empty((64, d))
     n_pc = 0
+    et = np.empty(64)   # every extremum of a tracked component: time, slot, value
+    ek = np.empty(64, dtype=np.int64)
+    ev = np.empty(64)
     n_e = 0
 
     t = t0
     if not (bad_speed or not (t1 > t0)):
-        _fz(kf, d, variational, z, _speed(t, ramp), p, f, mode, ev)
+        _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw, swc, gc)
         n_rhs += 1
     if bad_speed or not (t1 > t0) or _out_of_bounds(z, n, d, xlim) or _out_of_bounds(f, n, 0, xlim):
         status = ST_SUCCESS
@@ -1149,16 +821,15 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
             status = ST_DIVERGED
         stats = np.array([0, 0, n_rhs, 0], dtype=np.int64)
         _tail_update(tail, z, track)
-        return (status, stop_reason, t0, z, stats, ts[:0], xs[:0], rec.cross_t[:0], rec.cross_k[:0],
-                rec.cross_dir[:0], rec.poinc_t[:0], rec.poinc_x[:0], tail, rec.ext_t[:0], rec.ext_k[:0],
-                rec.ext_v[:0])
+        return (status, stop_reason, t0, z, stats, ts[:0], xs[:0], ct[:0], ck[:0], cdir[:0], pt[:0], px[:0], tail,
+                   et[:0], ek[:0], ev[:0])
 
     hmax_eff = hmax if hmax > 0.0 else np.inf
     if h0 > 0.0:
         h_abs = min(h0, hmax_eff)
     else:
-        h_abs = _initial_step(kf, d, variational, z, f, t1, hmax_eff, rtol, atol, ramp, p, tmp, fnew, mode, ev, m,
-                              est_order)
+        h_abs = _initial_step(kf, d, variational, t0, z, f, t1, hmax_eff, rtol, atol, V0, dVdt, p, tmp,
+                              fnew, J, mode, fv, xw, side, gw, swc, gc, m, est_order)
         n_rhs += 1
 
     # side of each surface at the start (a zero value takes the side the flow moves into)
@@ -1185,28 +856,257 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
 
     # Output capacity is checked once per step, against the most a step can record (crossings:
     # <= MAX_AIMS aims/switches in the attempt loop + ns without step control + 1 at the commit;
-    # one extremum per tracked component, one Poincare point, one stored step). When it runs
-    # short, the step loop returns and the arrays are grown here, outside it.
-    setup = Setup(t0, t1, rtol, atol, hmax_eff, max_steps, switching, record, save_dt, n_grid, t_tail, meth, m)
-    counts = (n_acc, n_rej, n_rhs, n_cr, n_pc, n_e, n_saved)
-    while True:
-        status, need_grow, t, h_abs, counts = _step_loop(kf, d, variational, ns, track, p, ramp, mode, setup, z, f, znew,
-                                                         fnew, W, rec, ts, xs, tail, xlim, t, h_abs, counts)
+    # one extremum per tracked component, one Poincare point, one stored step). The arrays are
+    # grown only outside the step loop: an array reassigned inside it is reference-counted (two
+    # atomic operations) on every iteration, which cost ~15 % of the run.
+    cr_room = MAX_AIMS + ns + 2
+    while True:  # growth loop (rare)
+        need_grow = False
+        while True:
+            if not (t < t1):
+                break
+            if n_acc >= max_steps:
+                status = ST_MAX_STEPS
+                break
+            if (n_cr + cr_room > ct.shape[0] or n_pc + 1 > pt.shape[0] or n_e + nt > et.shape[0]
+                    or (record == REC_STEPS and n_saved + 1 > ts.shape[0])):
+                need_grow = True
+                break
+            min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+            if h_abs > hmax_eff:
+                h_abs = hmax_eff
+            elif h_abs < min_step:
+                h_abs = min_step
+
+            # --- attempt steps until one is accepted ---
+            # A trial that crosses a surface has an error estimate polluted by the kink, so it is
+            # neither accepted nor rejected on it: the crossing is located on its interpolant and
+            # the step is retried with the length that ends there. The retry's own crossing
+            # estimate is far more accurate (little of it lies beyond the kink); the iteration
+            # stops when the step ends on the surface to within T_ROOT_TOL, typically after 2-3
+            # trials. A trial that only touched a surface, or whose crossing lies at t itself,
+            # switches side at t and retries. (Inline, not a helper: a call with this many array
+            # arguments per step cost ~0.3 us, half of a 20 s run.)
+            ok = False
+            rejected = False
+            h = h_abs
+            t_new = t
+            h_next = h_abs
+            h_pre = h_abs  # step proposal of the smooth region, restored after a switch
+            n_aim = 0
+            flipped = -1  # the surface last switched at t in this step's trials
+            aim_limited = False  # the accepted step length was set by aiming at a crossing
+            k_aim = -1
+            k_star = -1
+            t_cross = t
+            dense_ok = False
+            while True:
+                if not (h_abs >= min_step):  # also True for a NaN step
+                    h = h_abs
+                    break
+                h = h_abs
+                t_new = t + h
+                if t_new > t1:
+                    t_new = t1
+                h = t_new - t
+                h_abs = abs(h)
+                if meth == METHOD_RK45:
+                    _rk_step45(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw,
+                               side, gw, swc, gc)
+                    err = _error_norm45(Kst, h, z, znew, rtol, atol, m)
+                else:
+                    _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw,
+                             side, gw, swc, gc)
+                    err = _error_norm(Kst, h, z, znew, rtol, atol, m)
+                n_rhs += n_stage_rhs
+                dense_ok = False
+                k_star = -1
+                # The stages beyond a surface use the current mode's extension, so a trial is one
+                # smooth mode and its estimate is honest. One far outside the tolerance (a stiff
+                # flange mode entered with the free motion's step: err ~1e13) has an interpolant
+                # that places crossings anywhere: it used to aim at 98 % of each retry until
+                # MAX_AIMS, and the step then went across the exit. The step control cuts it first.
+                if ns > 0 and switching and n_aim < MAX_AIMS and err <= err_locate:
+                    k_star, theta_star, touch_k, touch_hi, touch_g, nr, dense_ok = _locate_switch(
+                        kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
+                        side, gw, swc, gc, ns, ilat, gnew, gv, gext, xs_buf)
+                    n_rhs += nr
+                    k_now = touch_k
+                    frac = touch_hi
+                    far = touch_g
+                    if k_now < 0 and k_star >= 0 and theta_star * h <= max(T_ZERO_LEN, min_step):
+                        k_now = k_star
+                        frac = 1.0
+                        far = abs(gnew[k_star]) if side[k_star] * gnew[k_star] < 0.0 else 0.0
+                    if (k_now >= 0 and k_now == flipped and frac * h / TOUCH_SAMPLES > T_TOUCH_MIN
+                            and far > PROJ_OFFSET * (1.0 + abs(z[swc[k_now]]))):
+                        # the surface just switched at t is to be switched back at t (a touch
+                        # that was not bracketed, or a crossing at t itself): the excursion into
+                        # the new side is shorter than the trial resolves (a flange touch of a
+                        # few 1e-5 s with a stiff contact), while the trial ends (or turns) more
+                        # than the projection window beyond the surface. Switching back would
+                        # alternate sides at one instant until MAX_AIMS and then step across the
+                        # kink; retry on this side with a step 16 times shorter instead, which
+                        # brackets the exit. (Rounding-level excursions, e.g. at an equilibrium
+                        # on a surface, are switched back as before.)
+                        h_abs = frac * h / TOUCH_SAMPLES
+                        n_aim += 1
+                        n_rej += 1
+                        aim_limited = True
+                        k_star = -1
+                        continue
+                    if k_now >= 0:
+                        flipped = k_now
+                        n_cr = _record_crossing(ct, ck, cdir, n_cr, t, k_now, side)
+                        # fresh first stage on the new side (its variational part changes)
+                        _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw, swc, gc)
+                        n_rhs += 1
+                        n_aim += 1
+                        k_star = -1
+                        continue
+                    if k_star >= 0:
+                        dt_star = theta_star * h
+                        if h - dt_star > T_ROOT_TOL:
+                            h_abs = dt_star
+                            n_aim += 1
+                            n_rej += 1
+                            aim_limited = True
+                            k_aim = k_star
+                            continue
+                        t_cross = t + dt_star  # this trial ends on the surface
+                if err < 1.0:  # False for NaN: a non-finite trial is rejected
+                    if err == 0.0:
+                        factor = MAX_FACTOR
+                    else:
+                        factor = min(MAX_FACTOR, SAFETY * (err ** ERR_EXP if meth == METHOD_DOP853 else err ** ERR_EXP45))
+                    if rejected:
+                        factor = min(1.0, factor)
+                    h_next = h_abs * factor
+                    ok = True
+                    break
+                if math.isfinite(err):
+                    h_abs *= max(MIN_FACTOR, SAFETY * (err ** ERR_EXP if meth == METHOD_DOP853 else err ** ERR_EXP45))
+                else:
+                    h_abs *= MIN_FACTOR
+                rejected = True
+                aim_limited = False
+                n_rej += 1
+            if not ok:
+                # a collapsing step on a finite state is step_too_small; a NaN step means the
+                # state overflowed (inf - inf in the error norm): that is divergence
+                status = ST_STEP_TOO_SMALL if math.isfinite(h) else ST_DIVERGED
+                break
+            truncated = k_star >= 0
+            if not truncated and aim_limited and k_aim >= 0:
+                # the aimed step stopped a hair short of the surface: if it is within T_LAND of it
+                # (moving towards it), switch here rather than spend a trial on a zero-length step
+                _swv(kf)(znew, p, gnew)
+                gd = fnew[swc[k_aim]]  # dg/dt (g = x_c - const)
+                gk = gnew[k_aim]
+                if side[k_aim] * gk > 0.0 and side[k_aim] * gd < 0.0 and abs(gk) <= abs(gd) * T_LAND:
+                    truncated = True
+                    k_star = k_aim
+                    t_cross = t_new + abs(gk / gd)
+            if aim_limited and h_next < RESTART_FRACTION * h_pre:
+                # the length was set by aiming at a crossing, not by the error: do not let the short
+                # step shrink the next one; restart from (a fraction of) the smooth region's proposal
+                h_next = RESTART_FRACTION * h_pre
+
+            # --- events on the committed step [t, t_new] ---
+            any_extremum = False
+            for j in range(nt):
+                if _sign_change(f[track[j]], fnew[track[j]]):
+                    any_extremum = True
+            if any_extremum:
+                dense_ok, n_e, n_pc, nr = _extrema(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst,
+                                                   F, tmp, J, mode, fv, xw, side, gw, swc, gc, dense_ok, track, t_tail,
+                                                   tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc)
+                n_rhs += nr
+            # crossings recorded without step control (switching off)
+            if ns > 0 and not switching:
+                _swv(kf)(znew, p, gnew)
+                for k in range(ns):
+                    if side[k] * gnew[k] < 0.0:
+                        if not dense_ok:
+                            n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
+                                         J, mode, fv, xw, side, gw, swc, gc, meth)
+                            dense_ok = True
+                        glo = _event_value(0, k, side[k], 0.0, kf, d, p, F, z, xs_buf, gv)
+                        th = 0.0
+                        if glo > 0.0:
+                            th = _brent(0, k, side[k], 0.0, 1.0, T_ROOT_TOL / h, kf, d, p, F, z, xs_buf, gv)
+                        n_cr = _record_crossing(ct, ck, cdir, n_cr, t + th * h, k, side)
+            # start of the tail window inside the step
+            if t < t_tail and t_tail < t_new:
+                if not dense_ok:
+                    n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
+                                 xw, side, gw, swc, gc, meth)
+                    dense_ok = True
+                _dense_eval(F, z, (t_tail - t) / h, d, xs_buf)
+                _tail_update(tail, xs_buf, track)
+            # stored samples: the step end, or the grid points inside the step (dense output)
+            if record == REC_STEPS:
+                ts[n_saved] = t_new
+                for i in range(d):
+                    xs[n_saved, i] = znew[i]
+                n_saved += 1
+            elif record == REC_GRID:
+                at_end = t_new >= t1
+                while n_saved < n_grid:
+                    tg = t0 + n_saved * save_dt
+                    if tg > t_new and not at_end:
+                        break
+                    if tg >= t_new:
+                        for i in range(d):
+                            xs[n_saved, i] = znew[i]
+                    else:
+                        if not dense_ok:
+                            n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J,
+                                         mode, fv, xw, side, gw, swc, gc, meth)
+                            dense_ok = True
+                        _dense_eval(F, z, max(0.0, (tg - t) / h), d, xs_buf)
+                        for i in range(d):
+                            xs[n_saved, i] = xs_buf[i]
+                    ts[n_saved] = tg
+                    n_saved += 1
+            if t_new >= t_tail:
+                _tail_update(tail, znew, track)
+
+            # --- commit ---
+            if truncated:
+                n_cr = _record_crossing(ct, ck, cdir, n_cr, t_cross, k_star, side)
+            t = t_new
+            for i in range(n):
+                z[i] = znew[i]
+                f[i] = fnew[i]
+            if truncated:
+                # restart on the new side: fresh first stage, no reuse of the FSAL stage (its
+                # variational part used the Jacobian of the old side)
+                _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw, swc, gc)
+                n_rhs += 1
+            h_abs = h_next
+            n_acc += 1
+            if _out_of_bounds(z, n, d, xlim):
+                status = ST_DIVERGED
+                break
+
         if not need_grow:
             break
-        rec = Records(_grow1(rec.cross_t, 2 * rec.cross_t.shape[0]), _grow1(rec.cross_k, 2 * rec.cross_k.shape[0]),
-                      _grow1(rec.cross_dir, 2 * rec.cross_dir.shape[0]), _grow1(rec.poinc_t, 2 * rec.poinc_t.shape[0]),
-                      _grow2(rec.poinc_x, 2 * rec.poinc_x.shape[0]), _grow1(rec.ext_t, 2 * rec.ext_t.shape[0]),
-                      _grow1(rec.ext_k, 2 * rec.ext_k.shape[0]), _grow1(rec.ext_v, 2 * rec.ext_v.shape[0]))
+        ct = _grow1(ct, 2 * ct.shape[0])
+        ck = _grow1(ck, 2 * ck.shape[0])
+        cdir = _grow1(cdir, 2 * cdir.shape[0])
+        pt = _grow1(pt, 2 * pt.shape[0])
+        px = _grow2(px, 2 * px.shape[0])
+        et = _grow1(et, 2 * et.shape[0])
+        ek = _grow1(ek, 2 * ek.shape[0])
+        ev = _grow1(ev, 2 * ev.shape[0])
         if record == REC_STEPS:
             ts = _grow1(ts, 2 * ts.shape[0])
             xs = _grow2(xs, 2 * xs.shape[0])
-    n_acc, n_rej, n_rhs, n_cr, n_pc, n_e, n_saved = counts
 
     stats = np.array([n_acc, n_rej, n_rhs, n_cr], dtype=np.int64)
-    return (status, stop_reason, t, z, stats, ts[:n_saved], xs[:n_saved], rec.cross_t[:n_cr], rec.cross_k[:n_cr],
-            rec.cross_dir[:n_cr], rec.poinc_t[:n_pc], rec.poinc_x[:n_pc], tail, rec.ext_t[:n_e], rec.ext_k[:n_e],
-            rec.ext_v[:n_e])
+    return (status, stop_reason, t, z, stats, ts[:n_saved], xs[:n_saved], ct[:n_cr], ck[:n_cr], cdir[:n_cr],
+               pt[:n_pc], px[:n_pc], tail, et[:n_e], ek[:n_e], ev[:n_e])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
