@@ -185,7 +185,7 @@ def test_survey_matches_the_fold_of_cycles(survey_fine):
     # hunting was seen at the bracket's top, on a periodic cycle in flange contact (delta = 9.1 mm)
     low = r.lowest_attractor
     assert low["speed_ms"] == pytest.approx(hi) and low["motion"] == "periodic" and low["symmetric"] is True
-    assert low["flange_contact"] is True and low["flange_clearance_m"] < 0
+    assert low["grazing_contact"] is True and low["grazing_clearance_m"] < 0
     assert 9.0e-3 < low["amplitude_m"] < 9.4e-3   # the docs' ~9.3 mm cycle at the fold
     assert 4.6 < low["frequency_hz"] < 4.9
 
@@ -359,7 +359,7 @@ def test_car_hunts_at_55_5_with_dytsis_amplitude(car):
     # maxima of this non-periodic motion scatter by ~0.1 %, DYTSI's come from another path and
     # another integrator (BDF against DOP853, both rtol 1e-6)
     assert r["amplitude_m"] == pytest.approx(8.4897764406e-3, rel=5e-3)
-    assert r["flange_contact"] is False and 0 < r["flange_clearance_m"] < 1e-3   # near, not at, a flange
+    assert r["grazing_contact"] is False and 0 < r["grazing_clearance_m"] < 1e-3   # near, not at, a flange
     assert 4.6 < r["frequency_hz"] < 4.9
 
 
@@ -470,7 +470,7 @@ def test_car_in_the_curve_hunts_at_a_millimetre_down_to_dytsis_bracket(car):
     # (railhopf's own max|y - mean y| on this cycle is 1.0344 mm, 1.2 % above DYTSI's, whose run
     # comes from another start after 40 s); 3 %
     assert at45["amplitude_m"] == pytest.approx(runs[45.0]["ws1_osc_m"], rel=3e-2)
-    assert 4.4 < at45["frequency_hz"] < 4.6 and at45["flange_contact"] is False
+    assert 4.4 < at45["frequency_hz"] < 4.6 and at45["grazing_contact"] is False
     at44 = run_speed(SpeedTask(p, 44.0, CURVE_STATE_45, False, "refine", mm, "recorded"))
     assert at44["verdict"] == "dies" and "below the death level 0.001 m" in at44["reason"]
 
@@ -491,7 +491,7 @@ def test_car_in_the_curve_hunts_below_dytsis_bracket_once_hunting(car):
     assert hunt["verdict"] == "persists" and hunt["motion"] == "periodic", hunt["reason"]
     # measured 0.3230 mm at 4.110 Hz, steady to 1e-3 between windows; 5 mm from any flange
     assert 0.30e-3 < hunt["amplitude_m"] < 0.35e-3 and 4.0 < hunt["frequency_hz"] < 4.2
-    assert hunt["flange_clearance_m"] > 4e-3
+    assert hunt["grazing_clearance_m"] > 4e-3
 
 
 

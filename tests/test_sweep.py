@@ -19,7 +19,7 @@ KMH = 1 / 3.6
 def _record(direction, kmh, amp, converged=True, status="success"):
     v = kmh * KMH
     return {"key": point_key(None, None, direction, v), "parameter": None, "value": None, "direction": direction,
-            "speed_ms": v, "max_abs_y_m": amp, "max_abs_psi_rad": amp / 10, "frequency_hz": 5.0,
+            "speed_ms": v, "max_abs_lateral_m": amp, "max_abs_yaw_rad": amp / 10, "frequency_hz": 5.0,
             "converged": converged, "hunting": converged and status == "success" and amp > 1e-4,
             "motion": "periodic", "poincare_y_m": [amp], "simulated_time_s": 3.0, "status": status,
             "message": status, "x_final": [amp, 0, 0, 0], "start": "previous"}
@@ -151,7 +151,7 @@ def test_survey_down_sweep_hunts_below_the_linear_critical_speed(survey_diagram)
     assert d.status.ok, d.message
     # hysteresis: the hunting cycle survives below Vc = 160 km/h on the way down ...
     assert d.nonlinear_critical_speed_ms < vc
-    assert d.point(d.nonlinear_critical_speed_ms, "down").max_abs_y_m > 0.5 * survey().delta
+    assert d.point(d.nonlinear_critical_speed_ms, "down").max_abs_lateral_m > 0.5 * survey().delta
     # ... while the up-sweep from 1 mm stays centred there
     assert not d.point(d.nonlinear_critical_speed_ms, "up").hunting
     assert d.subcritical is True and d.hysteresis is True
@@ -216,7 +216,7 @@ def test_sweep_in_a_curve_measures_the_motion_about_the_curving_position():
     assert pt.equilibrium_y_m == pytest.approx(y_eq, rel=1e-12)
     assert not pt.hunting and pt.motion == "equilibrium"
     assert pt.amplitude_y_m < 1e-4
-    assert y_eq - pt.amplitude_y_m <= pt.max_abs_y_m <= y_eq + pt.amplitude_y_m + 1e-15
+    assert y_eq - pt.amplitude_y_m <= pt.max_abs_lateral_m <= y_eq + pt.amplitude_y_m + 1e-15
     assert d.amplitude_at(v, "up") == pt.amplitude_y_m
 
 

@@ -32,6 +32,45 @@ def renamed(new: str, old: str) -> property:
     return property(get, doc=f"Deprecated: ``{new}``.")
 
 
+def renamed_method(new: str, old: str):
+    """The method ``old`` of a result: method ``new``, with a DeprecationWarning."""
+
+    def call(self, *args, **kwargs):
+        warnings.warn(f"{type(self).__name__}.{old}() is deprecated (removed in the next release): use {new}()",
+                      DeprecationWarning, stacklevel=2)
+        return getattr(self, new)(*args, **kwargs)
+
+    call.__name__ = old
+    call.__doc__ = f"Deprecated: ``{new}()``."
+    return call
+
+
+#: keys of saved generic results (sweep points, attractor rows, stage and assess records) that
+#: were named after the survey wheelset, with their names after the model's channels
+RENAMED_KEYS = {
+    "max_abs_y_m": "max_abs_lateral_m", "max_abs_psi_rad": "max_abs_yaw_rad", "rms_y_m": "rms_lateral_m",
+    "y_max_m": "lateral_max_m", "y_min_m": "lateral_min_m", "flange_clearance_m": "grazing_clearance_m",
+    "flange_surface": "grazing_surface", "flange_contact": "grazing_contact", "has_flange": "has_grazing",
+    "fold_max_abs_y_m": "fold_max_abs_lateral_m",
+}
+
+
+def with_new_keys(record: dict) -> dict:
+    """A saved generic record (read from a file written before the renames, or after) with every
+    old key of :data:`RENAMED_KEYS` under its new name; a new key already there wins. Not for the
+    survey wheelset's own results (``railhopf.averaging``), whose ``y``/``psi`` names stay."""
+    if not any(k in record for k in RENAMED_KEYS):
+        return record
+    out = {}
+    for k, v in record.items():
+        new = RENAMED_KEYS.get(k)
+        if new is None:
+            out[k] = v
+        elif new not in record:
+            out[new] = v
+    return out
+
+
 OLD = "railhopf.simulate"
 NEW = "railhopf.simulation"
 SUBMODULES = ("batch", "lyapunov", "measures", "options", "simulation", "trajectory")

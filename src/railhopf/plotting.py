@@ -150,7 +150,7 @@ _DOWN_STYLE = dict(marker="x", color="tab:red", lw=0.8, ms=4, label="down-sweep"
 def _branch_arrays(diagram, direction, k=3.6):
     pts = diagram.branch(direction)
     v = np.array([p.speed_ms * k for p in pts])
-    a = np.array([p.max_abs_y_m for p in pts]) * 1e3
+    a = np.array([p.max_abs_lateral_m for p in pts]) * 1e3
     conv = np.array([p.converged and p.status.ok for p in pts], bool)
     return pts, v, a, conv
 
@@ -308,16 +308,20 @@ def ramp_plot(result, path=None, ax=None, unit="kmh"):
 # Averaging (Bogoliubov–Mitropolsky) plots (railhopf.averaging)
 # =============================================================================================
 def _overlay_xy(obj):
-    """(speeds_kmh, max_abs_y_m, stable-or-None) from an overlay: a (speeds_ms, y_m[, stable]) tuple,
-    a dict with speed_ms/speed_kmh and max_abs_y_m keys, or a result with such attributes."""
+    """(speeds_kmh, amplitude [m], stable-or-None) from an overlay: a (speeds_ms, y_m[, stable]) tuple,
+    a dict with speed_ms/speed_kmh and max_abs_lateral_m (or the older max_abs_y_m) keys, or a result
+    with such attributes."""
     if isinstance(obj, (tuple, list)):
         s = np.asarray(obj[0], float) * 3.6
         return s, np.asarray(obj[1], float), (np.asarray(obj[2], bool) if len(obj) > 2 else None)
     pts = getattr(obj, "points", None)
-    if isinstance(pts, (tuple, list)) and not isinstance(obj, dict) and pts and hasattr(pts[0], "max_abs_y_m"):
+    amp_key = next((k for k in ("max_abs_lateral_m", "max_abs_y_m") if pts and hasattr(pts[0], k)), None) \
+        if isinstance(pts, (tuple, list)) and not isinstance(obj, dict) else None
+    if amp_key is not None:
         # a brute-force diagram: its converged points are attractors, hence stable cycles
-        ok = [p for p in pts if getattr(p, "converged", True) and np.isfinite(p.max_abs_y_m)]
-        return (np.array([p.speed_ms for p in ok]) * 3.6, np.array([p.max_abs_y_m for p in ok]), None)
+        amp = [getattr(p, amp_key) for p in pts]
+        ok = [k for k, p in enumerate(pts) if getattr(p, "converged", True) and np.isfinite(amp[k])]
+        return (np.array([pts[k].speed_ms for k in ok]) * 3.6, np.array([amp[k] for k in ok]), None)
     get = (lambda k: obj.get(k)) if isinstance(obj, dict) else (lambda k: getattr(obj, k, None))
     s = get("speeds_kmh")
     if s is None:
@@ -326,12 +330,12 @@ def _overlay_xy(obj):
         ms = get("speeds_ms") if get("speeds_ms") is not None else get("speed_ms")
         s = None if ms is None else np.asarray(ms, float) * 3.6
     y = None
-    for k in ("max_abs_y_m", "amplitude_m", "lateral_max_m", "y_max_m", "max_y_m"):
+    for k in ("max_abs_lateral_m", "max_abs_y_m", "amplitude_m", "lateral_max_m", "y_max_m", "max_y_m"):
         if get(k) is not None:
             y = get(k)
             break
     if s is None or y is None:
-        raise ValueError("overlay needs speeds (speed_ms/speed_kmh) and amplitudes (max_abs_y_m)")
+        raise ValueError("overlay needs speeds (speed_ms/speed_kmh) and amplitudes (max_abs_lateral_m)")
     st = get("stable")
     return np.asarray(s, float).ravel(), np.asarray(y, float).ravel(), (None if st is None else np.asarray(st, bool).ravel())
 
@@ -482,11 +486,11 @@ def branch_plot(result, path=None, ax=None, brute_force=None):
     """Amplitude max|y| [mm] of the cycles vs the parameter: stable solid, unstable dashed, the
     equilibrium (stable solid / unstable dashed at 0), the Hopf point and special points marked.
 
-    ``brute_force``: optional (speeds_kmh, max_abs_y_m) of simulated cycles to overlay.
+    ``brute_force``: optional (speeds_kmh, max_abs_lateral_m) of simulated cycles to overlay.
     """
     fig, ax = new_axes(ax)
     x, xlabel, conv = _branch_x(result)
-    amp = result.max_abs_y_m * 1e3
+    amp = result.max_abs_lateral_m * 1e3
     st = np.asarray(result.stable, bool)
     # draw runs of equal stability; each run includes its neighbour so the line is unbroken
     k = 0
@@ -511,7 +515,7 @@ def branch_plot(result, path=None, ax=None, brute_force=None):
     for kind, (m, c, lab) in _SPECIAL_STYLE.items():
         pts = result.points(kind)
         if pts:
-            ax.plot([conv(p.value) for p in pts], [p.max_abs_y_m * 1e3 for p in pts], m, color=c, ms=8,
+            ax.plot([conv(p.value) for p in pts], [p.max_abs_lateral_m * 1e3 for p in pts], m, color=c, ms=8,
                     mfc="none" if kind == "grazing" else c, label=lab, zorder=5)
     if np.isfinite(result.grazing_level_m):
         ax.axhline(result.grazing_level_m * 1e3, color="grey", lw=0.8, ls=":", label="flange clearance δ")

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ParameterError
+
 
 class Status(enum.Enum):
     """Outcome of a numerical routine. The value is the message a user reads."""
@@ -41,6 +43,15 @@ class Status(enum.Enum):
     @property
     def code(self) -> str:
         return self.value.split(":", 1)[0]
+
+    @classmethod
+    def from_code(cls, code: str) -> "Status":
+        """The status whose :attr:`code` is ``code`` (as written to JSON, CSV and the stores)."""
+        for s in cls:
+            if s.code == code:
+                return s
+        raise ParameterError(f"status code {code!r} is unknown; allowed: "
+                             + ", ".join(repr(s.code) for s in cls))
 
 
 def _version() -> str:

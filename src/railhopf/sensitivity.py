@@ -374,7 +374,7 @@ def nonlinear_critical_speed_sensitivity(params, names=None, *, vmin: float, vma
     der, diag = fold_sensitivity(problem, z, names)
     ela = {n: (float(der[n] * nominal[n] / fold.value)) for n in names}
     st = Status.SUCCESS if all(math.isfinite(v) for v in der.values()) else Status.NOT_CONVERGED
-    stats = {"time_s": time.perf_counter() - t0, "at": "fold", "fold_max_abs_y_m": fold.max_abs_y_m,
+    stats = {"time_s": time.perf_counter() - t0, "at": "fold", "fold_max_abs_lateral_m": fold.max_abs_lateral_m,
              "fold_period_s": fold.period_s, **diag}
     msg = f"fold of cycles at {ms_to_kmh(fold.value):.6f} km/h; {len(names)} derivatives"
     if not st.ok:

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._aliases import renamed
+from ._aliases import renamed, with_new_keys
 from .errors import ParameterError
 from .execution.store import point_key
 from .models.params import model_of
@@ -181,10 +181,10 @@ def _window(params, speed, x0, duration, options: SweepOptions, speed_rate: floa
     pt, py = hunting_peaks(ss.lateral_extrema_t_s - ss.t0_s, ss.lateral_extrema_m, level)
     return _Window(
         x_final=np.asarray(ss.final_state, float),
-        max_abs_y=float(ss.max_abs_y_m),
+        max_abs_y=float(ss.max_abs_lateral_m),
         y_max=float(ss.lateral_max_m),
         y_min=float(ss.lateral_min_m),
-        max_abs_psi=float(ss.max_abs_psi_rad),
+        max_abs_psi=float(ss.max_abs_yaw_rad),
         poincare_t=pt,
         poincare_y=py,
         status=ss.status,
@@ -261,7 +261,7 @@ def run_point(task: PointTask) -> dict:
     track's zero state.
 
     The record is a JSON-able dict (what the store writes): key, parameter, value, direction,
-    speed_ms, max_abs_y_m, amplitude_y_m, equilibrium_y_m, max_abs_psi_rad, frequency_hz,
+    speed_ms, max_abs_lateral_m, amplitude_y_m, equilibrium_y_m, max_abs_yaw_rad, frequency_hz,
     converged, hunting, motion, poincare_y_m, simulated_time_s, status (code), message, x_final,
     start, n_steps, n_rhs.
     """
@@ -345,10 +345,10 @@ def run_point(task: PointTask) -> dict:
         "direction": task.direction,
         "speed_ms": task.speed_ms,
         "speed_kmh": ms_to_kmh(task.speed_ms),
-        "max_abs_y_m": abs_y[-1] if abs_y else float("nan"),
+        "max_abs_lateral_m": abs_y[-1] if abs_y else float("nan"),
         "amplitude_y_m": amp,
         "equilibrium_y_m": y_eq,
-        "max_abs_psi_rad": psis[-1] if psis else float("nan"),
+        "max_abs_yaw_rad": psis[-1] if psis else float("nan"),
         "frequency_hz": freq,
         "converged": bool(converged),
         "hunting": hunting,
@@ -387,7 +387,8 @@ class SweepChain:
         if previous is None:
             x0, start = self.start_state, "start"
         elif (previous.get("status") in ("success", "not_converged")
-              and _f(previous.get("amplitude_y_m", previous.get("max_abs_y_m"))) > self.options.hunting_threshold_m):
+              and _f(previous.get("amplitude_y_m", with_new_keys(previous).get("max_abs_lateral_m")))
+              > self.options.hunting_threshold_m):
             # follow the attractor: also from a point that hit the time cap, whose state is on its way to it
             x0, start = tuple(previous["x_final"]), "previous"
         else:
@@ -457,8 +458,8 @@ class BifurcationPoint:
 
     speed_ms: float
     direction: str
-    max_abs_y_m: float
-    max_abs_psi_rad: float
+    max_abs_lateral_m: float
+    max_abs_yaw_rad: float
     frequency_hz: float
     converged: bool
     hunting: bool
@@ -470,8 +471,11 @@ class BifurcationPoint:
     start: str
     x_final: tuple
     lyapunov_per_s: float = float("nan")   # largest exponent where computed (SweepOptions.lyapunov_time_s)
-    amplitude_y_m: float = float("nan")    # max |y - equilibrium_y_m|: max_abs_y_m on straight track
+    amplitude_y_m: float = float("nan")    # max |y - equilibrium_y_m|: max_abs_lateral_m on straight track
     equilibrium_y_m: float = 0.0           # the lateral channel at the equilibrium (curving offset)
+
+    max_abs_y_m = renamed("max_abs_lateral_m", "max_abs_y_m")
+    max_abs_psi_rad = renamed("max_abs_yaw_rad", "max_abs_psi_rad")
 
     @property
     def speed_kmh(self) -> float:
@@ -479,18 +483,20 @@ class BifurcationPoint:
 
     @classmethod
     def from_record(cls, r: dict) -> "BifurcationPoint":
-        status = next((s for s in Status if s.code == r["status"]), Status.NOT_CONVERGED)
-        return cls(float(r["speed_ms"]), r["direction"], _f(r["max_abs_y_m"]), _f(r["max_abs_psi_rad"]),
+        """The point of a store record (also one written before the generic key names)."""
+        r = with_new_keys(r)
+        status = Status.from_code(r["status"])
+        return cls(float(r["speed_ms"]), r["direction"], _f(r["max_abs_lateral_m"]), _f(r["max_abs_yaw_rad"]),
                    _f(r["frequency_hz"]), bool(r["converged"]), bool(r["hunting"]), r["motion"],
                    tuple(r.get("poincare_y_m") or ()), float(r["simulated_time_s"]), status, r.get("message", ""),
                    r.get("start", ""), tuple(r.get("x_final") or ()), _f(r.get("lyapunov_per_s")),
-                   _f(r.get("amplitude_y_m", r["max_abs_y_m"])), _f(r.get("equilibrium_y_m", 0.0)))
+                   _f(r.get("amplitude_y_m", r["max_abs_lateral_m"])), _f(r.get("equilibrium_y_m", 0.0)))
 
     def row(self) -> dict:
         return {
             "speed_kmh": self.speed_kmh, "speed_ms": self.speed_ms, "direction": self.direction,
-            "max_abs_y_m": self.max_abs_y_m, "amplitude_y_m": self.amplitude_y_m,
-            "equilibrium_y_m": self.equilibrium_y_m, "max_abs_psi_rad": self.max_abs_psi_rad,
+            "max_abs_lateral_m": self.max_abs_lateral_m, "amplitude_y_m": self.amplitude_y_m,
+            "equilibrium_y_m": self.equilibrium_y_m, "max_abs_yaw_rad": self.max_abs_yaw_rad,
             "frequency_hz": self.frequency_hz, "converged": self.converged, "hunting": self.hunting,
             "motion": self.motion, "lyapunov_per_s": self.lyapunov_per_s,
             "simulated_time_s": self.simulated_time_s, "status": self.status.code,
@@ -549,8 +555,10 @@ class BifurcationDiagram:
     def grazing_level_m(self) -> float:
         """The offset of the model's nearest grazing surface of the lateral channel [m] (the flange
         clearance delta of the survey wheelset); nan without one."""
-        # None where the model has no flange (its grazing level is not a number)
-        v = self.provenance.options.get("flange_clearance_m")
+        # None where the model has no flange (its grazing level is not a number); a diagram
+        # written before the generic names has it as flange_clearance_m
+        o = self.provenance.options
+        v = o["grazing_level_m"] if "grazing_level_m" in o else o.get("flange_clearance_m")
         return float("nan") if v is None else float(v)
 
     delta_m = renamed("grazing_level_m", "delta_m")
@@ -712,7 +720,7 @@ def diagram_from_records(params, direction, records_by_dir: dict, options: Sweep
         status = Status.SUCCESS
     message = "; ".join(notes) if notes else "success"
     prov = Provenance.of(params, options=None, sweep=options.to_dict(),
-                         flange_clearance_m=params.model.grazing_level(params), **(extra_provenance or {}))
+                         grazing_level_m=params.model.grazing_level(params), **(extra_provenance or {}))
     return BifurcationDiagram(tuple(up + down), direction, float(linear_vc_ms), onset, onset_iv, vnl, vnl_iv,
                               subcritical, hysteresis, status, message, options, prov, parameter, value,
                               stats or {})

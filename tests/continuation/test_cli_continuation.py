@@ -28,14 +28,14 @@ def test_continue_json_has_the_issue_keys_and_equals_the_api(tmp_path):
         assert k in d
     assert d["hopf_type"] in ("subcritical", "supercritical")
     for item in d["folds"] + d["grazing"]:
-        assert set(("speed_kmh", "max_abs_y_m", "period_s")) <= set(item)
-    assert set(d["branch"][0]) == {"speed_kmh", "max_abs_y_m", "period_s", "stable"}
+        assert set(("speed_kmh", "max_abs_lateral_m", "period_s")) <= set(item)
+    assert set(d["branch"][0]) == {"speed_kmh", "max_abs_lateral_m", "period_s", "stable"}
     # the CLI prints the API's result: the same numbers from a direct call
     br = continue_hunting(rh.load_preset("survey2012"), vmin=100 / 3.6, vmax=260 / 3.6)
     assert d["nonlinear_critical_speed_kmh"] == pytest.approx(br.nonlinear_critical_speed_kmh, rel=1e-12)
     assert len(d["branch"]) == br.values.size
     assert (tmp_path / "b.png").stat().st_size > 1000
-    assert (tmp_path / "b.csv").read_text().splitlines()[0].startswith("speed_ms,speed_kmh,max_abs_y_m")
+    assert (tmp_path / "b.csv").read_text().splitlines()[0].startswith("speed_ms,speed_kmh,max_abs_lateral_m")
 
 
 def test_continue_from_simulation_and_bad_input():
@@ -97,7 +97,7 @@ def test_continue_switch_prints_the_switched_branch_and_its_origin():
     br = continue_hunting(rh.load_preset(model="cycle-pitchfork"), vmin=-0.4, vmax=0.2, start="simulation",
                           start_value=-0.3)
     nb = rh.continuation.switch_branch(br, br.branch_points[0])
-    assert [row["max_abs_y_m"] for row in d["branch"]] == pytest.approx(list(nb.max_abs_y_m), rel=1e-12)
+    assert [row["max_abs_lateral_m"] for row in d["branch"]] == pytest.approx(list(nb.max_abs_lateral_m), rel=1e-12)
     r = run(*args, "--switch", "period-doubling")
     assert r.exit_code == 3 and "no located period doubling" in r.output
     bad = run(*args, "--switch", "torus")
@@ -111,19 +111,19 @@ def test_continue_reports_where_the_flange_first_contacts():
     r = run("continue", "--vmin", "100", "--vmax", "260", "--unit", "kmh", "--json")
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
-    fc, delta = d["flange_contact"], d["grazing_level_m"]
+    fc, delta = d["grazing_contact"], d["grazing_level_m"]
     assert fc["first_contact_speed_kmh"] == pytest.approx(d["grazing"][0]["speed_kmh"], rel=1e-15)
-    assert fc["n_cycles_in_contact"] == sum(b["max_abs_y_m"] > delta for b in d["branch"]) > 0
+    assert fc["n_cycles_in_contact"] == sum(b["max_abs_lateral_m"] > delta for b in d["branch"]) > 0
     assert fc["n_cycles"] == len(d["branch"])
-    free = [delta - b["max_abs_y_m"] for b in d["branch"] if b["max_abs_y_m"] <= delta]
+    free = [delta - b["max_abs_lateral_m"] for b in d["branch"] if b["max_abs_lateral_m"] <= delta]
     assert fc["min_clearance_m"] == pytest.approx(min(free), rel=1e-12)
     text = run("continue", "--vmin", "100", "--vmax", "260", "--unit", "kmh")
     assert "first at 156.5311 km/h (grazing)" in " ".join(text.output.split())
     # from the (subcritical) Hopf point up to 158 km/h only: every cycle stays clear of the flange
     d = json.loads(run("continue", "--vmin", "157", "--vmax", "200", "--unit", "kmh", "--json").stdout)
-    fc = d["flange_contact"]
+    fc = d["grazing_contact"]
     assert fc["first_contact_speed_kmh"] is None and fc["n_cycles_in_contact"] == 0
-    amp = max(b["max_abs_y_m"] for b in d["branch"])
+    amp = max(b["max_abs_lateral_m"] for b in d["branch"])
     assert 0 < fc["min_clearance_m"] == pytest.approx(d["grazing_level_m"] - amp, rel=1e-12)
     assert fc["min_clearance_surface"] in ("flange_left", "flange_right")
     text = " ".join(run("continue", "--vmin", "157", "--vmax", "200", "--unit", "kmh").output.split())
@@ -190,7 +190,7 @@ def _first_cycles_equal(d, full, n):
     rows = d["branch"]
     assert len(rows) == n
     assert [r["speed_kmh"] for r in rows] == list(full.speed_kmh[:n])
-    assert [r["max_abs_y_m"] for r in rows] == list(full.max_abs_y_m[:n])
+    assert [r["max_abs_lateral_m"] for r in rows] == list(full.max_abs_lateral_m[:n])
     assert [r["period_s"] for r in rows] == list(full.period_s[:n])
 
 

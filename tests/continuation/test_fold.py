@@ -34,7 +34,7 @@ def test_fold_equals_the_full_branch_fold_on_survey2012():
     # the same Illinois/secant location with the same 1e-10 (scaled) bracket on both runs, from
     # different bracketing cycles: 1e-9 relative (the brief asks 1e-6)
     assert r.speed_ms == pytest.approx(br.folds[0].value, rel=1e-9)
-    assert r.max_abs_y_m == pytest.approx(br.folds[0].max_abs_y_m, rel=1e-9)
+    assert r.max_abs_lateral_m == pytest.approx(br.folds[0].max_abs_lateral_m, rel=1e-9)
     assert r.grazing_speed_ms == pytest.approx(br.grazing[0].value, rel=1e-9)
     # the Hopf point is the linear critical speed (both Brent on the spectral abscissa, 1e-8 m/s)
     assert r.hopf_speed_ms == pytest.approx(linear.critical_speed(survey(), vmin=VMIN, vmax=VMAX).critical_speed_ms,
@@ -53,7 +53,7 @@ def test_subcritical_bautin_fold_is_exact():
     assert r.kind == "fold" and r.hopf_type == "subcritical"
     # integrator rtol 1e-10, Newton 1e-9 scaled: the branch test's 1e-6 (measured ~1e-11)
     assert r.speed_ms == pytest.approx(-1.0, abs=1e-6)
-    assert r.max_abs_y_m == pytest.approx(1.0, abs=1e-6)
+    assert r.max_abs_lateral_m == pytest.approx(1.0, abs=1e-6)
 
 
 def test_supercritical_bautin_reports_the_hopf_point():
@@ -159,7 +159,7 @@ def test_warm_start_fold_equals_the_full_branch_fold_on_perturbed_sets(nominal_f
     # V is stationary at the fold, the amplitude is not: the accepted cycle is within a fraction
     # of the penetration (~3e-7 m, 3.3e-5 of the amplitude) of the fold's (measured <= 6.7e-6)
     fold = min(br.folds, key=lambda f: f.value)
-    assert r.max_abs_y_m == pytest.approx(fold.max_abs_y_m, rel=3.3e-5)
+    assert r.max_abs_lateral_m == pytest.approx(fold.max_abs_lateral_m, rel=3.3e-5)
     assert r.hopf_speed_ms == pytest.approx(br.hopf.value, abs=1e-8)  # linear.critical_speed vs find_hopf
 
 
@@ -172,7 +172,7 @@ def test_warm_start_on_a_smooth_fold_of_the_bautin_normal_form():
     r = nonlinear_critical_speed(p.replace(c1=2.2, c2=-1.1), vmin=-2.0, vmax=0.3, warm_start=ws)
     assert r.status.ok and r.stats["start"] == "warm"
     assert r.speed_ms == pytest.approx(-1.1, abs=1e-6)  # as the search from the Hopf point (measured 3e-12)
-    assert r.max_abs_y_m == pytest.approx(1.0, abs=1e-6)
+    assert r.max_abs_lateral_m == pytest.approx(1.0, abs=1e-6)
 
 
 def test_failed_warm_start_falls_back_to_the_search_from_the_hopf_point(nominal_fold):

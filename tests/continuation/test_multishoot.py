@@ -87,12 +87,12 @@ def test_auto_switches_to_multiple_shooting_on_strongly_unstable_bautin_cycles()
     single = continue_cycles(cycle_problem(p), vmin=-0.5, vmax=1.5,
                              options=ContinuationOptions(max_amplitude=1.3, shooting="single"))
     assert "max_multiplier" in single.message and single.stats["shooting"] == "single"
-    assert 1.15 < single.max_abs_y_m.max() < 1.25
+    assert 1.15 < single.max_abs_lateral_m.max() < 1.25
     br = continue_cycles(cycle_problem(p), vmin=-0.5, vmax=1.5,
                          options=ContinuationOptions(max_amplitude=1.3, shooting="auto"))
     assert br.status.ok, br.message
     assert br.stats["shooting"] == "single+multiple" and br.stats["n_cycles_multiple_shooting"] > 10
-    r = br.max_abs_y_m
+    r = br.max_abs_lateral_m
     assert r.max() > 1.29  # single shooting stops at 1.2
     # the same tolerances as the single-shooting normal-form test (test_normal_form.py)
     np.testing.assert_allclose(br.values, 2 * r**2 - r**4, atol=1e-6)

@@ -20,7 +20,7 @@ OMEGA, D1 = 1.0, 0.5
 
 
 def _check_branch(br, c1, c2):
-    r = br.max_abs_y_m  # x[0] over the cycle peaks at r
+    r = br.max_abs_lateral_m  # x[0] over the cycle peaks at r
     mu = br.values
     # every cycle satisfies mu = -c1 r^2 - c2 r^4; the integrator runs at rtol 1e-10, the Newton
     # stops at a scaled update of 1e-9: 1e-6 (the target) leaves two decades of margin
@@ -38,7 +38,7 @@ def _check_branch(br, c1, c2):
     f = folds[0]
     r_f = math.sqrt(-c1 / (2 * c2))
     assert f.value == pytest.approx(c1**2 / (4 * c2), abs=1e-6)
-    assert f.max_abs_y_m == pytest.approx(r_f, abs=1e-6)
+    assert f.max_abs_lateral_m == pytest.approx(r_f, abs=1e-6)
     assert f.period_s == pytest.approx(2 * math.pi / (OMEGA + D1 * r_f**2), abs=1e-6)
     return mult
 
@@ -54,7 +54,7 @@ def test_supercritical_bautin_branch_fold_and_floquet():
     assert br.hopf.value == pytest.approx(0.0, abs=1e-10)  # eigenvalues mu +- i omega
     assert br.hopf_type == "supercritical" and br.hopf.first_cycle_stable
     _check_branch(br, -2.0, 1.0)
-    assert br.max_abs_y_m.max() > 1.15  # the branch came back past the fold on the large cycles
+    assert br.max_abs_lateral_m.max() > 1.15  # the branch came back past the fold on the large cycles
 
 
 def test_subcritical_bautin_branch_and_fold_at_mu_minus_one():

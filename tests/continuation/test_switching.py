@@ -105,7 +105,7 @@ def test_asymmetric_cycle_equals_brute_force_simulation(pitchfork):
     # the integrator's tolerance 1e-12 over 200 time units: the period to ~1e-9
     assert nb.period_s[-1] == pytest.approx(period, rel=1e-8)
     # max|x1| sampled at dt = 3e-4: the sampling error is ~|x1''| dt^2 / 8 ~ 1e-8
-    assert nb.max_abs_y_m[-1] == pytest.approx(np.abs(x1).max(), abs=1e-7)
+    assert nb.max_abs_lateral_m[-1] == pytest.approx(np.abs(x1).max(), abs=1e-7)
     assert abs(nb.x0[-1, 2]) == pytest.approx(abs(sol.y[2, -1]), abs=1e-9)
 
 
@@ -116,7 +116,7 @@ def test_pitchfork_without_coupling_matches_the_closed_form():
     assert nb.status.ok, nb.message
     mu = nb.values
     np.testing.assert_allclose(nb.period_s, 2 * math.pi / (1.0 + 0.5 * mu), rtol=1e-8)
-    np.testing.assert_allclose(nb.max_abs_y_m, np.sqrt(1.0 - 0.5 * mu), atol=1e-8)
+    np.testing.assert_allclose(nb.max_abs_lateral_m, np.sqrt(1.0 - 0.5 * mu), atol=1e-8)
     np.testing.assert_allclose(np.abs(nb.x0[:, 2]), np.sqrt(mu), atol=1e-8)
 
 

@@ -55,7 +55,7 @@ def test_branch_starts_at_hopf_subcritical_with_fold_below(branch):
     # linearly (the v|v| damper term), so its speed is within ~0.5 km/h of 160 km/h
     assert branch.values[0] < branch.hopf.value
     assert branch.speed_kmh[0] == pytest.approx(160.0, abs=0.5)
-    assert branch.max_abs_y_m[0] == pytest.approx(0.05 * 0.0091, rel=1e-6)
+    assert branch.max_abs_lateral_m[0] == pytest.approx(0.05 * 0.0091, rel=1e-6)
     # the branch reaches the requested end exactly
     assert branch.speed_kmh[-1] == pytest.approx(260.0, abs=1e-6)
     folds = branch.folds
@@ -73,10 +73,10 @@ def test_branch_starts_at_hopf_subcritical_with_fold_below(branch):
 def test_grazing_located_where_max_y_crosses_delta(branch):
     gz = branch.grazing
     assert len(gz) == 1 and gz[0].status.ok
-    assert gz[0].max_abs_y_m == pytest.approx(0.0091, abs=1e-10)  # Illinois on max|y| - delta
+    assert gz[0].max_abs_lateral_m == pytest.approx(0.0091, abs=1e-10)  # Illinois on max|y| - delta
     # consistent with the neighbours on the branch: max|y| < delta before, > delta after
     k = gz[0].index
-    assert branch.max_abs_y_m[k] < 0.0091 < branch.max_abs_y_m[k + 1]
+    assert branch.max_abs_lateral_m[k] < 0.0091 < branch.max_abs_lateral_m[k + 1]
 
 
 def test_floquet_trivial_multiplier(branch):
@@ -114,12 +114,12 @@ def test_fold_consistent_with_down_sweep_hysteresis(branch):
     """Below the fold every disturbance dies out; just above it the flange-touching cycle survives."""
     params = survey()
     vf = branch.folds[0].value
-    amp_above, _ = brute_force_cycle(params, vf + 0.3 / 3.6, y0=branch.folds[0].max_abs_y_m * 1.05, t_end=3.0)
+    amp_above, _ = brute_force_cycle(params, vf + 0.3 / 3.6, y0=branch.folds[0].max_abs_lateral_m * 1.05, t_end=3.0)
     assert amp_above > 0.0091
     # 2 km/h below the fold the flange-touching start decays, slowly (the ghost of the fold):
     # max|y| over each second keeps falling and is below delta / 2 after 6 s
     sol = solve_ivp(lambda t, x: rhs_python(params, vf - 2.0 / 3.6, x), (0, 6.0),
-                    [branch.folds[0].max_abs_y_m * 1.05, 0, 0, 0], method="DOP853", rtol=1e-10, atol=1e-13)
+                    [branch.folds[0].max_abs_lateral_m * 1.05, 0, 0, 0], method="DOP853", rtol=1e-10, atol=1e-13)
     per_second = [np.abs(sol.y[0][(sol.t > t - 1) & (sol.t <= t)]).max() for t in range(1, 7)]
     assert np.all(np.diff(per_second) < 0)
     assert per_second[-1] < 0.5 * 0.0091
@@ -140,10 +140,10 @@ def test_start_from_simulation_lands_on_the_same_branch(branch):
     # branch cycles spaced up to ~15 km/h apart: 0.5 %)
     k = int(np.argmin(np.abs(br2.speed_kmh - 200.0)))
     assert br2.speed_kmh[k] == pytest.approx(200.0, abs=1e-9)
-    assert branch.interpolate_amplitude(200 / 3.6, stable_only=True)[0] == pytest.approx(br2.max_abs_y_m[k], rel=5e-3)
+    assert branch.interpolate_amplitude(200 / 3.6, stable_only=True)[0] == pytest.approx(br2.max_abs_lateral_m[k], rel=5e-3)
     # going down it followed the branch back to the Hopf point
     assert br2.hopf_type == "subcritical"
-    assert br2.max_abs_y_m[0] < 0.1 * 0.0091
+    assert br2.max_abs_lateral_m[0] < 0.1 * 0.0091
 
 
 def test_continuation_in_kx_starts_at_the_calibrated_hopf_value():
@@ -428,9 +428,9 @@ def test_full_period_view_of_a_symmetric_cycle_equals_the_full_flow(branch):
 
     problem, options = branch.context
     settings = settings_of(options)
-    k = int(np.argmax(branch.max_abs_y_m))
+    k = int(np.argmax(branch.max_abs_lateral_m))
     z = np.concatenate([branch.x0[k], [branch.period_s[k], branch.values[k]]])
-    assert branch.max_abs_y_m[k] > 0.0091
+    assert branch.max_abs_lateral_m[k] > 0.0091
     ev = evaluate(problem, z, settings, jacobian=True)
     half = full_period_eval(problem, z, half_eval(problem, z, settings, True))
     assert half.ok and ev.ok
@@ -572,12 +572,12 @@ def test_soft_flange_kr_1e6_has_no_hunting_cycle_to_reach_300_kmh():
     br = continue_hunting(p, vmin=60 / 3.6, vmax=300 / 3.6)
     assert br.status.ok and "limit on y (|y| = 0.1 m)" in br.message, br.message
     assert [round(f.speed_kmh, 4) for f in br.folds] == [156.5236]
-    assert br.max_abs_y_m.max() <= 0.1 < br.max_abs_y_m.max() + 0.01  # the last cycle is one step short of it
+    assert br.max_abs_lateral_m.max() <= 0.1 < br.max_abs_lateral_m.max() + 0.01  # the last cycle is one step short of it
     assert 184.0 < br.speed_kmh[-1] < 186.0 and br.stable[-1]
     assert br.trivial_error.max() < 1e-6
     tr = simulate(p, float(br.values[-1]), br.x0[-1], 5.0)
     assert tr.status.ok
-    assert np.abs(tr.states[tr.t_s > 4.0, 0]).max() == pytest.approx(br.max_abs_y_m[-1], rel=1e-4)
+    assert np.abs(tr.states[tr.t_s > 4.0, 0]).max() == pytest.approx(br.max_abs_lateral_m[-1], rel=1e-4)
     delta = p.model.grazing_level(p)
     for v_kmh in (200.0, 250.0, 300.0):
         for y0 in (1e-4, 5e-3, delta, 2 * delta):

@@ -62,4 +62,4 @@ def test_example_branch_agrees_with_simulation(example):
     if not br.stable[k]:
         pytest.fail(f"the cycle at {br.speed_kmh[k]:.1f} km/h is unstable: the example should show a stable branch")
     ss = steady_state(example.params, br.values[k], br.x0[k] * 1.01, 20.0)
-    assert ss.max_abs_y_m == pytest.approx(br.max_abs_y_m[k], rel=1e-6)
+    assert ss.max_abs_lateral_m == pytest.approx(br.max_abs_lateral_m[k], rel=1e-6)

@@ -95,7 +95,7 @@ def test_continuation_from_the_hopf_point_agrees_with_simulation(params, vc, bra
         ss = steady_state(params, branch.values[k], branch.x0[k] * 1.01, 20.0)
         # a stable cycle attracts the 1 % perturbation: the simulated amplitude is the branch's
         # to the integrators' tolerances (rtol 1e-9 / 1e-10)
-        assert ss.max_abs_y_m == pytest.approx(branch.max_abs_y_m[k], rel=1e-6)
+        assert ss.max_abs_lateral_m == pytest.approx(branch.max_abs_lateral_m[k], rel=1e-6)
         assert ss.frequency_hz == pytest.approx(branch.frequency_hz[k], rel=1e-5)
 
 
@@ -109,7 +109,7 @@ def test_bifurcation_diagram_onset_and_amplitude(params, vc, branch):
     assert d.hunting_onset_ms == pytest.approx(speeds[speeds > vc.critical_speed_ms][0])
     # brute force against continuation at 130 km/h (a stable cycle): the sweep's amplitude test
     # converges to rtol 1e-4 of the window maximum
-    b = np.interp(KMH(130.0), branch.values, branch.max_abs_y_m)
+    b = np.interp(KMH(130.0), branch.values, branch.max_abs_lateral_m)
     assert d.amplitude_at(KMH(130.0), "up") == pytest.approx(b, rel=2e-4)
 
 
@@ -121,7 +121,7 @@ def test_study_on_threads_and_processes_gives_identical_results(params, tmp_path
     st = parameter_study(params, "Kx", values, speeds, scheduler="threads", **kw)
     sp = parameter_study(params, "Kx", values, speeds, scheduler="processes", **kw)
     for a, b, v in zip(st.diagrams, sp.diagrams, values):
-        assert [p.max_abs_y_m for p in a.branch("up")] == [p.max_abs_y_m for p in b.branch("up")]
+        assert [p.max_abs_lateral_m for p in a.branch("up")] == [p.max_abs_lateral_m for p in b.branch("up")]
         vc_v = rh.critical_speed(params.replace(Kx=v)).critical_speed_ms
         above = speeds[speeds > vc_v][0]
         # the linear Vc of each value decides the onset: no hunting below it (supercritical), and

@@ -31,10 +31,10 @@ def test_steady_batch_broadcasts_states():
     x0s = [(0.001, 0, 0, 0), (0.02, 0, 0, 0)]
     out = simulate_batch(survey(), 158 / 3.6, x0s, 20.0, steady=True, workers=2)
     for x0, r in zip(x0s, out):
-        assert r.max_abs_y_m == steady_state(survey(), 158 / 3.6, x0, 20.0).max_abs_y_m
+        assert r.max_abs_lateral_m == steady_state(survey(), 158 / 3.6, x0, 20.0).max_abs_lateral_m
     # subcritical Hopf: at 158 km/h (< Vc = 160) a small disturbance decays, a large one hunts
-    assert out[0].max_abs_y_m < 0.5e-3 and not out[0].converged_cycle
-    assert out[1].max_abs_y_m > survey().delta and out[1].converged_cycle
+    assert out[0].max_abs_lateral_m < 0.5e-3 and not out[0].converged_cycle
+    assert out[1].max_abs_lateral_m > survey().delta and out[1].converged_cycle
 
 
 def test_batch_rejects_unbroadcastable_input_before_running():

@@ -20,7 +20,7 @@ def test_simulate_json_is_the_api_result(tmp_path):
     assert r.exit_code == 0, r.output
     data = json.loads(r.stdout)
     api = simulate(rh.load_preset("survey2012"), 170 / 3.6, (0.02, 0, 0, 0), 3.0).to_dict()
-    for key in ("status", "max_abs_y_m", "max_abs_psi_rad", "frequency_hz", "n_steps", "n_switches"):
+    for key in ("status", "max_abs_lateral_m", "max_abs_yaw_rad", "frequency_hz", "n_steps", "n_switches"):
         assert data[key] == api[key]
     rows = list(csv.DictReader(out_csv.open()))
     assert len(rows) == 3001 and float(rows[0]["y_m"]) == 0.02

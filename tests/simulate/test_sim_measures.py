@@ -58,8 +58,8 @@ def test_steady_state_equals_simulate(hunting):
     ss = steady_state(survey(), 170 / 3.6, (0.02, 0, 0, 0), 10.0)
     tr = simulate(survey(), 170 / 3.6, (0.02, 0, 0, 0), 10.0)
     np.testing.assert_array_equal(ss.final_state, tr.final_state)
-    assert ss.max_abs_y_m == pytest.approx(tr.max_abs_y(0.25), rel=1e-14)
-    assert ss.max_abs_psi_rad == pytest.approx(tr.max_abs_psi(0.25), rel=1e-14)
+    assert ss.max_abs_lateral_m == pytest.approx(tr.max_abs_y(0.25), rel=1e-14)
+    assert ss.max_abs_yaw_rad == pytest.approx(tr.max_abs_psi(0.25), rel=1e-14)
     assert ss.stats.n_accepted == tr.stats.n_accepted
     assert ss.converged_cycle and ss.frequency_hz == pytest.approx(tr.dominant_frequency(0.25), rel=1e-12)
     np.testing.assert_array_equal(ss.poincare_t_s, tr.poincare_t_s)

@@ -26,9 +26,9 @@ def test_bifurcation_json_and_files(tmp_path):
     assert abs(d["linear_critical_speed_kmh"] - 160.0) < 1e-3  # survey2012 (docs/model.md)
     assert [(p["speed_kmh"], p["direction"]) for p in d["points"]] == [(150, "up"), (170, "up"), (170, "down"), (150, "down")]
     for p in d["points"]:
-        assert {"max_abs_y_m", "frequency_hz", "converged"} <= set(p)
+        assert {"max_abs_lateral_m", "frequency_hz", "converged"} <= set(p)
     assert fig.read_text().lstrip().startswith("<?xml")
-    assert pts.read_text().splitlines()[0].startswith("speed_kmh,speed_ms,direction,max_abs_y_m")
+    assert pts.read_text().splitlines()[0].startswith("speed_kmh,speed_ms,direction,max_abs_lateral_m")
 
 
 def test_ramp_json():
@@ -46,7 +46,7 @@ def test_study_and_map_write_their_outputs(tmp_path):
     out = tmp_path / "map"
     m = _json(["amplitude-map", "Kr", "--values", "7.3e6,1.46e7", "--speeds", "180,200", "--out", str(out),
                "--workers", "1", "--plot", str(out / "map.pdf"), "--json"])
-    assert len(m["max_abs_y_m"]) == 2 and len(m["max_abs_y_m"][0]) == 2
+    assert len(m["max_abs_lateral_m"]) == 2 and len(m["max_abs_lateral_m"][0]) == 2
     assert (out / "map.pdf").read_bytes().startswith(b"%PDF")
 
 

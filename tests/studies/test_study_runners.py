@@ -28,7 +28,7 @@ VALUES = [0.8e6, 1.0e6]
 
 
 def _numbers(study):
-    return [(r["parameter"], r["value"], r["direction"], r["speed_ms"], r["max_abs_y_m"], r["frequency_hz"],
+    return [(r["parameter"], r["value"], r["direction"], r["speed_ms"], r["max_abs_lateral_m"], r["frequency_hz"],
              r["converged"], r["status"]) for r in study.rows()]
 
 

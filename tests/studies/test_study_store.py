@@ -11,7 +11,7 @@ from railhopf.execution.store import POINTS_FILE, ResultStore, point_key, read_r
 
 
 def _rec(key, **kw):
-    return {"key": key, "max_abs_y_m": 1e-2, "x_final": [0.1 + 1e-17, 1 / 3, -2.0, 7e-300], **kw}
+    return {"key": key, "max_abs_lateral_m": 1e-2, "x_final": [0.1 + 1e-17, 1 / 3, -2.0, 7e-300], **kw}
 
 
 def test_records_round_trip_exactly(tmp_path):
@@ -60,4 +60,4 @@ def test_existing_points_need_resume_or_overwrite(tmp_path):
 
 def test_record_without_key_is_rejected(tmp_path):
     with ResultStore(tmp_path, {"a": 1}) as st, pytest.raises(ValueError):
-        st.append({"max_abs_y_m": 1.0})
+        st.append({"max_abs_lateral_m": 1.0})

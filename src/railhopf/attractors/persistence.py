@@ -236,22 +236,22 @@ def run_speed(task: SpeedTask) -> dict:
 
 
 def _describe(task, tr, y_eq, hunting, o, integ, lyapunov_exponents) -> dict:
-    """The attractor of the last window: motion type, frequency, period, symmetry, flange."""
+    """The attractor of the last window: motion type, frequency, period, symmetry, grazing (flange) contact."""
     nan = float("nan")
-    out = {"motion": "rest" if not hunting else "unknown", "frequency_hz": nan, "period_s": nan, "y_max_m": nan,
-           "y_min_m": nan, "symmetric": None, "lean_m": nan, "flange_clearance_m": nan, "flange_surface": "",
-           "flange_contact": None, "lyapunov_per_s": nan}
+    out = {"motion": "rest" if not hunting else "unknown", "frequency_hz": nan, "period_s": nan,
+           "lateral_max_m": nan, "lateral_min_m": nan, "symmetric": None, "lean_m": nan,
+           "grazing_clearance_m": nan, "grazing_surface": "", "grazing_contact": None, "lyapunov_per_s": nan}
     if tr is None:
         return out
     params, model = task.params, task.params.model
     y = tr.states[:, model.lateral_index]
     ymax = max(float(y.max()), float(tr.lateral_extrema_m.max()) if tr.lateral_extrema_m.size else -math.inf)
     ymin = min(float(y.min()), float(tr.lateral_extrema_m.min()) if tr.lateral_extrema_m.size else math.inf)
-    out.update(y_max_m=ymax, y_min_m=ymin)
+    out.update(lateral_max_m=ymax, lateral_min_m=ymin)
     gap, surface = _clearances(model, params, tr.states)
     crossed = any(c.surface in {s.name for s in model.surfaces if s.grazing} for c in tr.crossings)
-    out.update(flange_clearance_m=gap, flange_surface=surface,
-               flange_contact=(bool(crossed or gap <= 0) if surface else None))
+    out.update(grazing_clearance_m=gap, grazing_surface=surface,
+               grazing_contact=(bool(crossed or gap <= 0) if surface else None))
     if not hunting:
         return out
     amp = max(ymax - y_eq, y_eq - ymin)

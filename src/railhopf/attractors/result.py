@@ -5,17 +5,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .._aliases import with_new_keys
 from ..results import Provenance, Status, to_jsonable
 from ..units import ms_to_kmh
 
 #: the columns of the attractor table, in order (SI, unit suffixes)
-ROW_KEYS = ("speed_ms", "speed_kmh", "chain", "stage", "verdict", "motion", "amplitude_m", "y_max_m", "y_min_m",
-            "equilibrium_y_m", "lean_m", "symmetric", "frequency_hz", "period_s", "lyapunov_per_s",
-            "flange_clearance_m", "flange_surface", "flange_contact", "simulated_s", "reason")
+ROW_KEYS = ("speed_ms", "speed_kmh", "chain", "stage", "verdict", "motion", "amplitude_m", "lateral_max_m",
+            "lateral_min_m", "equilibrium_y_m", "lean_m", "symmetric", "frequency_hz", "period_s", "lyapunov_per_s",
+            "grazing_clearance_m", "grazing_surface", "grazing_contact", "simulated_s", "reason")
 
 
 def row_of(rec: dict, chain: str) -> dict:
-    """One row of the attractor table from a speed test's record."""
+    """One row of the attractor table from a speed test's record (also one written before the
+    generic key names)."""
+    rec = with_new_keys(rec)
     r = {k: rec.get(k) for k in ROW_KEYS}
     r.update(speed_kmh=ms_to_kmh(rec["speed_ms"]), chain=chain, stage=rec["mode"])
     return to_jsonable(r)
@@ -45,10 +48,11 @@ class NonlinearCriticalSpeedResult:
         One row per tested speed (see ``ROW_KEYS``): speed, chain (the start that led to it),
         stage ('start', 'sweep', 'refine'), verdict, motion ('periodic', 'period-k',
         'quasi-periodic', 'chaotic', 'non-periodic' (not told apart), 'rest'), amplitude
-        max|y - y_eq| [m], y_max/y_min [m], lean (y_max + y_min - 2 y_eq) [m], symmetric (None:
-        the parameter set has no left-right symmetry), frequency [Hz], period [s], largest
-        Lyapunov exponent [1/s] where computed, smallest flange clearance [m] with its surface
-        and whether the flange was touched.
+        max|y - y_eq| [m], the extremes of the lateral channel (lateral_max/lateral_min) [m],
+        lean (lateral_max + lateral_min - 2 y_eq) [m], symmetric (None: the parameter set has no
+        left-right symmetry), frequency [Hz], period [s], largest Lyapunov exponent [1/s] where
+        computed, smallest clearance to a grazing surface (a flange) [m] with that surface and
+        whether one was touched.
     starts : tuple of dict
         Every start (kind, level, seed), its attractor at the top speed and the chain that
         follows it (starts on the same attractor share one chain).

@@ -41,8 +41,8 @@ def register(app: typer.Typer) -> None:
 
 
 def _read_overlay(path: Path) -> dict:
-    """CSV with a speed column (speed_kmh or speed_ms) and an amplitude column (max_abs_y_m,
-    amplitude_m, lateral_max_m, or the older y_max_m or max_y_m); an optional 'stable' column (true/false/1/0)."""
+    """CSV with a speed column (speed_kmh or speed_ms) and an amplitude column (max_abs_lateral_m,
+    max_abs_y_m, amplitude_m, lateral_max_m, or the older y_max_m or max_y_m); an optional 'stable' column (true/false/1/0)."""
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             rows = list(_csv.DictReader(fh))
@@ -54,9 +54,10 @@ def _read_overlay(path: Path) -> dict:
         raise ParameterError(f"--overlay {path}: the file has no data rows")
     cols = [c for c in rows[0].keys() if c is not None]
     sk = "speed_kmh" if "speed_kmh" in cols else "speed_ms" if "speed_ms" in cols else None
-    yk = next((k for k in ("max_abs_y_m", "amplitude_m", "lateral_max_m", "y_max_m", "max_y_m") if k in cols), None)
+    yk = next((k for k in ("max_abs_lateral_m", "max_abs_y_m", "amplitude_m", "lateral_max_m", "y_max_m", "max_y_m")
+               if k in cols), None)
     if sk is None or yk is None:
-        raise ParameterError(f"--overlay {path}: need a speed_kmh or speed_ms column and a max_abs_y_m column; "
+        raise ParameterError(f"--overlay {path}: need a speed_kmh or speed_ms column and a max_abs_lateral_m column; "
                              f"found {', '.join(cols)}")
 
     def num(x):
@@ -85,7 +86,7 @@ def averaging_cmd(
     plot: Optional[Path] = typer.Option(None, "--plot", help="With --speed: the Fig-4 comparison with a simulation; "
                                         "with --speeds: the amplitude-speed curve (.png/.svg/.pdf)."),
     overlay: Optional[List[Path]] = typer.Option(None, "--overlay", help="CSV of brute-force/continuation amplitudes "
-                                                 "(speed_kmh|speed_ms, max_abs_y_m[, stable]) drawn on the curve (repeatable)."),
+                                                 "(speed_kmh|speed_ms, max_abs_lateral_m[, stable]) drawn on the curve (repeatable)."),
     brute_force: bool = typer.Option(False, "--brute-force", help="With --speeds --plot: overlay a brute-force "
                                      "sweep (railhopf.sweep) over the same speeds (slow)."),
     continuation: bool = typer.Option(False, "--continuation", help="With --speeds --plot: overlay the continued "

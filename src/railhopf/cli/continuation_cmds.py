@@ -174,11 +174,11 @@ def _lowest_text(br, sv_, failed: bool) -> str:
     return f"not found: no fold ({why}: {sv_(v)})"
 
 
-def _flange_text(fc: dict, sv_) -> str:
+def _grazing_text(fc: dict, sv_) -> str:
     """Where the branch's cycles first touch a flange, or how far they stay from one."""
-    if fc["has_flange"] is None:
+    if fc["has_grazing"] is None:
         return "—"
-    if not fc["has_flange"]:
+    if not fc["has_grazing"]:
         return "— (the model has no flange surface)"
     first = fc["first_contact"]
     n, m = fc["n_cycles_in_contact"], fc["n_cycles"]
@@ -353,7 +353,7 @@ def continue_cmd(
             amps = [steady_state(params, v, start, 10.0) for v in speeds]
             ok = [k for k, a in enumerate(amps) if a.status.ok]
             overlay = ([ms_to_kmh(speeds[k]) for k in ok],
-                       [amps[k].max_abs_y_m for k in ok])
+                       [amps[k].max_abs_lateral_m for k in ok])
         br.plot(plot, brute_force=overlay)
     if floquet_plot:
         br.plot_multipliers(floquet_plot)
@@ -394,7 +394,7 @@ def continue_cmd(
               if math.isfinite(br.nonlinear_critical_value) else "not found: no fold or Hopf point in the range")),
             ("cycles on the branch", f"{br.values.size} ({br.stats.get('equations', 'full-period')} equations, "
              f"{_shooting_text(br.stats)})" if br.values.size else "0"),
-            *([("flange contact", _flange_text(br.flange_contact(), sv_))] if br.values.size else []),
+            *([("flange contact", _grazing_text(br.grazing_contact(), sv_))] if br.values.size else []),
             ("max |trivial multiplier - 1|", fmt(float(br.trivial_error.max()) if br.values.size else None, ".1e")),
             ("time", fmt(br.stats.get("time_s"), ".3f", "s"))]
     console.print(kv_table(f"Continuation of hunting cycles in {param}", rows))
@@ -407,7 +407,7 @@ def continue_cmd(
                   "status", "multiplier"):
             t.add_column(c, overflow="fold")
         for s in br.special_points:
-            t.add_row(s.kind, sv_(s.value), f"{s.max_abs_y_m * 1e3:.4f}", f"{s.period_s:.6f}", s.status.code,
+            t.add_row(s.kind, sv_(s.value), f"{s.max_abs_lateral_m * 1e3:.4f}", f"{s.period_s:.6f}", s.status.code,
                       _multiplier_note(s))
         console.print(t)
     for what, path in (("CSV", csv), ("JSON", out), ("figure", plot), ("figure", floquet_plot)):

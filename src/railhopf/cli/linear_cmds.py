@@ -181,7 +181,7 @@ def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_, top_m
                         "second"),
             ("lowest attractor", (f"{low.get('motion')}, amplitude {fmt(low.get('amplitude_m'), '.4g', 'm')}, "
                                   f"{fmt(low.get('frequency_hz'), '.3f', 'Hz')}, flange clearance "
-                                  f"{fmt(low.get('flange_clearance_m'), '.3g', 'm')}") if low else "—"),
+                                  f"{fmt(low.get('grazing_clearance_m'), '.3g', 'm')}") if low else "—"),
             ("fold by continuation", "not computed" if fc is None else
              (f"{fmt(fc.get('speed_kmh'), '.4f', 'km/h')} ({'agrees' if fc.get('agrees') else 'does not agree'})"
               if fc.get("status") == "success" else fc.get("status", ""))),

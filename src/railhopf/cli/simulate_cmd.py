@@ -9,6 +9,7 @@ from typing import Optional
 import typer
 
 from ..errors import ParameterError
+from ..results import Status
 from ..simulation import IntegratorOptions, simulate
 from ..units import normalise_unit
 from . import _guard
@@ -24,6 +25,7 @@ from ._common import (
     kv_table,
     params_title,
     print_json,
+    sigterm_as_interrupt,
     speed_arg,
     warn,
     with_option_groups,
@@ -183,7 +185,8 @@ def simulate_cmd(
     opts = IntegratorOptions(rtol=rtol, atol=atol, save_dt=save_dt, switching=not no_switching, method=method)
     progress = _LazyProgress(duration) if duration / _EXPECTED_RATE > _PROGRESS_AFTER_S else None
     try:
-        tr = simulate(params, v, state, duration, options=opts, progress=progress)
+        with sigterm_as_interrupt():  # a stopped job keeps its run, as after Ctrl-C
+            tr = simulate(params, v, state, duration, options=opts, progress=progress)
     finally:
         if progress is not None:
             progress.close()
@@ -192,11 +195,15 @@ def simulate_cmd(
     if plot:
         tr.plot(plot, unit=unit)
     failed = not tr.status.ok
-    if failed:
+    interrupted = tr.status is Status.INTERRUPTED
+    if interrupted:
+        warn(f"interrupted at t = {tr.t_end_s:.4g} s of {duration:g} s: the results below"
+             f"{' and the files written' if csv or plot else ''} hold what was integrated (exit code 130)")
+    elif failed:
         warn(f"the run stopped early: {tr.message} at t = {tr.t_end_s:.4g} s of {duration:g} s (exit code 3)")
     if json_:
         print_json(tr)
-        _exit_if(failed)
+        _exit_if(failed, interrupted)
         return
     u = normalise_unit(unit)
     s = tr.summary(0.25)
@@ -205,11 +212,11 @@ def simulate_cmd(
         ("speed", f"{speed:g} {'km/h' if u == 'kmh' else 'm/s'}"),
         ("initial state", _state_text(state, model)),
         ("simulated", f"{tr.t_end_s - tr.t0_s:g} s of {duration:g} s"),
-        ("max |y| (last quarter)", fmt(s["max_abs_y_m"] * 1e3, ".4f", "mm")
+        ("max |y| (last quarter)", fmt(s["max_abs_lateral_m"] * 1e3, ".4f", "mm")
          + (f"  (flange clearance {model.grazing_level(params) * 1e3:g} mm)"
             if model.grazing_level(params) == model.grazing_level(params) else "")),
-        ("max |ψ| (last quarter)", fmt(s["max_abs_psi_rad"] * 1e3, ".4f", "mrad")),
-        ("rms y (last quarter)", fmt(s["rms_y_m"] * 1e3, ".4f", "mm")),
+        ("max |ψ| (last quarter)", fmt(s["max_abs_yaw_rad"] * 1e3, ".4f", "mrad")),
+        ("rms y (last quarter)", fmt(s["rms_lateral_m"] * 1e3, ".4f", "mm")),
         ("frequency", fmt(s["frequency_hz"], ".4f", "Hz")),
         ("converged to a cycle", "yes" if s["converged_cycle"] else "no"),
         ("steps (rejected)", f"{tr.stats.n_accepted} ({tr.stats.n_rejected})"),
@@ -220,13 +227,15 @@ def simulate_cmd(
     for what, path in (("CSV", csv), ("figure", plot)):
         if path:
             written(what, path)
-    if not failed and not s["converged_cycle"] and s["max_abs_y_m"] > 1e-4:
+    if not failed and not s["converged_cycle"] and s["max_abs_lateral_m"] > 1e-4:
         warn("the motion has not settled on a cycle in the last quarter of the run: the amplitude and frequency "
              "are of a transient; simulate longer (--duration)")
-    _exit_if(failed)
+    _exit_if(failed, interrupted)
 
 
-def _exit_if(failed: bool) -> None:
+def _exit_if(failed: bool, interrupted: bool = False) -> None:
+    if interrupted:
+        raise typer.Exit(code=_guard.EXIT_INTERRUPTED)
     if failed:
         raise typer.Exit(code=_guard.EXIT_FAILED)
 

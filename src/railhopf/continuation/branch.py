@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._aliases import renamed
+from .._aliases import renamed, renamed_method
 from ..results import Provenance, Status, to_jsonable
 from ..units import ms_to_kmh
 
@@ -45,7 +45,7 @@ class SpecialPoint:
     value: float
     interval: tuple[float, float]
     status: Status
-    max_abs_y_m: float
+    max_abs_lateral_m: float
     period_s: float
     x0: np.ndarray
     floquet_multipliers: np.ndarray
@@ -56,6 +56,8 @@ class SpecialPoint:
     multiplier: complex = complex("nan")
     torus_frequency_hz: float = float("nan")
     symmetry: str = ""
+
+    max_abs_y_m = renamed("max_abs_lateral_m", "max_abs_y_m")
 
     @property
     def speed_ms(self) -> float:
@@ -71,7 +73,7 @@ class SpecialPoint:
 
     def to_dict(self) -> dict:
         d = {"kind": self.kind, **_speed_fields(self.value, self.param == "V", self.param),
-             "max_abs_y_m": self.max_abs_y_m, "period_s": self.period_s, "status": self.status,
+             "max_abs_lateral_m": self.max_abs_lateral_m, "period_s": self.period_s, "status": self.status,
              "interval": list(self.interval), "x0": self.x0, "test_value": self.test_value,
              "iterations": self.iterations,
              "floquet_multipliers_abs": np.abs(self.floquet_multipliers)}
@@ -92,8 +94,8 @@ def _extra_fields(s: SpecialPoint) -> dict:
     return d
 
 
-def _flange_summary(fc: dict, is_speed: bool) -> dict:
-    """``CycleBranch.flange_contact`` for JSON: the first grazing point's speed, the counts and
+def _grazing_summary(fc: dict, is_speed: bool) -> dict:
+    """``CycleBranch.grazing_contact`` for JSON: the first grazing point's speed, the counts and
     the smallest clearance (with the speed of the cycle that has it)."""
     first = fc["first_contact"][0] if fc["first_contact"] else None
     at = fc["min_clearance_at"]
@@ -173,6 +175,7 @@ class CycleBranch:
     delta_m = renamed("grazing_level_m", "delta_m")
     flange_overlap_m = renamed("grazing_overlap_m", "flange_overlap_m")
     flange_surface = renamed("grazing_surface", "flange_surface")
+    max_abs_y_m = renamed("max_abs_lateral_m", "max_abs_y_m")
 
     # --- derived quantities -----------------------------------------------------------------
     @property
@@ -190,7 +193,7 @@ class CycleBranch:
         return ms_to_kmh(self.speed_ms)
 
     @property
-    def max_abs_y_m(self) -> np.ndarray:
+    def max_abs_lateral_m(self) -> np.ndarray:
         return np.maximum(np.abs(self.lateral_max_m), np.abs(self.lateral_min_m))
 
     @property
@@ -254,34 +257,36 @@ class CycleBranch:
     def nonlinear_critical_speed_kmh(self) -> float:
         return ms_to_kmh(self.nonlinear_critical_speed_ms)
 
-    def flange_contact(self) -> dict:
-        """Where the branch's cycles first touch a flange (a grazing surface of any body).
+    def grazing_contact(self) -> dict:
+        """Where the branch's cycles first touch a grazing surface of any body (a flange).
 
         ``first_contact``: the located (or bracketed) grazing points, in arclength order;
         ``n_cycles_in_contact`` of ``n_cycles``; ``min_clearance_m`` the smallest clearance of a
         cycle not in contact [m], ``min_clearance_at`` its parameter value (speed [m/s]) and
         ``min_clearance_surface`` the surface it is measured to (e.g. ``ws4.flange_left``); all
-        nan / empty for a model without grazing surfaces (``has_flange`` False; None for a
+        nan / empty for a model without grazing surfaces (``has_grazing`` False; None for a
         branch built without the overlaps).
         """
         ov = self.grazing_overlap_m
         if ov is None or ov.size == 0 or not np.isfinite(ov).any():
-            return {"has_flange": None if ov is None else bool(np.isfinite(ov).any()), "first_contact": [],
+            return {"has_grazing": None if ov is None else bool(np.isfinite(ov).any()), "first_contact": [],
                     "n_cycles_in_contact": 0, "n_cycles": int(self.values.size),
                     "min_clearance_m": float("nan"), "min_clearance_at": float("nan"), "min_clearance_surface": ""}
         free = np.flatnonzero(ov <= 0)
         k = free[np.argmax(ov[free])] if free.size else None
         names = self.grazing_surface if len(self.grazing_surface) == ov.size else ("",) * ov.size
-        return {"has_flange": True, "first_contact": self.grazing,
+        return {"has_grazing": True, "first_contact": self.grazing,
                 "min_clearance_surface": names[k] if k is not None else "",
                 "n_cycles_in_contact": int(np.count_nonzero(ov > 0)), "n_cycles": int(ov.size),
                 "min_clearance_m": float(-ov[k]) if k is not None else float("nan"),
                 "min_clearance_at": float(self.values[k]) if k is not None else float("nan")}
 
+    flange_contact = renamed_method("grazing_contact", "flange_contact")
+
     def interpolate_amplitude(self, value: float, stable_only: bool = False) -> np.ndarray:
         """max|y| [m] of every crossing of the branch with the parameter value ``value``
         (linear interpolation between neighbouring cycles)."""
-        v, a = self.values, self.max_abs_y_m
+        v, a = self.values, self.max_abs_lateral_m
         out = []
         for k in range(v.size - 1):
             if (v[k] - value) * (v[k + 1] - value) <= 0 and v[k] != v[k + 1]:
@@ -296,7 +301,7 @@ class CycleBranch:
         rows = []
         for k in range(self.values.size):
             r = _speed_fields(float(self.values[k]), self.is_speed, self.param)
-            r.update({"max_abs_y_m": float(self.max_abs_y_m[k]), "period_s": float(self.period_s[k]),
+            r.update({"max_abs_lateral_m": float(self.max_abs_lateral_m[k]), "period_s": float(self.period_s[k]),
                       "frequency_hz": float(1.0 / self.period_s[k]), "stable": bool(self.stable[k]),
                       "lateral_max_m": float(self.lateral_max_m[k]), "lateral_min_m": float(self.lateral_min_m[k]),
                       "max_floquet_modulus": float(np.abs(self.floquet_multipliers[k, 1:]).max()),
@@ -312,7 +317,7 @@ class CycleBranch:
     def to_dict(self) -> dict:
         def pt(s):
             d = {"speed_kmh": s.speed_kmh} if self.is_speed else {"value": s.value}
-            d.update({"max_abs_y_m": s.max_abs_y_m, "period_s": s.period_s, "status": s.status,
+            d.update({"max_abs_lateral_m": s.max_abs_lateral_m, "period_s": s.period_s, "status": s.status,
                       "interval_kmh" if self.is_speed else "interval": [ms_to_kmh(x) if self.is_speed else x
                                                                      for x in s.interval]})
             d.update(_extra_fields(s))
@@ -329,7 +334,7 @@ class CycleBranch:
             "hopf_type": self.hopf_type,
             "folds": [pt(s) for s in self.folds],
             "grazing": [pt(s) for s in self.grazing],
-            "flange_contact": _flange_summary(self.flange_contact(), self.is_speed),
+            "grazing_contact": _grazing_summary(self.grazing_contact(), self.is_speed),
             "period_doubling": [pt(s) for s in self.points("period_doubling")],
             "neimark_sacker": [pt(s) for s in self.points("neimark_sacker")],
             "branch_points": [pt(s) for s in self.points("branch_point")],
@@ -337,7 +342,7 @@ class CycleBranch:
             "nonlinear_critical_value": self.nonlinear_critical_value,
             "grazing_level_m": self.grazing_level_m,
             "branch": [{k: r[k] for k in (("speed_kmh",) if self.is_speed else ("value",))
-                        + ("max_abs_y_m", "period_s", "stable")} for r in self.rows()],
+                        + ("max_abs_lateral_m", "period_s", "stable")} for r in self.rows()],
             "max_trivial_multiplier_error": float(np.max(self.trivial_error)) if self.trivial_error.size else None,
             "stats": self.stats,
             "provenance": self.provenance,

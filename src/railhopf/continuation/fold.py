@@ -52,6 +52,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .._aliases import renamed
 from ..errors import ParameterError
 from ..results import Status, to_jsonable
 from ..units import ms_to_kmh
@@ -87,7 +88,7 @@ class FoldResult:
         'fold' (a fold of cycles) or 'hopf' (the Hopf point is the lowest speed).
     speed_ms : float
         The nonlinear critical speed [m/s] (nan when not found).
-    max_abs_y_m, period_s : float
+    max_abs_lateral_m, period_s : float
         Amplitude [m] and period [s] of the cycle at the fold (nan for 'hopf').
     hopf_speed_ms : float
         The Hopf point (linear critical speed) [m/s].
@@ -108,12 +109,14 @@ class FoldResult:
     reason: str
     kind: str
     speed_ms: float
-    max_abs_y_m: float
+    max_abs_lateral_m: float
     period_s: float
     hopf_speed_ms: float
     hopf_type: str
     grazing_speed_ms: float = float("nan")
     stats: dict = field(default_factory=dict)
+
+    max_abs_y_m = renamed("max_abs_lateral_m", "max_abs_y_m")
 
     @property
     def speed_kmh(self) -> float:
@@ -126,7 +129,7 @@ class FoldResult:
     def to_dict(self) -> dict:
         return to_jsonable({"status": self.status, "reason": self.reason, "kind": self.kind,
                             "speed_ms": self.speed_ms, "speed_kmh": self.speed_kmh,
-                            "max_abs_y_m": self.max_abs_y_m, "period_s": self.period_s,
+                            "max_abs_lateral_m": self.max_abs_lateral_m, "period_s": self.period_s,
                             "hopf_speed_ms": self.hopf_speed_ms, "hopf_speed_kmh": self.hopf_speed_kmh,
                             "hopf_type": self.hopf_type, "grazing_speed_ms": self.grazing_speed_ms,
                             "stats": self.stats})

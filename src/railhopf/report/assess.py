@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._aliases import with_new_keys
 from ..errors import ConfigError, ParameterError, closest
 from ..io import atomic_write_bytes, write_json
 from ..results import Status, to_jsonable
@@ -128,7 +129,7 @@ class AssessResult:
 
     @property
     def status(self) -> Status:
-        return Status(self.summary["status_message"])
+        return Status.from_code(self.summary["status"])
 
     def outcome(self, name: str) -> StageOutcome | None:
         return next((o for o in self.outcomes if o.name == name), None)
@@ -536,8 +537,8 @@ def build_summary(params, outcomes, options: AssessOptions, run_time: float) -> 
         "method": nl.get("method") if nl else None,
         "nonlinear_message": nl.get("message") if nl else None,
         "fold_check": nl.get("fold_check") if nl else None,
-        "lowest_attractor": nl.get("lowest_attractor") if nl else None,
-        "attractors": nl.get("attractors") if nl else None,
+        "lowest_attractor": with_new_keys(nl["lowest_attractor"]) if nl and nl.get("lowest_attractor") else None,
+        "attractors": [with_new_keys(r) for r in nl["attractors"]] if nl and nl.get("attractors") is not None else None,
         "elasticities": sens.get("elasticities") if sens else None,
         "elasticities_ranked": sens.get("ranked") if sens else None,
         "zero_parameters": sens.get("zero_parameters") if sens else None,

@@ -7,6 +7,7 @@ from __future__ import annotations
 import datetime as _dt
 import math
 
+from .._aliases import with_new_keys
 from .engine import CACHED
 from .html import CSS, _e, _figures, _num, _stages_table
 
@@ -92,10 +93,11 @@ def _nonlinear(summary) -> str:
                     f"({'agrees with' if fold.get('agrees') else 'outside'} the bracket).")
     rows = []
     for r in summary.get("attractors") or []:
+        r = with_new_keys(r)
         rows.append([_num(r["speed_kmh"], ".2f"), _e(r["chain"]), _e(r["stage"]), _e(r["verdict"]), _e(r["motion"]),
                      _num(None if r["amplitude_m"] is None else r["amplitude_m"] * 1e3, ".3f"),
                      _num(r["frequency_hz"], ".3f"),
-                     _num(None if r["flange_clearance_m"] is None else r["flange_clearance_m"] * 1e3, ".3f")])
+                     _num(None if r.get("grazing_clearance_m") is None else r["grazing_clearance_m"] * 1e3, ".3f")])
     table = _table("attractors", ["speed [km/h]", "chain", "stage", "verdict", "motion", "amplitude [mm]",
                                   "frequency [Hz]", "flange clearance [mm]"], rows, num_cols=(0, 5, 6, 7))
     return (f"<p>Nonlinear critical speed <b>V_nl = {_num(summary['nonlinear_critical_speed_kmh'], '.3f')} km/h</b> "

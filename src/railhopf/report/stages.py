@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from .._aliases import with_new_keys
 from ..units import kmh_to_ms, ms_to_kmh
 from .engine import Stage, StageContext, StageUnavailable
 
@@ -343,14 +344,14 @@ def stage_bifurcation(ctx: StageContext) -> dict:
     for v in o["amplitude_speeds_kmh"]:
         q = d.point(kmh_to_ms(v), "down")
         # 0 = no hunting (the motion decays to the centred run; its residual max|y| is not an amplitude)
-        amps[f"{q.speed_kmh:g}"] = (q.max_abs_y_m if q.hunting else 0.0) if q.converged and q.status.ok else None
+        amps[f"{q.speed_kmh:g}"] = (q.max_abs_lateral_m if q.hunting else 0.0) if q.converged and q.status.ok else None
     return {
         "status": d.status.code, "message": d.message, "summary": s,
         "onset_speed_kmh": s["hunting_onset_kmh"], "nonlinear_critical_speed_kmh": s["nonlinear_critical_speed_kmh"],
         "linear_critical_speed_kmh": s["linear_critical_speed_kmh"], "subcritical": s["subcritical"],
         "speed_step_kmh": float(np.min(np.diff(speeds_kmh))) if speeds_kmh.size > 1 else None,
         "amplitude_m_at_kmh": amps,
-        "points": [{k: r[k] for k in ("speed_kmh", "direction", "max_abs_y_m", "hunting", "converged")} for r in rows],
+        "points": [{k: r[k] for k in ("speed_kmh", "direction", "max_abs_lateral_m", "hunting", "converged")} for r in rows],
         "stats": d.stats,
     }
 
@@ -387,7 +388,7 @@ def stage_studies(ctx: StageContext) -> dict:
         for v, dg in zip(vals, st.diagrams):
             down = dg.branch("down")
             curves.append({"label": f"{n} = {v:.4g}", "speeds_kmh": [q.speed_kmh for q in down],
-                           "amplitude_m": [q.max_abs_y_m if q.converged else float("nan") for q in down]})
+                           "amplitude_m": [q.max_abs_lateral_m if q.converged else float("nan") for q in down]})
         amp = [(r["amplitude_at_reference_m"] if r["hunting_at_reference"] else 0.0)
                if r["amplitude_at_reference_m"] is not None else None for r in table]
         _figure(ctx, f"fig{FIGURE_OF.get(n, 0)}_study_{n}", lambda curves=curves, n=n: study_overlay_plot(n, curves),
@@ -434,7 +435,7 @@ def stage_fold_studies(ctx: StageContext) -> dict:
     for k, n in enumerate(names):
         p0 = float(getattr(p, n))
         st = {"values": [], "factors": factors, "nonlinear_critical_speed_kmh": [], "kind": [], "status": [],
-              "reason": [], "hopf_speed_kmh": [], "hopf_type": [], "grazing_speed_kmh": [], "fold_max_abs_y_m": [],
+              "reason": [], "hopf_speed_kmh": [], "hopf_type": [], "grazing_speed_kmh": [], "fold_max_abs_lateral_m": [],
               "time_s": []}
         for f in factors:
             r = nonlinear_critical_speed(p.replace(**{n: p0 * f}), vmin=vmin, vmax=vmax)
@@ -443,11 +444,11 @@ def stage_fold_studies(ctx: StageContext) -> dict:
                    "kind": r.kind, "status": r.status.code, "reason": r.reason,
                    "hopf_speed_kmh": _nan_none(r.hopf_speed_kmh), "hopf_type": r.hopf_type,
                    "grazing_speed_kmh": _nan_none(ms_to_kmh(r.grazing_speed_ms)),
-                   "fold_max_abs_y_m": _nan_none(r.max_abs_y_m), "time_s": r.stats.get("time_s")}
+                   "fold_max_abs_lateral_m": _nan_none(r.max_abs_lateral_m), "time_s": r.stats.get("time_s")}
             rows.append(row)
             st["values"].append(p0 * f)
             for key in ("nonlinear_critical_speed_kmh", "kind", "status", "reason", "hopf_speed_kmh", "hopf_type",
-                        "grazing_speed_kmh", "fold_max_abs_y_m", "time_s"):
+                        "grazing_speed_kmh", "fold_max_abs_lateral_m", "time_s"):
                 st[key].append(row[key])
         st["resolution_kmh"] = FOLD_RESOLUTION_KMH
         st["n_located"] = sum(v is not None for v in st["nonlinear_critical_speed_kmh"])
@@ -484,8 +485,8 @@ def stage_continuation(ctx: StageContext) -> dict:
     bif = ctx.upstream.get("bifurcation")
     overlay = None
     if bif is not None and bif.ok:
-        pts = [q for q in bif.result.get("points", []) if q["converged"]]
-        overlay = ([q["speed_kmh"] for q in pts], [q["max_abs_y_m"] for q in pts])
+        pts = [with_new_keys(q) for q in bif.result.get("points", []) if q["converged"]]
+        overlay = ([q["speed_kmh"] for q in pts], [q["max_abs_lateral_m"] for q in pts])
 
     def make():
         return br.plot(brute_force=overlay)
@@ -511,7 +512,7 @@ def stage_continuation(ctx: StageContext) -> dict:
         "period_doubling": d.get("period_doubling", []), "neimark_sacker": d.get("neimark_sacker", []),
         "n_cycles": len(d.get("branch", [])), "stats": d.get("stats", {}),
         "branch": {"speed_kmh": [b["speed_kmh"] for b in d.get("branch", [])],
-                   "max_abs_y_m": [b["max_abs_y_m"] for b in d.get("branch", [])],
+                   "max_abs_lateral_m": [b["max_abs_lateral_m"] for b in d.get("branch", [])],
                    "stable": [bool(b["stable"]) for b in d.get("branch", [])]},
         "max_trivial_multiplier_error": d.get("max_trivial_multiplier_error"),
         "amplitude_m_at_kmh": amps,
@@ -548,13 +549,13 @@ def stage_comparison(ctx: StageContext) -> dict:
     overlays, used = {}, ["averaging"]
     bif = ctx.upstream.get("bifurcation")
     if bif is not None and bif.ok:
-        pts = [q for q in bif.result.get("points", []) if q["converged"]]
+        pts = [with_new_keys(q) for q in bif.result.get("points", []) if q["converged"]]
         overlays["brute force"] = {"speed_kmh": [q["speed_kmh"] for q in pts],
-                                   "max_abs_y_m": [q["max_abs_y_m"] for q in pts]}
+                                   "max_abs_lateral_m": [q["max_abs_lateral_m"] for q in pts]}
         used.append("brute force")
     cont = ctx.upstream.get("continuation")
     if cont is not None and cont.ok and cont.result.get("branch", {}).get("speed_kmh"):
-        overlays["continuation"] = cont.result["branch"]
+        overlays["continuation"] = with_new_keys(cont.result["branch"])
         used.append("continuation")
     missing = [n for n in ("bifurcation", "continuation") if not (ctx.upstream.get(n) and ctx.upstream[n].ok)]
     def make():
@@ -565,7 +566,7 @@ def stage_comparison(ctx: StageContext) -> dict:
         top = 0.0
         for o in overlays.values():
             v = np.asarray(o["speed_kmh"], float)
-            a = np.asarray(o["max_abs_y_m"], float)[(v >= x0) & (v <= x1)]
+            a = np.asarray(o["max_abs_lateral_m"], float)[(v >= x0) & (v <= x1)]
             if a.size and np.isfinite(a).any():
                 top = max(top, float(np.nanmax(a)) * 1e3)
         if top * 1.05 > ax.get_ylim()[1]:

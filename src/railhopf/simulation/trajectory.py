@@ -205,9 +205,9 @@ class Trajectory:
     def summary(self, tail_fraction: float = 0.25) -> dict:
         """The steady measures over the tail (the keys the CLI prints)."""
         return {
-            "max_abs_y_m": self.max_abs_y(tail_fraction),
-            "max_abs_psi_rad": self.max_abs_psi(tail_fraction),
-            "rms_y_m": self.rms("y", tail_fraction),
+            "max_abs_lateral_m": self.max_abs_y(tail_fraction),
+            "max_abs_yaw_rad": self.max_abs_psi(tail_fraction),
+            "rms_lateral_m": self.rms("y", tail_fraction),
             "frequency_hz": self.dominant_frequency(min(1.0, 2 * tail_fraction)),
             "converged_cycle": self.is_converged_cycle(),
         }
@@ -256,7 +256,7 @@ class SteadyState:
     Over the tail window [``tail_start_s``, ``t_end_s``]: the extremes of the lateral channel
     (``lateral_max_m``, ``lateral_min_m``: the model's ``lateral`` state) and of the yaw channel
     (``yaw_max_rad``, ``yaw_min_rad``: its ``yaw`` state, nan when it has none), located on the
-    dense output, and ``max_abs_y_m``, ``max_abs_psi_rad`` from them; all
+    dense output, and ``max_abs_lateral_m``, ``max_abs_yaw_rad`` from them; all
     Poincare points of the run (maxima of the lateral channel with a positive value) with their
     times; ``frequency_hz`` from the Poincare times in the tail;
     ``converged_cycle`` as :func:`railhopf.simulation.measures.is_converged_cycle`; every located
@@ -290,17 +290,19 @@ class SteadyState:
     psi_min_rad = renamed("yaw_min_rad", "psi_min_rad")
     extrema_y_t_s = renamed("lateral_extrema_t_s", "extrema_y_t_s")
     extrema_y_m = renamed("lateral_extrema_m", "extrema_y_m")
+    max_abs_y_m = renamed("max_abs_lateral_m", "max_abs_y_m")
+    max_abs_psi_rad = renamed("max_abs_yaw_rad", "max_abs_psi_rad")
 
     @property
     def message(self) -> str:
         return self.status.value
 
     @property
-    def max_abs_y_m(self) -> float:
+    def max_abs_lateral_m(self) -> float:
         return max(abs(self.lateral_max_m), abs(self.lateral_min_m))
 
     @property
-    def max_abs_psi_rad(self) -> float:
+    def max_abs_yaw_rad(self) -> float:
         return max(abs(self.yaw_max_rad), abs(self.yaw_min_rad))
 
     @property
@@ -329,7 +331,7 @@ class SteadyState:
             "speed_ms": self.speed_ms, "speed_kmh": self.speed_kmh, "speed_rate_ms2": self.speed_rate,
             "t0_s": self.t0_s, "t_end_s": self.t_end_s, "tail_start_s": self.tail_start_s,
             "x0": self.x0, "final_state": self.final_state,
-            "max_abs_y_m": self.max_abs_y_m, "max_abs_psi_rad": self.max_abs_psi_rad,
+            "max_abs_lateral_m": self.max_abs_lateral_m, "max_abs_yaw_rad": self.max_abs_yaw_rad,
             "lateral_max_m": self.lateral_max_m, "lateral_min_m": self.lateral_min_m,
             "yaw_max_rad": self.yaw_max_rad, "yaw_min_rad": self.yaw_min_rad,
             "frequency_hz": self.frequency_hz, "converged_cycle": self.converged_cycle,

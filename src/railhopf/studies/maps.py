@@ -71,7 +71,7 @@ class AmplitudeMap:
         for i, d in enumerate(study.diagrams):
             for j, p in enumerate(d.branch(direction)):
                 conv[i, j] = p.converged and p.status.ok
-                amp[i, j] = p.max_abs_y_m if conv[i, j] else np.nan
+                amp[i, j] = p.max_abs_lateral_m if conv[i, j] else np.nan
         lin = np.array([d.linear_critical_speed_ms for d in study.diagrams])
         nl = np.array([d.nonlinear_critical_speed_ms for d in study.diagrams])
         delta = np.array([d.grazing_level_m for d in study.diagrams])
@@ -81,7 +81,7 @@ class AmplitudeMap:
     def rows(self) -> list[dict]:
         return [
             {"parameter": self.parameter, "value": float(v), "speed_kmh": float(ms_to_kmh(s)), "speed_ms": float(s),
-             "direction": self.direction, "max_abs_y_m": float(self.amplitude_m[i, j]),
+             "direction": self.direction, "max_abs_lateral_m": float(self.amplitude_m[i, j]),
              "converged": bool(self.converged[i, j])}
             for i, v in enumerate(self.values) for j, s in enumerate(self.speeds_ms)
         ]
@@ -92,7 +92,7 @@ class AmplitudeMap:
             "values": list(self.values), "speeds_kmh": list(self.speeds_kmh), "direction": self.direction,
             "linear_critical_speed_kmh": list(ms_to_kmh(self.linear_critical_speed_ms)),
             "nonlinear_critical_speed_kmh": list(ms_to_kmh(self.nonlinear_critical_speed_ms)),
-            "max_abs_y_m": self.amplitude_m.tolist(),
+            "max_abs_lateral_m": self.amplitude_m.tolist(),
             "n_not_converged": int((~self.converged).sum()),
             "stats": self.stats, "provenance": self.provenance,
         })

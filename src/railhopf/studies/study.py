@@ -115,7 +115,7 @@ class Study:
                 "nonlinear_critical_resolution_kmh": s["nonlinear_critical_resolution_kmh"],
                 "subcritical": s["subcritical"],
                 "reference_speed_kmh": p.speed_kmh,
-                "amplitude_at_reference_m": p.max_abs_y_m if ok else None,
+                "amplitude_at_reference_m": p.max_abs_lateral_m if ok else None,
                 "frequency_at_reference_hz": p.frequency_hz if ok and p.hunting else None,
                 "hunting_at_reference": p.hunting,
                 "n_not_converged": s["n_not_converged"],

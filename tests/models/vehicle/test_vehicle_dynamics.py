@@ -71,7 +71,7 @@ def _dytsi_runs(key: str) -> dict:
     """DYTSI's recorded max|y| per speed [m/s]: the up-sweep's ``runs`` or the ``down_sweep``."""
     ref = json.loads((Path(__file__).resolve().parents[3] / "benchmarks" / "dytsi_reference.json").read_text())
     runs = ref["runs"] if key == "runs" else ref[key]["runs"]
-    return {r["speed_ms"]: r["max_abs_y_m"] for r in runs}
+    return {r["speed_ms"]: r["max_abs_lateral_m"] for r in runs}
 
 
 def _dytsi_protocol_run(p, v: float, x0):
@@ -186,7 +186,7 @@ def test_cli_simulate_vehicle_channels_and_y0():
     d = json.loads(res.stdout)
     assert d["x0"][get_model("cooperrider-bogie").state_index("ws1.y")] == 2e-4
     assert set(d["channels"]) == set(get_model("cooperrider-bogie").state_names)
-    assert d["channels"]["ws1.y"]["max_abs"] == pytest.approx(d["max_abs_y_m"])
+    assert d["channels"]["ws1.y"]["max_abs"] == pytest.approx(d["max_abs_lateral_m"])
     assert d["channels"]["ws1.y"]["unit"] == "m"
 
 
