@@ -59,9 +59,10 @@ def engine_of(model_name: str):
 
 
 def integrate_raw(model_name: str, *rest):
-    """``_loop.integrate`` of a model's engine; ``rest`` are the arguments after the model block."""
+    """``_loop.integrate`` of a model's engine; ``rest`` are the arguments after the model block
+    and before the stop flag (never set here)."""
     eng = engine_of(model_name)
-    return eng.loop.integrate(*eng.args, *rest)
+    return eng.loop.integrate(*eng.args, *rest, np.zeros(1, np.int64))
 
 
 def flow_raw(model_name: str, *rest):

@@ -48,3 +48,34 @@ def test_start_beyond_a_state_limit_is_refused_and_a_vehicle_start_is_named():
     assert r.exit_code == 0, r.output
     assert "ws1.y = 0.005 m; the other 65 states 0" in r.output
     assert "Simulation — cooperrider-car, " in r.output  # the title names the model
+
+
+def test_ctrl_c_keeps_the_run_so_far_and_exits_130(tmp_path, monkeypatch):
+    """Ctrl-C during a long run: the table and the CSV hold what was integrated, exit 130."""
+    import _thread
+    import threading
+
+    from railhopf.cli import simulate_cmd
+
+    timers = []
+    real = simulate_cmd._LazyProgress.__call__
+
+    def progress(self, done_s, total_s):
+        if not timers:  # the run is under way: Ctrl-C a little later, inside a compiled chunk
+            timers.append(threading.Timer(0.2, _thread.interrupt_main))
+            timers[0].start()
+        return real(self, done_s, total_s)
+
+    monkeypatch.setattr(simulate_cmd._LazyProgress, "__call__", progress)
+    out_csv = tmp_path / "traj.csv"
+    try:
+        r = runner.invoke(app, ["simulate", "--speed", "170", "--duration", "20000", "--max-duration", "20000", "--save-dt", "0.01", "--y0", "0.02",
+                                "--csv", str(out_csv)])
+    finally:
+        for t in timers:
+            t.cancel()
+    assert r.exit_code == 130, r.output
+    assert "interrupted at t =" in r.output and "Traceback" not in r.output
+    rows = list(csv.DictReader(out_csv.open()))
+    t_last = float(rows[-1]["t_s"])
+    assert 0.0 < t_last < 20000.0 and float(rows[0]["y_m"]) == 0.02

@@ -133,3 +133,72 @@ def test_wall_clock_limit_and_ctrl_c_end_with_what_was_computed():
     full = simulate(p, 170 / 3.6, (0.02, 0.0, 0.0, 0.0), tr2.t_end_s)
     # chunk restarts re-select the first step: agreement to the tolerance level (rtol 1e-9)
     np.testing.assert_allclose(tr2.states[-1], full.states[-1], atol=1e-7)
+
+
+def _interrupt_after(seconds):
+    """Ctrl-C as the interpreter delivers it: a KeyboardInterrupt in the main thread."""
+    import _thread
+    import threading
+
+    timer = threading.Timer(seconds, _thread.interrupt_main)
+    timer.start()
+    return timer
+
+
+def test_ctrl_c_during_one_long_compiled_run_ends_it_within_a_step():
+    """One long run (no chunks) runs its compiled loop in a worker thread: Ctrl-C stops it at its
+    next step, well before the end, with every sample so far -- the same samples, bit for bit,
+    as an uninterrupted run (the same steps up to there)."""
+    import time as _time
+
+    p = survey()
+    x0 = (0.02, 0.0, 0.0, 0.0)
+    duration = 5000.0  # about 2.5 s of compiled work for the 4-state wheelset
+    timer = _interrupt_after(0.3)
+    t = _time.perf_counter()
+    try:
+        tr = simulate(p, 170 / 3.6, x0, duration)
+        wall = _time.perf_counter() - t
+    except KeyboardInterrupt:  # delivered after the run ended: the machine was too fast or too slow
+        pytest.fail("the interrupt did not reach the run")
+    finally:
+        timer.cancel()
+    assert tr.status is Status.INTERRUPTED and tr.stop_reason == "interrupted"
+    assert 0.0 < tr.t_end_s < duration and wall < 0.3 + 1.0
+    assert tr.t_s[-1] <= tr.t_end_s and tr.states.shape[0] == tr.t_s.shape[0]
+    full = simulate(p, 170 / 3.6, x0, float(tr.t_s[-1]) + 1.0)
+    k = tr.t_s.shape[0] - 1  # the samples before the last step, which the shorter run also takes
+    np.testing.assert_array_equal(tr.states[:k], full.states[:k])
+
+
+def test_a_short_run_stays_in_the_calling_thread():
+    """Below the threshold no worker thread is started (its start would be a noticeable part of
+    a short run); from a worker thread the loop is called directly too."""
+    import threading
+
+    from railhopf.simulation import simulation as S
+
+    seen = []
+    real = S._interruptible
+    S._interruptible = lambda *a: (seen.append(threading.current_thread().name), real(*a))[1]
+    try:
+        simulate(survey(), 170 / 3.6, (0.02, 0.0, 0.0, 0.0), 1.0)
+        assert seen == []
+        simulate(survey(), 170 / 3.6, (0.02, 0.0, 0.0, 0.0), 60.0)
+        assert seen == ["MainThread"]
+        th = threading.Thread(target=simulate, args=(survey(), 170 / 3.6, (0.02, 0.0, 0.0, 0.0), 60.0))
+        th.start()
+        th.join()
+        assert seen == ["MainThread"]
+    finally:
+        S._interruptible = real
+
+
+def test_steady_state_interrupted_raises():
+    """A steady state measured on part of its window is none: Ctrl-C propagates."""
+    timer = _interrupt_after(0.3)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            steady_state(survey(), 170 / 3.6, (0.02, 0.0, 0.0, 0.0), 5000.0)
+    finally:
+        timer.cancel()

@@ -48,8 +48,12 @@ State vector ``z`` (length n):
 Speed may vary in time, V(t) = V0 + dVdt (t - t0) (the ramp method); every stage uses V at its
 own time.
 
-Status codes (mapped once to ``railhopf.results.Status`` in ``railhopf.simulate.options``):
-ST_SUCCESS, ST_DIVERGED, ST_MAX_STEPS, ST_STEP_TOO_SMALL, ST_BAD_SPEED.
+Status codes (mapped once to ``railhopf.results.Status`` in ``railhopf.simulation.options``):
+ST_SUCCESS, ST_DIVERGED, ST_MAX_STEPS, ST_STEP_TOO_SMALL, ST_BAD_SPEED, ST_INTERRUPTED.
+
+``integrate`` runs without the GIL and reads ``stop[0]`` before every step: another thread sets
+it to end the run early with ST_INTERRUPTED and everything integrated so far (Ctrl-C during a
+long run, which the interpreter cannot deliver while compiled code runs in its thread).
 """
 
 from __future__ import annotations
@@ -68,6 +72,7 @@ ST_DIVERGED = 1        # |x_i| > xlim_i or a non-finite state, step size or erro
 ST_MAX_STEPS = 2       # the cap on accepted steps was reached before the end time
 ST_STEP_TOO_SMALL = 3  # the step size fell below 10 ulp of t
 ST_BAD_SPEED = 4       # the speed ramp would reach V <= 0 before the end time (nothing integrated)
+ST_INTERRUPTED = 5     # stop[0] was set by another thread: ended early at the last accepted step
 
 STOP_END_TIME = 0      # stop reason: t reached t1
 STOP_V_STOP = 1        # stop reason: the ramp speed reached v_stop (status SUCCESS)
@@ -703,7 +708,7 @@ def _out_of_bounds(z, n, d, xlim):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0, d, variational, t0, t1, V0, dVdt,
-              v_stop, p, rtol, atol, h0, hmax, max_steps, switching, xlim, record, save_dt, t_tail, method):
+              v_stop, p, rtol, atol, h0, hmax, max_steps, switching, xlim, record, save_dt, t_tail, method, stop):
     """Integrate z' = f(z; V(t)) from t0 to t1 with DOP853 or RK45 (see the module docstring).
 
     Parameters (all SI): rhs, jac, dfdV, switch_values the model's kernels (function values of
@@ -716,7 +721,8 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     automatic); hmax maximum step (<= 0: none); max_steps cap on accepted steps; switching
     locate the switches; xlim (d,) divergence limits on |x_i| (inf: none); record
     REC_NONE/REC_STEPS/REC_GRID; save_dt grid spacing for REC_GRID [s]; t_tail start of the
-    window of the tail statistics; method METHOD_DOP853 or METHOD_RK45.
+    window of the tail statistics; method METHOD_DOP853 or METHOD_RK45; stop (>= 1,) int64, read
+    before every step (nonzero: end now with ST_INTERRUPTED).
 
     Returns the fields of :data:`Run`, as a tuple. A state, first derivative or step size that is not finite ends the
     run at once as ST_DIVERGED (at t0 when x0 itself overflows f).
@@ -811,8 +817,28 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
 
     t = t0
     if not (bad_speed or not (t1 > t0)):
+        # the side of each surface at the start, before the first f: f is evaluated on the side
+        # it remembers (_fz), and a side taken for the wrong one would give a first f of the
+        # other mode, which the step control can only absorb with a first step of ~1e-14 s
+        if ns > 0:
+            _swv(kf)(z, p, gv)
+            for k in range(ns):
+                side[k] = 1.0 if gv[k] >= 0.0 else -1.0
         _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw, swc, gc)
         n_rhs += 1
+        # a start exactly on a surface takes the side the flow moves into
+        moved = False
+        for k in range(ns):
+            if gv[k] == 0.0:
+                for i in range(d):
+                    tmp[i] = z[i] + 1e-9 * f[i]
+                _swv(kf)(tmp, p, gnew)
+                if gnew[k] < 0.0:
+                    side[k] = -1.0
+                    moved = True
+        if moved:
+            _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw, swc, gc)
+            n_rhs += 1
     if bad_speed or not (t1 > t0) or _out_of_bounds(z, n, d, xlim) or _out_of_bounds(f, n, 0, xlim):
         status = ST_SUCCESS
         if bad_speed:
@@ -831,20 +857,6 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
         h_abs = _initial_step(kf, d, variational, t0, z, f, t1, hmax_eff, rtol, atol, V0, dVdt, p, tmp,
                               fnew, J, mode, fv, xw, side, gw, swc, gc, m, est_order)
         n_rhs += 1
-
-    # side of each surface at the start (a zero value takes the side the flow moves into)
-    if ns > 0:
-        _swv(kf)(z, p, gv)
-        for k in range(ns):
-            if gv[k] > 0.0:
-                side[k] = 1.0
-            elif gv[k] < 0.0:
-                side[k] = -1.0
-            else:
-                for i in range(d):
-                    tmp[i] = z[i] + 1e-9 * f[i]
-                _swv(kf)(tmp, p, gnew)
-                side[k] = 1.0 if gnew[k] >= 0.0 else -1.0
 
     if t_tail <= t0:
         _tail_update(tail, z, track)
@@ -867,6 +879,9 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                 break
             if n_acc >= max_steps:
                 status = ST_MAX_STEPS
+                break
+            if stop[0] != 0:
+                status = ST_INTERRUPTED
                 break
             if (n_cr + cr_room > ct.shape[0] or n_pc + 1 > pt.shape[0] or n_e + nt > et.shape[0]
                     or (record == REC_STEPS and n_saved + 1 > ts.shape[0])):
@@ -1132,7 +1147,8 @@ def flow(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, x0, T, V
             z0[d + j * d + j] = 1.0
     xlim = np.full(d, 1e10)
     res = integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0, d, variational, 0.0, T, V, 0.0,
-                    0.0, p, rtol, atol, h0, hmax, max_steps, switching, xlim, REC_NONE, 0.0, 0.0, METHOD_DOP853)
+                    0.0, p, rtol, atol, h0, hmax, max_steps, switching, xlim, REC_NONE, 0.0, 0.0, METHOD_DOP853,
+                    np.zeros(1, np.int64))
     zT = res[3]
     stats = res[4]
     tail = res[12]
@@ -1149,4 +1165,4 @@ def flow(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, x0, T, V
 
 
 __all__ = ["integrate", "flow", "Run", "Flow", "ST_SUCCESS", "ST_DIVERGED", "ST_MAX_STEPS", "ST_STEP_TOO_SMALL",
-           "ST_BAD_SPEED", "STOP_END_TIME", "STOP_V_STOP", "REC_NONE", "REC_STEPS", "REC_GRID"]
+           "ST_BAD_SPEED", "ST_INTERRUPTED", "STOP_END_TIME", "STOP_V_STOP", "REC_NONE", "REC_STEPS", "REC_GRID"]

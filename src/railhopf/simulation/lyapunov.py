@@ -273,6 +273,10 @@ def _start_direction(d: int, w: np.ndarray) -> np.ndarray:
     return w * np.random.default_rng(20240607).standard_normal(d)
 
 
+#: the variational flows take at least this many steps per renormalisation interval
+MIN_STEPS_PER_INTERVAL = 20
+
+
 def lyapunov_exponents(params, speed: float, x0, duration: float, *, n_exponents: int = 1,
                        renormalisation_interval: float = 0.1, transient: float = 0.0, alignment_intervals: int = 10,
                        rtol: float = 1e-9, atol: float = 1e-12, method: str = "variational",
@@ -351,9 +355,15 @@ def lyapunov_exponents(params, speed: float, x0, duration: float, *, n_exponents
                          rtol=rtol, atol=atol, method=method,
                          **({"separation": separation} if method == "separation" else {}))
 
+    # the flow controls its step on the state alone: at (or within atol of) an equilibrium it
+    # sees no error and would cross an interval in a few growing steps, leaving Phi, whose
+    # directions are the whole point here, integrated with steps of the interval's length
+    hmax = renormalisation_interval / MIN_STEPS_PER_INTERVAL
+
     def run(x_start, T, variational):
         return L.Flow._make(eng.loop.flow(*eng.args, np.ascontiguousarray(x_start, dtype=float), float(T), V, p,
-                                          rtol, atol, 0.0, 0.0, 10_000_000, True, variational))
+                                          rtol, atol, 0.0, hmax if variational else 0.0, 10_000_000, True,
+                                          variational))
 
     if transient > 0:
         fl = run(x, transient, False)

@@ -19,6 +19,7 @@ _STATUS = {
     L.ST_MAX_STEPS: Status.MAX_STEPS,
     L.ST_STEP_TOO_SMALL: Status.STEP_TOO_SMALL,
     L.ST_BAD_SPEED: Status.DIVERGED,
+    L.ST_INTERRUPTED: Status.INTERRUPTED,
 }
 
 #: the explicit Runge-Kutta pairs of the compiled integrator, by the names scipy gives them

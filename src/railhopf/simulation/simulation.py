@@ -4,6 +4,7 @@ compiled loop ``_loop.integrate``, and the assembly of the result objects."""
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 import numpy as np
@@ -62,17 +63,60 @@ def _validate(params, speed, x0, duration, options, switching, speed_rate, t0, v
     return V0, x, T, rate, t0, switching, vs
 
 
+#: a run of more state-seconds than this (states x simulated seconds: 4 s of the 66-state car, 50 s
+#: of the 4-state wheelset) is integrated in a worker thread when called from the main thread, so
+#: that Ctrl-C ends it within a step: the interpreter delivers a signal only to the main thread, and
+#: only between bytecodes, never while compiled code runs there. Below it the thread's start
+#: (~50 us) would be a noticeable part of the run.
+_THREAD_ABOVE = 200.0
+
+
 def _call(params, V0, x, T, rate, t0, vs, options, switching, record, t_tail):
+    """(Run, interrupted): the compiled run, and whether Ctrl-C (a KeyboardInterrupt in the main
+    thread) ended it early -- the Run then holds everything integrated up to that step."""
     model = params.model
     xlim = model.limits(options.divergence_limits)
     h0 = float(options.first_step) if options.first_step is not None else 0.0
     hmax = float(options.max_step) if options.max_step is not None else 0.0
     save_dt = float(options.save_dt) if options.save_dt is not None else 0.0
     eng = engine(model)
-    return L.Run._make(eng.loop.integrate(*eng.args, x.copy(), model.dim, False, float(t0), float(t0 + T), float(V0),
-                       float(rate), float(vs), model.pack(params), float(options.rtol), float(options.atol), h0, hmax,
-                       int(options.max_steps), bool(switching), xlim, int(record), save_dt, float(t_tail),
-                       options.method_code))
+    args = (*eng.args, x.copy(), model.dim, False, float(t0), float(t0 + T), float(V0), float(rate), float(vs),
+            model.pack(params), float(options.rtol), float(options.atol), h0, hmax, int(options.max_steps),
+            bool(switching), xlim, int(record), save_dt, float(t_tail), options.method_code)
+    stop = np.zeros(1, np.int64)
+    if T * model.dim <= _THREAD_ABOVE or threading.current_thread() is not threading.main_thread():
+        return L.Run._make(eng.loop.integrate(*args, stop)), False
+    return _interruptible(eng.loop.integrate, args, stop)
+
+
+def _interruptible(fn, args, stop):
+    """fn(*args, stop) in a worker thread (fn releases the GIL); a KeyboardInterrupt while the
+    main thread waits sets stop[0], and fn ends at its next step with what it has."""
+    out, done = {}, threading.Event()
+
+    def work():
+        try:
+            out["run"] = fn(*args, stop)
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the calling thread
+            out["error"] = exc
+        finally:
+            done.set()
+
+    worker = threading.Thread(target=work, name="railhopf-integrate", daemon=True)
+    worker.start()
+    interrupted = False
+    # an Event, not Thread.join(timeout): a KeyboardInterrupt inside join can leave the thread
+    # marked as ended while it still runs
+    while not done.is_set():
+        try:
+            done.wait(0.25)
+        except KeyboardInterrupt:
+            stop[0] = 1
+            interrupted = True
+    worker.join()
+    if "error" in out:
+        raise out["error"]
+    return L.Run._make(out["run"]), interrupted
 
 
 def _stop_reason(code, stop):
@@ -113,8 +157,12 @@ def simulate(params, speed: float, x0, duration: float, *,
     progress : callable or None
         ``progress(t_done_s, duration_s)`` is called after each of ~50 chunks; the run is then
         integrated chunk by chunk (each restart re-selects the first step, which changes the
-        result only at the level of the tolerances). In chunks, Ctrl-C (and passing
-        ``options.max_wall_s``) ends the run with ``Status.INTERRUPTED`` and the chunks done.
+        result only at the level of the tolerances). In chunks, ``options.max_wall_s`` ends the
+        run with ``Status.INTERRUPTED`` and the chunks done.
+
+    Ctrl-C during a long run (more than a few state-seconds, called from the main thread) ends it
+    within a step: ``Status.INTERRUPTED``, ``stop_reason='interrupted'``, with every sample
+    integrated so far (the compiled loop runs in a worker thread and stops at its next step).
 
     Returns
     -------
@@ -163,12 +211,14 @@ def simulate(params, speed: float, x0, duration: float, *,
             break
         Va = V0 + rate * (a - t0)
         try:
-            res = _call(params, Va, state, dur, rate, a, vs, options, switching, record, a)
+            res, hit = _call(params, Va, state, dur, rate, a, vs, options, switching, record, a)
         except KeyboardInterrupt:
             if len(chunks) == 1:
                 raise
             interrupted = "Ctrl-C"
             break
+        if hit:
+            interrupted = "Ctrl-C"
         code, stop, t_end, z = int(res.status), int(res.stop_reason), float(res.t_end), res.z_end
         s = res.stats
         stats = stats + IntegratorStats(int(s[0]), int(s[1]), int(s[2]), int(s[3]))
@@ -190,7 +240,7 @@ def simulate(params, speed: float, x0, duration: float, *,
             except KeyboardInterrupt:  # Ctrl-C while the progress bar was drawn: keep this chunk
                 interrupted = "Ctrl-C"
                 break
-        if code != L.ST_SUCCESS or stop == L.STOP_V_STOP:
+        if code != L.ST_SUCCESS or stop == L.STOP_V_STOP or interrupted is not None:
             break
     status = status_from_code(code) if interrupted is None else Status.INTERRUPTED
     if interrupted is not None:
@@ -231,8 +281,8 @@ def steady_state(params, speed: float, x0, duration: float, *, tail_fraction: fl
     Returns
     -------
     SteadyState
-        ``lateral_max_m``/``lateral_min_m``, ``yaw_max_rad``/``yaw_min_rad``, ``max_abs_y_m``,
-        ``max_abs_psi_rad``, ``frequency_hz``, ``converged_cycle``,
+        ``lateral_max_m``/``lateral_min_m``, ``yaw_max_rad``/``yaw_min_rad``, ``max_abs_lateral_m``,
+        ``max_abs_yaw_rad``, ``frequency_hz``, ``converged_cycle``,
         ``poincare_t_s``/``poincare_states``, ``final_state``, ``status``, ``stats``.
 
     Raises
@@ -249,7 +299,9 @@ def steady_state(params, speed: float, x0, duration: float, *, tail_fraction: fl
     if vs > 0.0 and rate != 0.0:
         t_end_planned = min(t_end_planned, t0 + (vs - V0) / rate)
     t_tail = t_end_planned - f * (t_end_planned - t0)
-    res = _call(params, V0, x, T, rate, t0, vs, options, switching, L.REC_NONE, t_tail)
+    res, hit = _call(params, V0, x, T, rate, t0, vs, options, switching, L.REC_NONE, t_tail)
+    if hit:
+        raise KeyboardInterrupt  # a steady state measured on part of its window is none
     model = params.model
     code, stop, t_end, z, s, tail = int(res.status), int(res.stop_reason), float(res.t_end), res.z_end, res.stats, res.tail
     iy = model.yaw_index
