@@ -261,18 +261,6 @@ def critical_speed_sensitivity(params, names=None, *, vmin: float = linear.VMIN_
 
 
 # ---------------------------------------------------------------------------------------------
-class _PatchedProblem:
-    """What the shooting flow reads of a CycleProblem (``model``, ``evaluate_at``), with another
-    packed parameter vector."""
-
-    def __init__(self, problem, p):
-        self.model = problem.model
-        self._p = p
-
-    def evaluate_at(self, lam):
-        return float(lam), self._p
-
-
 def fold_sensitivity(problem, z, names, *, rtol: float = FLOW_RTOL, atol: float = FLOW_ATOL,
                      rel_step=REL_STEP_FLOW) -> tuple[dict, dict]:
     """dV/dp at a fold of cycles z = (x0, T, V) of ``problem`` (continued in V).
@@ -302,8 +290,8 @@ def fold_sensitivity(problem, z, names, *, rtol: float = FLOW_RTOL, atol: float 
         val = float(getattr(params, n))
         h = _step(val, rel)
         pp, pm = _packed_pair(params, n, h)
-        fp = _flow(_PatchedProblem(problem, pp), x0, T, V, settings, False)
-        fm = _flow(_PatchedProblem(problem, pm), x0, T, V, settings, False)
+        fp = _flow(problem.with_packed(pp), x0, T, V, settings, False)
+        fm = _flow(problem.with_packed(pm), x0, T, V, settings, False)
         if int(fp[0]) != 0 or int(fm[0]) != 0:
             return float("nan")
         F_p = (np.asarray(fp[1]) - np.asarray(fm[1])) / (2 * h)  # the phase row does not depend on p

@@ -450,24 +450,11 @@ def _amplitude_tangent(problem, J) -> np.ndarray:
     return _solve(M, rhs) * S / S[i]
 
 
-class _Packed:
-    """What the shooting flow reads of a CycleProblem (``model``, ``flow``, ``evaluate_at``), with another
-    packed parameter vector."""
-
-    def __init__(self, problem, p):
-        self.model = problem.model
-        self.flow = problem.flow
-        self._p = p
-
-    def evaluate_at(self, lam):
-        return float(lam), self._p
-
-
 def _residual_at(problem, z, p, settings):
     """The shooting residual at z with the packed parameters p, or None on a failed flow."""
     d = problem.dim
     x0 = np.ascontiguousarray(z[:d], dtype=np.float64)
-    code, xT = _flow(_Packed(problem, p), x0, float(z[d]), float(z[d + 1]), settings, False)[:2]
+    code, xT = _flow(problem.with_packed(p), x0, float(z[d]), float(z[d + 1]), settings, False)[:2]
     if int(code) != 0:
         return None
     F = np.empty(d + 1)

@@ -11,6 +11,7 @@ Poincaré section x0[phase_index] = 0, the period, and the parameter.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass, field
 
@@ -209,6 +210,13 @@ class CycleProblem:
 
     def with_params(self, params) -> "CycleProblem":
         return dataclasses.replace(self, params=params)
+
+    def with_packed(self, p) -> "CycleProblem":
+        """The same problem with the packed parameter vector ``p`` instead of its own (a finite-
+        difference neighbour in a model parameter, for sensitivities): only the kernels see it."""
+        q = copy.copy(self)
+        object.__setattr__(q, "_p0", np.ascontiguousarray(p, dtype=np.float64))
+        return q
 
     def with_flow(self, flow) -> "CycleProblem":
         """The same problem with the flow kernel ``flow`` (see ``flow``; None: the compiled one)."""
