@@ -357,7 +357,7 @@ def main():
     print(f"ours: {st['n_flows_plain']} plain + {st['n_flows_variational']} variational flows, "
           f"{st['n_rejected_steps']} rejected steps, max trivial-multiplier error {br.trivial_error.max():.1e}")
     print(f"ours: Hopf {br.hopf.value:.6f} m/s = {br.hopf.value * 3.6:.6f} km/h ({br.hopf_type}), fold "
-          f"{fold.value:.6f} m/s = {fold.speed_kmh:.9f} km/h (max|y| {fold.max_abs_y_m * 1e3:.5f} mm, "
+          f"{fold.value:.6f} m/s = {fold.speed_kmh:.9f} km/h (max|y| {fold.max_abs_lateral_m * 1e3:.5f} mm, "
           f"{fold.status.code}), grazing {br.grazing[0].speed_kmh:.9f} km/h")
     fr, t_fold = ours_fold(params, max(a.repeats, 5))
     print(f"ours, nonlinear_critical_speed only: {fr.speed_kmh:.9f} km/h ({fr.status.code}; full branch - this "

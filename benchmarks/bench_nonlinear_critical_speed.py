@@ -274,7 +274,7 @@ def main(argv=None) -> int:
               f"({r.nonlinear_critical_speed_kmh:.2f} km/h), bracket [{lo:.4f}, {hi:.4f}] m/s (width {hi - lo:.3f})")
         print(f"  lowest attractor: {low.get('motion')}, amplitude {1e3 * (low.get('amplitude_m') or float('nan')):.3f} "
               f"mm, {low.get('frequency_hz') or float('nan'):.3f} Hz, flange clearance "
-              f"{1e3 * (low.get('flange_clearance_m') or float('nan')):.3f} mm ({low.get('flange_surface')})")
+              f"{1e3 * (low.get('grazing_clearance_m') or float('nan')):.3f} mm ({low.get('grazing_surface')})")
         print(f"  cost: {wall:.1f} s wall, {cpu:.1f} s CPU (process), {r.cost['simulated_s']:.0f} s simulated in "
               f"{r.cost['n_tests']} tests; linear critical speed {r.linear_critical_speed_ms:.3f} m/s")
         for v, motion, lam in lyap:

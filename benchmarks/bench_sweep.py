@@ -96,7 +96,7 @@ def main():
           f"{per_base / per_ours:.0f}x from the compiled integrator; {162 * 20.0 / sim_ours:.1f}x less simulated "
           f"time from the convergence test ({sim_ours:.0f} s instead of {162 * 20:.0f} s)")
     # agreement of the two on the hunting branch
-    ref = {round(p.speed_ms, 9): p.max_abs_y_m for p in d.branch("down")}
+    ref = {round(p.speed_ms, 9): p.max_abs_lateral_m for p in d.branch("down")}
     errs = [abs(a - ref[round(v, 9)]) / ref[round(v, 9)] for v, a in zip(down, a_down) if ref[round(v, 9)] > 1e-3]
     print(f"max relative difference of max|y| on the down-sweep hunting branch: {max(errs):.2e} over {len(errs)} speeds")
 

@@ -71,7 +71,7 @@ def _dytsi_runs(key: str) -> dict:
     """DYTSI's recorded max|y| per speed [m/s]: the up-sweep's ``runs`` or the ``down_sweep``."""
     ref = json.loads((Path(__file__).resolve().parents[3] / "benchmarks" / "dytsi_reference.json").read_text())
     runs = ref["runs"] if key == "runs" else ref[key]["runs"]
-    return {r["speed_ms"]: r["max_abs_lateral_m"] for r in runs}
+    return {r["speed_ms"]: r["max_abs_y_m"] for r in runs}  # the key of DYTSI's recorded file
 
 
 def _dytsi_protocol_run(p, v: float, x0):
