@@ -54,6 +54,16 @@ ST_SUCCESS, ST_DIVERGED, ST_MAX_STEPS, ST_STEP_TOO_SMALL, ST_BAD_SPEED, ST_INTER
 ``integrate`` runs without the GIL and reads ``stop[0]`` before every step: another thread sets
 it to end the run early with ST_INTERRUPTED and everything integrated so far (Ctrl-C during a
 long run, which the interpreter cannot deliver while compiled code runs in its thread).
+
+Where things are: ``integrate`` sets up the work arrays (bundled as ``Eval``, ``Work``,
+``Records``, ``Setup``) and grows the outputs; ``_step_loop`` runs the steps, each made of
+``_attempt_step`` (trial and error norm), ``_aim_at_switch`` (the switch aiming),
+``_control_step`` (step-size control), ``_land_on_switch``, ``_commit_events`` (extrema,
+crossings, tail statistics), ``_store_samples`` and ``_commit_step``. Below them: the step
+(``_rk_step``, ``_rk_step45``), the dense output (``_dense``, ``_dense_eval``), the event
+location (``_locate_switch``, ``_extrema``, ``_brent``) and f itself (``_fz``). Everything that
+calls the model's kernels stays in this one module: it is the template of the specialised
+engines (``engines.py``).
 """
 
 from __future__ import annotations
@@ -97,6 +107,27 @@ Run = namedtuple("Run", ["status", "stop_reason", "t_end", "z_end", "stats", "ts
 Flow = namedtuple("Flow", ["status", "xT", "Phi", "dxdV", "y_max", "y_min", "n_accepted", "n_rejected", "n_rhs",
                            "n_switch", "tail"])
 
+# --- the work arrays, bundled for the step loop and its inlined units (inside them the fields are
+# plain array values). The compiled helpers below the units (the step, the dense output, the event
+# location) take the arrays one by one, as integrate passed them before the step loop had units:
+# each call from the step loop passes ~20 arrays whose metadata it holds only as arguments, so the
+# hot paths call them only when there is work (see _aim_at_switch) ----------------------------------
+#: what evaluating f in the integrator's current mode needs (see _fz): the Jacobian J (d, d), work
+#: vectors fv, xw (d) and gw (ns), the side memory ``side`` (ns, +1/-1 per surface) and the
+#: surfaces g_k = x[swc[k]] - gc[k]
+Eval = namedtuple("Eval", ["J", "fv", "xw", "side", "gw", "swc", "gc"])
+#: the work arrays of the step: the stages Kst (16 rows for DOP853, 7 for RK45), the dense-output
+#: coefficients F (7, n), a stage argument tmp (n), an interpolated state xs, the switch values
+#: gv (scratch), gnew (at the step end) and gext (at an extremum), and the Eval bundle ev
+Work = namedtuple("Work", ["Kst", "F", "tmp", "xs", "gv", "gnew", "gext", "ev"])
+#: the event records (grown outside the step loop): crossings (time, surface, direction),
+#: Poincare points (time, state) and extrema (time, slot in ``track``, value), as in :data:`Run`
+Records = namedtuple("Records", ["cross_t", "cross_k", "cross_dir", "poinc_t", "poinc_x", "ext_t", "ext_k", "ext_v"])
+#: the run's settings as the step loop reads them (those of :func:`integrate`; hmax inf for none,
+#: n_grid the number of grid samples, m the components in the error norm)
+Setup = namedtuple("Setup", ["t0", "t1", "rtol", "atol", "hmax", "max_steps", "switching", "record", "save_dt", "n_grid",
+                             "t_tail", "meth", "m"])
+
 # --- tableau as compile-time constants -----------------------------------------------------
 _C = np.ascontiguousarray(T.C, dtype=np.float64)
 _A = np.ascontiguousarray(T.A, dtype=np.float64)
@@ -112,9 +143,10 @@ _FM = {"reassoc", "contract"}
 # Every helper that allocates nothing is compiled with _nrt=False (no reference counting): with
 # NRT on, each call with array arguments inside the step loop did an atomic incref/decref per
 # array, which was ~70 % of the run time (measured with gdb samples: NRT_incref/NRT_decref).
-# Only integrate, flow and _grow1/_grow2 allocate and keep NRT. What runs on every step stays
-# inline in integrate; helpers with many array arguments are called only for events (a call
-# with ~20 arrays cost ~0.3 us, half of a 20 s run when it was made on every step).
+# Only integrate, flow and _grow1/_grow2 allocate and keep NRT. The units of the step loop
+# (_attempt_step ... _commit_step) are inline="always": numba inlines them at the IR level, so
+# they cost no call (a call with ~20 arrays cost ~0.3 us, half of a 20 s run when it was made on
+# every step); only the step itself and the event helpers are real calls.
 _NST = 12           # stages of the step
 _NEXT = 16          # stages including the dense-output extension
 _C45 = np.ascontiguousarray(T.RK45_C, dtype=np.float64)
@@ -148,6 +180,7 @@ ERR_LOCATE45 = (SAFETY / MIN_FACTOR) ** 5   # RK45: its error exponent is -1/5
 PROJ_OFFSET = 1e-8
 
 
+# --- kernel binding: ``kf`` is what every helper receives, and the kernels are reached only
 # --- kernel binding: ``kf`` is what every helper receives, and the kernels are reached only
 # through _rhs(kf) ... _swv(kf). A specialised engine (railhopf.compiled.engines) replaces this block by
 # one in which kf is a tuple of plain ints and _rhs(kf) ... return the model's own compiled
@@ -706,6 +739,344 @@ def _out_of_bounds(z, n, d, xlim):
     return bad
 
 
+# --- the units of the step loop ------------------------------------------------------------------
+# Each is inline="always" (inlined into integrate at the IR level: no call, no argument passing)
+# and compiled with integrate's flags, so lifting code into them changes no result.
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def _attempt_step(kf, d, variational, t, t1, z, f, h_abs, ramp, p, znew, fnew, mode, W, rtol, atol, m, meth):
+    """One trial step of length h_abs from (t, z), cut to end at t1: state and f at its end into
+    znew/fnew, its stages into W.Kst. Returns ``(h, t_new, err)``, err the method's error norm."""
+    t_new = t + h_abs
+    if t_new > t1:
+        t_new = t1
+    h = t_new - t
+    if meth == METHOD_RK45:
+        _rk_step45(kf, d, variational, t, z, f, h, ramp[0], ramp[1], ramp[2], p, W.Kst, znew, fnew, W.tmp, W.ev.J, mode,
+                   W.ev.fv, W.ev.xw, W.ev.side, W.ev.gw, W.ev.swc, W.ev.gc)
+        err = _error_norm45(W.Kst, h, z, znew, rtol, atol, m)
+    else:
+        _rk_step(kf, d, variational, t, z, f, h, ramp[0], ramp[1], ramp[2], p, W.Kst, znew, fnew, W.tmp, W.ev.J, mode,
+                 W.ev.fv, W.ev.xw, W.ev.side, W.ev.gw, W.ev.swc, W.ev.gc)
+        err = _error_norm(W.Kst, h, z, znew, rtol, atol, m)
+    return h, t_new, err
+
+
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def _aim_at_switch(kf, d, variational, t, z, f, znew, fnew, h, h_abs, min_step, ramp, p, mode, W, ns, ilat,
+                   n_aim, flipped, k_aim, aim_limited, t_cross, rec, n_cr, n_rej, n_rhs):
+    """The switch aiming of one trial [t, t + h]: locate its earliest crossing on the interpolant
+    and decide what the step does next.
+
+    A trial that crosses a surface has an error estimate polluted by the kink, so it is neither
+    accepted nor rejected on it: it is retried with the length that ends on the crossing. The
+    retry's own crossing estimate is far more accurate (little of it lies beyond the kink); the
+    iteration stops when the step ends on the surface to within T_ROOT_TOL, typically after 2-3
+    trials. A trial that only touched a surface, or whose crossing lies at t itself, switches
+    side at t (recorded, fresh f) and retries.
+
+    The aiming state of the step: ``n_aim`` trials spent aiming, ``flipped`` the surface last
+    switched at t (-1: none), ``k_aim`` the surface aimed at and ``aim_limited`` whether the step
+    length was set by aiming. Returns ``(retry, h_abs, k_star, t_cross, dense_ok, n_aim, flipped,
+    k_aim, aim_limited, n_cr, n_rej, n_rhs)``: retry with step h_abs, or go on to the step control
+    with this trial, which ends on surface k_star at t_cross (-1: on none).
+    """
+    side, swc = W.ev.side, W.ev.swc
+    gnew = W.gnew
+    # most trials cross nothing: that is decided here, and _locate_switch (a call whose ~20 array
+    # arguments the step loop cannot pass as constants, as integrate could) runs only on the rest
+    _swv(kf)(znew, p, gnew)
+    crossed = _sign_change(f[ilat], fnew[ilat])
+    for k in range(ns):
+        if side[k] * gnew[k] < 0.0:
+            crossed = True
+    if crossed:
+        k_star, theta_star, touch_k, touch_hi, touch_g, nr, dense_ok = _locate_switch(
+            kf, d, variational, t, z, f, znew, fnew, h, ramp[0], ramp[1], ramp[2], p, W.Kst, W.F, W.tmp, W.ev.J, mode,
+            W.ev.fv, W.ev.xw, side, W.ev.gw, swc, W.ev.gc, ns, ilat, gnew, W.gv, W.gext, W.xs)
+    else:
+        k_star, theta_star, touch_k, touch_hi, touch_g, nr, dense_ok = -1, 2.0, -1, 0.0, 0.0, 0, False
+    n_rhs += nr
+    k_now = touch_k
+    frac = touch_hi
+    far = touch_g
+    if k_now < 0 and k_star >= 0 and theta_star * h <= max(T_ZERO_LEN, min_step):
+        k_now = k_star
+        frac = 1.0
+        far = abs(gnew[k_star]) if side[k_star] * gnew[k_star] < 0.0 else 0.0
+    if (k_now >= 0 and k_now == flipped and frac * h / TOUCH_SAMPLES > T_TOUCH_MIN
+            and far > PROJ_OFFSET * (1.0 + abs(z[swc[k_now]]))):
+        # the surface just switched at t is to be switched back at t (a touch that was not
+        # bracketed, or a crossing at t itself): the excursion into the new side is shorter than
+        # the trial resolves (a flange touch of a few 1e-5 s with a stiff contact), while the
+        # trial ends (or turns) more than the projection window beyond the surface. Switching
+        # back would alternate sides at one instant until MAX_AIMS and then step across the
+        # kink; retry on this side with a step 16 times shorter instead, which brackets the
+        # exit. (Rounding-level excursions, e.g. at an equilibrium on a surface, are switched
+        # back as before.)
+        return (True, frac * h / TOUCH_SAMPLES, -1, t_cross, dense_ok, n_aim + 1, flipped, k_aim, True, n_cr,
+                n_rej + 1, n_rhs)
+    if k_now >= 0:
+        n_cr = _record_crossing(rec.cross_t, rec.cross_k, rec.cross_dir, n_cr, t, k_now, side)
+        # fresh first stage on the new side (its variational part changes)
+        _fz(kf, d, variational, z, _speed(t, ramp[0], ramp[1], ramp[2]), p, f, W.ev.J, mode, W.ev.fv, W.ev.xw,
+            W.ev.side, W.ev.gw, W.ev.swc, W.ev.gc)
+        return True, h_abs, -1, t_cross, dense_ok, n_aim + 1, k_now, k_aim, aim_limited, n_cr, n_rej, n_rhs + 1
+    if k_star >= 0:
+        dt_star = theta_star * h
+        if h - dt_star > T_ROOT_TOL:
+            return True, dt_star, -1, t_cross, dense_ok, n_aim + 1, flipped, k_star, True, n_cr, n_rej + 1, n_rhs
+        t_cross = t + dt_star  # this trial ends on the surface
+    return False, h_abs, k_star, t_cross, dense_ok, n_aim, flipped, k_aim, aim_limited, n_cr, n_rej, n_rhs
+
+
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def _control_step(err, h_abs, rejected, meth):
+    """scipy's step-size control of a trial of length h_abs with error norm err (``rejected``:
+    a trial of this step was rejected before). Returns ``(accepted, h_abs, h_next)``: accepted
+    with the proposal h_next for the next step, or rejected with the length h_abs to retry."""
+    if err < 1.0:  # False for NaN: a non-finite trial is rejected
+        if err == 0.0:
+            factor = MAX_FACTOR
+        else:
+            factor = min(MAX_FACTOR, SAFETY * (err ** ERR_EXP if meth == METHOD_DOP853 else err ** ERR_EXP45))
+        if rejected:
+            factor = min(1.0, factor)
+        return True, h_abs, h_abs * factor
+    if math.isfinite(err):
+        h_abs *= max(MIN_FACTOR, SAFETY * (err ** ERR_EXP if meth == METHOD_DOP853 else err ** ERR_EXP45))
+    else:
+        h_abs *= MIN_FACTOR
+    return False, h_abs, h_abs
+
+
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def _land_on_switch(kf, p, znew, fnew, W, k_star, k_aim, aim_limited, t_new, t_cross):
+    """Whether the accepted step [t, t_new] ends on a surface, and which and when: ``(truncated,
+    k_star, t_cross)``. A step aimed at surface k_aim that stopped a hair short of it (within
+    T_LAND, moving towards it) switches there rather than spend a trial on a zero-length step."""
+    if k_star >= 0:
+        return True, k_star, t_cross
+    if aim_limited and k_aim >= 0:
+        side, swc, gnew = W.ev.side, W.ev.swc, W.gnew
+        _swv(kf)(znew, p, gnew)
+        gd = fnew[swc[k_aim]]  # dg/dt (g = x_c - const)
+        gk = gnew[k_aim]
+        if side[k_aim] * gk > 0.0 and side[k_aim] * gd < 0.0 and abs(gk) <= abs(gd) * T_LAND:
+            return True, k_aim, t_new + abs(gk / gd)
+    return False, k_star, t_cross
+
+
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def _commit_events(kf, d, variational, t, z, f, znew, fnew, h, t_new, ramp, p, mode, W, meth, dense_ok, track, t_tail,
+                   tail, ns, switching, rec, n_e, n_pc, n_cr, n_rhs):
+    """The events of the accepted step [t, t_new]: the extrema of the tracked components (and the
+    Poincare points), the crossings when they are not located by the step control (switching
+    off), and the tail statistics. Builds the dense output only if one is needed and returns
+    ``(dense_ok, n_e, n_pc, n_cr, n_rhs)``."""
+    any_extremum = False
+    for j in range(track.shape[0]):
+        if _sign_change(f[track[j]], fnew[track[j]]):
+            any_extremum = True
+    if any_extremum:
+        dense_ok, n_e, n_pc, nr = _extrema(kf, d, variational, t, z, f, znew, fnew, h, ramp[0], ramp[1], ramp[2], p,
+                                           W.Kst, W.F, W.tmp, W.ev.J, mode, W.ev.fv, W.ev.xw, W.ev.side, W.ev.gw,
+                                           W.ev.swc, W.ev.gc, dense_ok, track, t_tail, tail, W.xs, W.gv, rec.ext_t,
+                                           rec.ext_k, rec.ext_v, n_e, rec.poinc_t, rec.poinc_x, n_pc)
+        n_rhs += nr
+    if ns > 0 and not switching:
+        side, gnew = W.ev.side, W.gnew
+        _swv(kf)(znew, p, gnew)
+        for k in range(ns):
+            if side[k] * gnew[k] < 0.0:
+                if not dense_ok:
+                    n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, ramp[0], ramp[1], ramp[2], p, W.Kst,
+                                    W.F, W.tmp, W.ev.J, mode, W.ev.fv, W.ev.xw, W.ev.side, W.ev.gw, W.ev.swc, W.ev.gc,
+                                    meth)
+                    dense_ok = True
+                glo = _event_value(0, k, side[k], 0.0, kf, d, p, W.F, z, W.xs, W.gv)
+                th = 0.0
+                if glo > 0.0:
+                    th = _brent(0, k, side[k], 0.0, 1.0, T_ROOT_TOL / h, kf, d, p, W.F, z, W.xs, W.gv)
+                n_cr = _record_crossing(rec.cross_t, rec.cross_k, rec.cross_dir, n_cr, t + th * h, k, side)
+    # the tail window: its start inside the step, and the step end within it
+    if t < t_tail and t_tail < t_new:
+        if not dense_ok:
+            n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, ramp[0], ramp[1], ramp[2], p, W.Kst, W.F, W.tmp,
+                            W.ev.J, mode, W.ev.fv, W.ev.xw, W.ev.side, W.ev.gw, W.ev.swc, W.ev.gc, meth)
+            dense_ok = True
+        _dense_eval(W.F, z, (t_tail - t) / h, d, W.xs)
+        _tail_update(tail, W.xs, track)
+    if t_new >= t_tail:
+        _tail_update(tail, znew, track)
+    return dense_ok, n_e, n_pc, n_cr, n_rhs
+
+
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def _store_samples(kf, d, variational, t, z, f, znew, fnew, h, t_new, t0, t1, ramp, p, mode, W, meth, dense_ok, record,
+                   save_dt, n_grid, ts, xs, n_saved, n_rhs):
+    """The stored samples of the accepted step [t, t_new]: its end (REC_STEPS), or the grid points
+    inside it from the dense output (REC_GRID). Returns ``(dense_ok, n_saved, n_rhs)``."""
+    if record == REC_STEPS:
+        ts[n_saved] = t_new
+        for i in range(d):
+            xs[n_saved, i] = znew[i]
+        n_saved += 1
+    elif record == REC_GRID:
+        at_end = t_new >= t1
+        while n_saved < n_grid:
+            tg = t0 + n_saved * save_dt
+            if tg > t_new and not at_end:
+                break
+            if tg >= t_new:
+                for i in range(d):
+                    xs[n_saved, i] = znew[i]
+            else:
+                if not dense_ok:
+                    n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, ramp[0], ramp[1], ramp[2], p, W.Kst,
+                                    W.F, W.tmp, W.ev.J, mode, W.ev.fv, W.ev.xw, W.ev.side, W.ev.gw, W.ev.swc, W.ev.gc,
+                                    meth)
+                    dense_ok = True
+                _dense_eval(W.F, z, max(0.0, (tg - t) / h), d, W.xs)
+                for i in range(d):
+                    xs[n_saved, i] = W.xs[i]
+            ts[n_saved] = tg
+            n_saved += 1
+    return dense_ok, n_saved, n_rhs
+
+
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def _commit_step(kf, d, variational, t_new, z, f, znew, fnew, ramp, p, mode, W, truncated, k_star, t_cross, rec, n_cr,
+                 n_rhs):
+    """Move (z, f) to the end of the accepted step; one that ends on surface k_star records the
+    crossing and restarts on the new side. Returns ``(n_cr, n_rhs)``."""
+    if truncated:
+        n_cr = _record_crossing(rec.cross_t, rec.cross_k, rec.cross_dir, n_cr, t_cross, k_star, W.ev.side)
+    for i in range(z.shape[0]):
+        z[i] = znew[i]
+        f[i] = fnew[i]
+    if truncated:
+        # restart on the new side: fresh first stage, no reuse of the FSAL stage (its variational
+        # part used the Jacobian of the old side)
+        _fz(kf, d, variational, z, _speed(t_new, ramp[0], ramp[1], ramp[2]), p, f, W.ev.J, mode, W.ev.fv, W.ev.xw,
+            W.ev.side, W.ev.gw, W.ev.swc, W.ev.gc)
+        n_rhs += 1
+    return n_cr, n_rhs
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _step_loop(kf, d, variational, ns, track, p, ramp, mode, setup, z, f, znew, fnew, W, rec, ts, xs, tail, xlim,
+               stop, t, h_abs, counts):
+    """The step loop of :func:`integrate`, from (t, z, f) with the step proposal h_abs, until the
+    end time, a failure, a stop request (``stop[0]``), or output arrays too short for one more step
+    (``need_grow``).
+
+    ``counts`` = (n_acc, n_rej, n_rhs, n_cr, n_pc, n_e, n_saved). Returns ``(status, need_grow, t,
+    h_abs, counts)``. Compiled without reference counting (it allocates nothing): the bundles
+    passed to the inlined units of the loop would otherwise be reference-counted member by
+    member at each of them, on every step.
+    """
+    t0, t1, rtol, atol, hmax_eff, max_steps, switching, record, save_dt, n_grid, t_tail, meth, m = setup
+    n_acc, n_rej, n_rhs, n_cr, n_pc, n_e, n_saved = counts
+    n = z.shape[0]
+    nt = track.shape[0]
+    ilat = track[0]
+    n_stage_rhs = _NST45 if meth == METHOD_RK45 else _NST
+    err_locate = ERR_LOCATE45 if meth == METHOD_RK45 else ERR_LOCATE
+    cr_room = MAX_AIMS + ns + 2
+    status = ST_SUCCESS
+    need_grow = False
+    while True:
+        if not (t < t1):
+            break
+        if n_acc >= max_steps:
+            status = ST_MAX_STEPS
+            break
+        if stop[0] != 0:
+            status = ST_INTERRUPTED
+            break
+        if (n_cr + cr_room > rec.cross_t.shape[0] or n_pc + 1 > rec.poinc_t.shape[0]
+                or n_e + nt > rec.ext_t.shape[0] or (record == REC_STEPS and n_saved + 1 > ts.shape[0])):
+            need_grow = True
+            break
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs > hmax_eff:
+            h_abs = hmax_eff
+        elif h_abs < min_step:
+            h_abs = min_step
+
+        # --- attempt steps until one is accepted ---
+        ok = False
+        rejected = False
+        h = h_abs
+        t_new = t
+        h_next = h_abs
+        h_pre = h_abs  # step proposal of the smooth region, restored after a switch
+        n_aim = 0
+        flipped = -1  # the surface last switched at t in this step's trials
+        aim_limited = False  # the accepted step length was set by aiming at a crossing
+        k_aim = -1
+        k_star = -1
+        t_cross = t
+        dense_ok = False
+        while True:
+            if not (h_abs >= min_step):  # also True for a NaN step
+                h = h_abs
+                break
+            h, t_new, err = _attempt_step(kf, d, variational, t, t1, z, f, h_abs, ramp, p, znew, fnew, mode, W,
+                                          rtol, atol, m, meth)
+            h_abs = abs(h)
+            n_rhs += n_stage_rhs
+            dense_ok = False
+            k_star = -1
+            # The stages beyond a surface use the current mode's extension, so a trial is one
+            # smooth mode and its estimate is honest. One far outside the tolerance (a stiff
+            # flange mode entered with the free motion's step: err ~1e13) has an interpolant
+            # that places crossings anywhere: aiming on it would spend every trial up to
+            # MAX_AIMS and then step across the exit. The step control cuts it first.
+            if ns > 0 and switching and n_aim < MAX_AIMS and err <= err_locate:
+                (retry, h_abs, k_star, t_cross, dense_ok, n_aim, flipped, k_aim, aim_limited, n_cr, n_rej,
+                 n_rhs) = _aim_at_switch(kf, d, variational, t, z, f, znew, fnew, h, h_abs, min_step, ramp, p,
+                                         mode, W, ns, ilat, n_aim, flipped, k_aim, aim_limited, t_cross, rec,
+                                         n_cr, n_rej, n_rhs)
+                if retry:
+                    continue
+            ok, h_abs, h_next = _control_step(err, h_abs, rejected, meth)
+            if ok:
+                break
+            rejected = True
+            aim_limited = False
+            n_rej += 1
+        if not ok:
+            # a collapsing step on a finite state is step_too_small; a NaN step means the
+            # state overflowed (inf - inf in the error norm): that is divergence
+            status = ST_STEP_TOO_SMALL if math.isfinite(h) else ST_DIVERGED
+            break
+        truncated, k_star, t_cross = _land_on_switch(kf, p, znew, fnew, W, k_star, k_aim, aim_limited, t_new,
+                                                     t_cross)
+        if aim_limited and h_next < RESTART_FRACTION * h_pre:
+            # the length was set by aiming at a crossing, not by the error: do not let the short
+            # step shrink the next one; restart from (a fraction of) the smooth region's proposal
+            h_next = RESTART_FRACTION * h_pre
+
+        # --- the accepted step [t, t_new]: events, samples, commit ---
+        dense_ok, n_e, n_pc, n_cr, n_rhs = _commit_events(kf, d, variational, t, z, f, znew, fnew, h, t_new, ramp,
+                                                          p, mode, W, meth, dense_ok, track, t_tail, tail, ns,
+                                                          switching, rec, n_e, n_pc, n_cr, n_rhs)
+        dense_ok, n_saved, n_rhs = _store_samples(kf, d, variational, t, z, f, znew, fnew, h, t_new, t0, t1, ramp,
+                                                  p, mode, W, meth, dense_ok, record, save_dt, n_grid, ts, xs,
+                                                  n_saved, n_rhs)
+        n_cr, n_rhs = _commit_step(kf, d, variational, t_new, z, f, znew, fnew, ramp, p, mode, W, truncated, k_star,
+                                   t_cross, rec, n_cr, n_rhs)
+        t = t_new
+        h_abs = h_next
+        n_acc += 1
+        if _out_of_bounds(z, n, d, xlim):
+            status = ST_DIVERGED
+            break
+
+    return status, need_grow, t, h_abs, (n_acc, n_rej, n_rhs, n_cr, n_pc, n_e, n_saved)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0, d, variational, t0, t1, V0, dVdt,
               v_stop, p, rtol, atol, h0, hmax, max_steps, switching, xlim, record, save_dt, t_tail, method, stop):
@@ -731,20 +1102,14 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     n = z0.shape[0]
     m = d  # components in the error norm and the first-step heuristic
     meth = METHOD_RK45 if method == METHOD_RK45 else METHOD_DOP853
-    if meth == METHOD_RK45:
-        est_order = 4
-        n_stage_rhs = _NST45
-    else:
-        est_order = 7
-        n_stage_rhs = _NST
-    err_locate = ERR_LOCATE45 if meth == METHOD_RK45 else ERR_LOCATE
+    est_order = 4 if meth == METHOD_RK45 else 7  # of the error estimator (the first-step heuristic)
     nt = track.shape[0]
-    ilat = track[0]
     status = ST_SUCCESS
     stop_reason = STOP_END_TIME
     n_acc = 0
     n_rej = 0
     n_rhs = 0
+    ramp = (V0, dVdt, t0)
 
     # --- speed ramp: end time from v_stop, guard against V <= 0 ---
     if dVdt != 0.0 and v_stop > 0.0:
@@ -765,24 +1130,20 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     # the method is told to the event helpers by the stages' row count, not by an argument: one
     # more argument to _locate_switch and _extrema made every DOP853 step ~20 % slower (measured)
     Kst = np.empty((_NST45 + 1 if meth == METHOD_RK45 else _NEXT, n))
-    F = np.empty((7, n))
-    J = np.empty((d, d))
-    xs_buf = np.empty(max(n, 4))
     nsw = max(ns, 1)
     mode = ns if switching else 0  # mode-aware evaluation of f and J (see _fz)
-    fv = np.empty(d)
-    xw = np.empty(d)
     side = np.ones(nsw)
     gw = np.empty(nsw)
     gv = np.empty(nsw)
     gnew = np.empty(nsw)
-    gext = np.empty(nsw)
     # offsets of the surfaces, g_k(x) = x[swc[k]] - gc[k]: from g at x = 0, exactly
     gc = np.zeros(nsw)
     if ns > 0:
         _swv(kf)(np.zeros(n), p, gw)
         for k in range(ns):
             gc[k] = -gw[k]
+    ev = Eval(np.empty((d, d)), np.empty(d), np.empty(d), side, gw, swc, gc)
+    W = Work(Kst, np.empty((7, n)), tmp, np.empty(max(n, 4)), gv, gnew, np.empty(nsw), ev)
     tail = np.empty((nt, 2))
     for j in range(nt):
         tail[j, TAIL_MAX] = -np.inf
@@ -803,16 +1164,10 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
     ts = np.empty(cap)
     xs = np.empty((cap, d))
     n_saved = 0
-    ct = np.empty(64)
-    ck = np.empty(64, dtype=np.int64)
-    cdir = np.empty(64, dtype=np.int64)
+    rec = Records(np.empty(64), np.empty(64, dtype=np.int64), np.empty(64, dtype=np.int64), np.empty(64),
+                  np.empty((64, d)), np.empty(64), np.empty(64, dtype=np.int64), np.empty(64))
     n_cr = 0
-    pt = np.empty(64)
-    px = np.empty((64, d))
     n_pc = 0
-    et = np.empty(64)   # every extremum of a tracked component: time, slot, value
-    ek = np.empty(64, dtype=np.int64)
-    ev = np.empty(64)
     n_e = 0
 
     t = t0
@@ -824,7 +1179,7 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
             _swv(kf)(z, p, gv)
             for k in range(ns):
                 side[k] = 1.0 if gv[k] >= 0.0 else -1.0
-        _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw, swc, gc)
+        _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, ev.J, mode, ev.fv, ev.xw, side, gw, swc, gc)
         n_rhs += 1
         # a start exactly on a surface takes the side the flow moves into
         moved = False
@@ -837,7 +1192,7 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
                     side[k] = -1.0
                     moved = True
         if moved:
-            _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw, swc, gc)
+            _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, ev.J, mode, ev.fv, ev.xw, side, gw, swc, gc)
             n_rhs += 1
     if bad_speed or not (t1 > t0) or _out_of_bounds(z, n, d, xlim) or _out_of_bounds(f, n, 0, xlim):
         status = ST_SUCCESS
@@ -847,16 +1202,19 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
             status = ST_DIVERGED
         stats = np.array([0, 0, n_rhs, 0], dtype=np.int64)
         _tail_update(tail, z, track)
-        return (status, stop_reason, t0, z, stats, ts[:0], xs[:0], ct[:0], ck[:0], cdir[:0], pt[:0], px[:0], tail,
-                   et[:0], ek[:0], ev[:0])
+        return (status, stop_reason, t0, z, stats, ts[:0], xs[:0], rec.cross_t[:0], rec.cross_k[:0],
+                rec.cross_dir[:0], rec.poinc_t[:0], rec.poinc_x[:0], tail, rec.ext_t[:0], rec.ext_k[:0],
+                rec.ext_v[:0])
 
     hmax_eff = hmax if hmax > 0.0 else np.inf
     if h0 > 0.0:
         h_abs = min(h0, hmax_eff)
     else:
-        h_abs = _initial_step(kf, d, variational, t0, z, f, t1, hmax_eff, rtol, atol, V0, dVdt, p, tmp,
-                              fnew, J, mode, fv, xw, side, gw, swc, gc, m, est_order)
+        h_abs = _initial_step(kf, d, variational, t0, z, f, t1, hmax_eff, rtol, atol, V0, dVdt, p, tmp, fnew, ev.J,
+                              mode, ev.fv, ev.xw, side, gw, swc, gc, m,
+                              est_order)
         n_rhs += 1
+
 
     if t_tail <= t0:
         _tail_update(tail, z, track)
@@ -868,260 +1226,28 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
 
     # Output capacity is checked once per step, against the most a step can record (crossings:
     # <= MAX_AIMS aims/switches in the attempt loop + ns without step control + 1 at the commit;
-    # one extremum per tracked component, one Poincare point, one stored step). The arrays are
-    # grown only outside the step loop: an array reassigned inside it is reference-counted (two
-    # atomic operations) on every iteration, which cost ~15 % of the run.
-    cr_room = MAX_AIMS + ns + 2
-    while True:  # growth loop (rare)
-        need_grow = False
-        while True:
-            if not (t < t1):
-                break
-            if n_acc >= max_steps:
-                status = ST_MAX_STEPS
-                break
-            if stop[0] != 0:
-                status = ST_INTERRUPTED
-                break
-            if (n_cr + cr_room > ct.shape[0] or n_pc + 1 > pt.shape[0] or n_e + nt > et.shape[0]
-                    or (record == REC_STEPS and n_saved + 1 > ts.shape[0])):
-                need_grow = True
-                break
-            min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
-            if h_abs > hmax_eff:
-                h_abs = hmax_eff
-            elif h_abs < min_step:
-                h_abs = min_step
-
-            # --- attempt steps until one is accepted ---
-            # A trial that crosses a surface has an error estimate polluted by the kink, so it is
-            # neither accepted nor rejected on it: the crossing is located on its interpolant and
-            # the step is retried with the length that ends there. The retry's own crossing
-            # estimate is far more accurate (little of it lies beyond the kink); the iteration
-            # stops when the step ends on the surface to within T_ROOT_TOL, typically after 2-3
-            # trials. A trial that only touched a surface, or whose crossing lies at t itself,
-            # switches side at t and retries. (Inline, not a helper: a call with this many array
-            # arguments per step cost ~0.3 us, half of a 20 s run.)
-            ok = False
-            rejected = False
-            h = h_abs
-            t_new = t
-            h_next = h_abs
-            h_pre = h_abs  # step proposal of the smooth region, restored after a switch
-            n_aim = 0
-            flipped = -1  # the surface last switched at t in this step's trials
-            aim_limited = False  # the accepted step length was set by aiming at a crossing
-            k_aim = -1
-            k_star = -1
-            t_cross = t
-            dense_ok = False
-            while True:
-                if not (h_abs >= min_step):  # also True for a NaN step
-                    h = h_abs
-                    break
-                h = h_abs
-                t_new = t + h
-                if t_new > t1:
-                    t_new = t1
-                h = t_new - t
-                h_abs = abs(h)
-                if meth == METHOD_RK45:
-                    _rk_step45(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw,
-                               side, gw, swc, gc)
-                    err = _error_norm45(Kst, h, z, znew, rtol, atol, m)
-                else:
-                    _rk_step(kf, d, variational, t, z, f, h, V0, dVdt, t0, p, Kst, znew, fnew, tmp, J, mode, fv, xw,
-                             side, gw, swc, gc)
-                    err = _error_norm(Kst, h, z, znew, rtol, atol, m)
-                n_rhs += n_stage_rhs
-                dense_ok = False
-                k_star = -1
-                # The stages beyond a surface use the current mode's extension, so a trial is one
-                # smooth mode and its estimate is honest. One far outside the tolerance (a stiff
-                # flange mode entered with the free motion's step: err ~1e13) has an interpolant
-                # that places crossings anywhere: it used to aim at 98 % of each retry until
-                # MAX_AIMS, and the step then went across the exit. The step control cuts it first.
-                if ns > 0 and switching and n_aim < MAX_AIMS and err <= err_locate:
-                    k_star, theta_star, touch_k, touch_hi, touch_g, nr, dense_ok = _locate_switch(
-                        kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv, xw,
-                        side, gw, swc, gc, ns, ilat, gnew, gv, gext, xs_buf)
-                    n_rhs += nr
-                    k_now = touch_k
-                    frac = touch_hi
-                    far = touch_g
-                    if k_now < 0 and k_star >= 0 and theta_star * h <= max(T_ZERO_LEN, min_step):
-                        k_now = k_star
-                        frac = 1.0
-                        far = abs(gnew[k_star]) if side[k_star] * gnew[k_star] < 0.0 else 0.0
-                    if (k_now >= 0 and k_now == flipped and frac * h / TOUCH_SAMPLES > T_TOUCH_MIN
-                            and far > PROJ_OFFSET * (1.0 + abs(z[swc[k_now]]))):
-                        # the surface just switched at t is to be switched back at t (a touch
-                        # that was not bracketed, or a crossing at t itself): the excursion into
-                        # the new side is shorter than the trial resolves (a flange touch of a
-                        # few 1e-5 s with a stiff contact), while the trial ends (or turns) more
-                        # than the projection window beyond the surface. Switching back would
-                        # alternate sides at one instant until MAX_AIMS and then step across the
-                        # kink; retry on this side with a step 16 times shorter instead, which
-                        # brackets the exit. (Rounding-level excursions, e.g. at an equilibrium
-                        # on a surface, are switched back as before.)
-                        h_abs = frac * h / TOUCH_SAMPLES
-                        n_aim += 1
-                        n_rej += 1
-                        aim_limited = True
-                        k_star = -1
-                        continue
-                    if k_now >= 0:
-                        flipped = k_now
-                        n_cr = _record_crossing(ct, ck, cdir, n_cr, t, k_now, side)
-                        # fresh first stage on the new side (its variational part changes)
-                        _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw, swc, gc)
-                        n_rhs += 1
-                        n_aim += 1
-                        k_star = -1
-                        continue
-                    if k_star >= 0:
-                        dt_star = theta_star * h
-                        if h - dt_star > T_ROOT_TOL:
-                            h_abs = dt_star
-                            n_aim += 1
-                            n_rej += 1
-                            aim_limited = True
-                            k_aim = k_star
-                            continue
-                        t_cross = t + dt_star  # this trial ends on the surface
-                if err < 1.0:  # False for NaN: a non-finite trial is rejected
-                    if err == 0.0:
-                        factor = MAX_FACTOR
-                    else:
-                        factor = min(MAX_FACTOR, SAFETY * (err ** ERR_EXP if meth == METHOD_DOP853 else err ** ERR_EXP45))
-                    if rejected:
-                        factor = min(1.0, factor)
-                    h_next = h_abs * factor
-                    ok = True
-                    break
-                if math.isfinite(err):
-                    h_abs *= max(MIN_FACTOR, SAFETY * (err ** ERR_EXP if meth == METHOD_DOP853 else err ** ERR_EXP45))
-                else:
-                    h_abs *= MIN_FACTOR
-                rejected = True
-                aim_limited = False
-                n_rej += 1
-            if not ok:
-                # a collapsing step on a finite state is step_too_small; a NaN step means the
-                # state overflowed (inf - inf in the error norm): that is divergence
-                status = ST_STEP_TOO_SMALL if math.isfinite(h) else ST_DIVERGED
-                break
-            truncated = k_star >= 0
-            if not truncated and aim_limited and k_aim >= 0:
-                # the aimed step stopped a hair short of the surface: if it is within T_LAND of it
-                # (moving towards it), switch here rather than spend a trial on a zero-length step
-                _swv(kf)(znew, p, gnew)
-                gd = fnew[swc[k_aim]]  # dg/dt (g = x_c - const)
-                gk = gnew[k_aim]
-                if side[k_aim] * gk > 0.0 and side[k_aim] * gd < 0.0 and abs(gk) <= abs(gd) * T_LAND:
-                    truncated = True
-                    k_star = k_aim
-                    t_cross = t_new + abs(gk / gd)
-            if aim_limited and h_next < RESTART_FRACTION * h_pre:
-                # the length was set by aiming at a crossing, not by the error: do not let the short
-                # step shrink the next one; restart from (a fraction of) the smooth region's proposal
-                h_next = RESTART_FRACTION * h_pre
-
-            # --- events on the committed step [t, t_new] ---
-            any_extremum = False
-            for j in range(nt):
-                if _sign_change(f[track[j]], fnew[track[j]]):
-                    any_extremum = True
-            if any_extremum:
-                dense_ok, n_e, n_pc, nr = _extrema(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst,
-                                                   F, tmp, J, mode, fv, xw, side, gw, swc, gc, dense_ok, track, t_tail,
-                                                   tail, xs_buf, gv, et, ek, ev, n_e, pt, px, n_pc)
-                n_rhs += nr
-            # crossings recorded without step control (switching off)
-            if ns > 0 and not switching:
-                _swv(kf)(znew, p, gnew)
-                for k in range(ns):
-                    if side[k] * gnew[k] < 0.0:
-                        if not dense_ok:
-                            n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp,
-                                         J, mode, fv, xw, side, gw, swc, gc, meth)
-                            dense_ok = True
-                        glo = _event_value(0, k, side[k], 0.0, kf, d, p, F, z, xs_buf, gv)
-                        th = 0.0
-                        if glo > 0.0:
-                            th = _brent(0, k, side[k], 0.0, 1.0, T_ROOT_TOL / h, kf, d, p, F, z, xs_buf, gv)
-                        n_cr = _record_crossing(ct, ck, cdir, n_cr, t + th * h, k, side)
-            # start of the tail window inside the step
-            if t < t_tail and t_tail < t_new:
-                if not dense_ok:
-                    n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J, mode, fv,
-                                 xw, side, gw, swc, gc, meth)
-                    dense_ok = True
-                _dense_eval(F, z, (t_tail - t) / h, d, xs_buf)
-                _tail_update(tail, xs_buf, track)
-            # stored samples: the step end, or the grid points inside the step (dense output)
-            if record == REC_STEPS:
-                ts[n_saved] = t_new
-                for i in range(d):
-                    xs[n_saved, i] = znew[i]
-                n_saved += 1
-            elif record == REC_GRID:
-                at_end = t_new >= t1
-                while n_saved < n_grid:
-                    tg = t0 + n_saved * save_dt
-                    if tg > t_new and not at_end:
-                        break
-                    if tg >= t_new:
-                        for i in range(d):
-                            xs[n_saved, i] = znew[i]
-                    else:
-                        if not dense_ok:
-                            n_rhs += _dense(kf, d, variational, t, z, f, znew, fnew, h, V0, dVdt, t0, p, Kst, F, tmp, J,
-                                         mode, fv, xw, side, gw, swc, gc, meth)
-                            dense_ok = True
-                        _dense_eval(F, z, max(0.0, (tg - t) / h), d, xs_buf)
-                        for i in range(d):
-                            xs[n_saved, i] = xs_buf[i]
-                    ts[n_saved] = tg
-                    n_saved += 1
-            if t_new >= t_tail:
-                _tail_update(tail, znew, track)
-
-            # --- commit ---
-            if truncated:
-                n_cr = _record_crossing(ct, ck, cdir, n_cr, t_cross, k_star, side)
-            t = t_new
-            for i in range(n):
-                z[i] = znew[i]
-                f[i] = fnew[i]
-            if truncated:
-                # restart on the new side: fresh first stage, no reuse of the FSAL stage (its
-                # variational part used the Jacobian of the old side)
-                _fz(kf, d, variational, z, _speed(t, V0, dVdt, t0), p, f, J, mode, fv, xw, side, gw, swc, gc)
-                n_rhs += 1
-            h_abs = h_next
-            n_acc += 1
-            if _out_of_bounds(z, n, d, xlim):
-                status = ST_DIVERGED
-                break
-
+    # one extremum per tracked component, one Poincare point, one stored step). When it runs
+    # short, the step loop returns and the arrays are grown here, outside it.
+    setup = Setup(t0, t1, rtol, atol, hmax_eff, max_steps, switching, record, save_dt, n_grid, t_tail, meth, m)
+    counts = (n_acc, n_rej, n_rhs, n_cr, n_pc, n_e, n_saved)
+    while True:
+        status, need_grow, t, h_abs, counts = _step_loop(kf, d, variational, ns, track, p, ramp, mode, setup, z, f, znew,
+                                                         fnew, W, rec, ts, xs, tail, xlim, stop, t, h_abs, counts)
         if not need_grow:
             break
-        ct = _grow1(ct, 2 * ct.shape[0])
-        ck = _grow1(ck, 2 * ck.shape[0])
-        cdir = _grow1(cdir, 2 * cdir.shape[0])
-        pt = _grow1(pt, 2 * pt.shape[0])
-        px = _grow2(px, 2 * px.shape[0])
-        et = _grow1(et, 2 * et.shape[0])
-        ek = _grow1(ek, 2 * ek.shape[0])
-        ev = _grow1(ev, 2 * ev.shape[0])
+        rec = Records(_grow1(rec.cross_t, 2 * rec.cross_t.shape[0]), _grow1(rec.cross_k, 2 * rec.cross_k.shape[0]),
+                      _grow1(rec.cross_dir, 2 * rec.cross_dir.shape[0]), _grow1(rec.poinc_t, 2 * rec.poinc_t.shape[0]),
+                      _grow2(rec.poinc_x, 2 * rec.poinc_x.shape[0]), _grow1(rec.ext_t, 2 * rec.ext_t.shape[0]),
+                      _grow1(rec.ext_k, 2 * rec.ext_k.shape[0]), _grow1(rec.ext_v, 2 * rec.ext_v.shape[0]))
         if record == REC_STEPS:
             ts = _grow1(ts, 2 * ts.shape[0])
             xs = _grow2(xs, 2 * xs.shape[0])
+    n_acc, n_rej, n_rhs, n_cr, n_pc, n_e, n_saved = counts
 
     stats = np.array([n_acc, n_rej, n_rhs, n_cr], dtype=np.int64)
-    return (status, stop_reason, t, z, stats, ts[:n_saved], xs[:n_saved], ct[:n_cr], ck[:n_cr], cdir[:n_cr],
-               pt[:n_pc], px[:n_pc], tail, et[:n_e], ek[:n_e], ev[:n_e])
+    return (status, stop_reason, t, z, stats, ts[:n_saved], xs[:n_saved], rec.cross_t[:n_cr], rec.cross_k[:n_cr],
+            rec.cross_dir[:n_cr], rec.poinc_t[:n_pc], rec.poinc_x[:n_pc], tail, rec.ext_t[:n_e], rec.ext_k[:n_e],
+            rec.ext_v[:n_e])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
