@@ -206,6 +206,24 @@ def test_survey_result_is_frozen_and_its_dict_has_the_keys(survey_fine):
         survey_fine.nonlinear_critical_speed_ms = 0.0
 
 
+def test_a_default_top_below_the_hunting_is_raised_until_a_start_hunts(survey):
+    """At 0.9 Vc = 40 m/s the survey wheelset does not hunt (its fold is at 43.48 m/s): the
+    default top is raised (x1.5, to 60 m/s) and the bracket still holds the fold; without the
+    raise, or with a top the user gave, the same range is a NOT_FOUND that says so."""
+    o = AttractorOptions(vmax_factor=0.9)
+    r = nonlinear_critical_speed(survey, options=o)
+    assert r.status.ok, r.message
+    lo, hi = r.bracket_ms
+    assert lo <= 43.48083972 <= hi and hi - lo <= 0.1 + 1e-9
+    assert "started at 60 m/s" in r.message and "default top speed 40 m/s" in r.message
+    off = nonlinear_critical_speed(survey, options=dataclasses.replace(o, top_growth=1.0))
+    assert off.status is Status.NOT_FOUND and "vmax=40 m/s" in off.message
+    given = nonlinear_critical_speed(survey, vmax=40.0)
+    assert given.status is Status.NOT_FOUND
+    with pytest.raises(ParameterError, match="top_growth"):
+        AttractorOptions(top_growth=0.5)
+
+
 def test_doubling_the_windows_moves_the_result_less_than_the_resolution(survey, survey_fine):
     opts = AttractorOptions(window_s=4.0)
     r2 = nonlinear_critical_speed(survey, resolution_ms=0.02, options=opts)

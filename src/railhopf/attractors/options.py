@@ -191,6 +191,9 @@ class AttractorOptions:
         step / ``ramp_s`` (1, 0.5): each ramp is a path refined on its own, and the lowest wins.
     vmax_factor, vmin_factor : float
         Default top and bottom speeds as multiples of the linear critical speed (1.05, 0.2).
+    top_growth : float
+        When vmax is not given and no start hunts at the default top speed, the top is raised by
+        this factor (1.5) until one does, within the linear analysis's speed range; 1: not raised.
     poincare_rtol : float
         Spread of the Poincaré points below which a cycle is periodic (1e-3).
     lyapunov_time_s : float
@@ -225,6 +228,7 @@ class AttractorOptions:
     ramp_s: float = 20.0
     ramp_rates: tuple = (1.0, 0.5)
     vmax_factor: float = 1.05
+    top_growth: float = 1.5
     vmin_factor: float = 0.2
     poincare_rtol: float = 1e-3
     lyapunov_time_s: float = 20.0
@@ -258,6 +262,10 @@ class AttractorOptions:
                                  f"{', '.join(LYAPUNOV_METHODS)}")
         if self.fold_check not in ("auto", True, False):
             raise ParameterError(f"{own}.fold_check={self.fold_check!r}; allowed: 'auto', True or False")
+        if not (isinstance(self.top_growth, (int, float)) and not isinstance(self.top_growth, bool)
+                and math.isfinite(self.top_growth) and self.top_growth >= 1.0):
+            raise ParameterError(f"{own}.top_growth={self.top_growth!r} must be a finite number >= 1 (1: the top "
+                                 "speed is not raised)")
         if self.vmin_factor >= self.vmax_factor:
             raise ParameterError(f"{own}.vmin_factor={self.vmin_factor!r} must be below vmax_factor={self.vmax_factor!r}")
         if self.integrator is not None:

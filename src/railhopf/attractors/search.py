@@ -218,8 +218,6 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
     if not bottom < top:
         raise ParameterError(f"vmin={bottom:g} m/s must be below vmax={top:g} m/s")
     step = options.step_fraction * (vc if math.isfinite(vc) else top)
-    n_steps = max(1, int(math.ceil((top - bottom) / step - 1e-9)))
-    sweep_speeds = tuple(max(bottom, top - k * step) for k in range(1, n_steps + 1))
 
     # the starts are displacements from the equilibrium at the top speed, in clearances measured
     # from it: in a curve the wheelsets sit off centre, nearer the outer flange
@@ -228,26 +226,47 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
         return no_equilibrium(top)
     records_all: list[tuple[str, dict]] = []
     sim_extra: list[tuple[float, float]] = []   # (simulated, CPU) of the ramps
+    raised_from = []   # default top speeds at which no start hunted
     with managed_runner(runner, n_tasks=max(len(starts), 2)) as run:
         describe = run.describe() if hasattr(run, "describe") else {"runner": type(run).__name__}
         workers = max(1, int(getattr(run, "workers", 1)))
-        # 1. the starts at the top speed
-        start_recs = _map(run, run_speed, [SpeedTask(params, top, tuple(s.displacement(model, params, x_top)), True,
-                                                     "start", options, s.label) for s in starts])
-        chains: list[dict] = []
-        start_rows = []
-        for s, rec in zip(starts, start_recs):
-            records_all.append((s.label, rec))
-            hunting = rec["verdict"] == PERSISTS and rec["amplitude_m"] > options.hunting_threshold_m
-            chain = None
-            if hunting:
-                chain = next((c for c in chains if _same(c["rep"], rec)), None)
-                if chain is None:
-                    chain = {"name": s.label, "rep": rec, "starts": []}
-                    chains.append(chain)
-                chain["starts"].append(s.label)
-            start_rows.append({**s.to_dict(), "hunting": hunting, "chain": chain["name"] if chain else None,
-                               **{k: rec[k] for k in ("amplitude_m", "motion", "lean_m", "frequency_hz", "reason")}})
+        while True:
+            # 1. the starts at the top speed
+            start_recs = _map(run, run_speed, [SpeedTask(params, top, tuple(s.displacement(model, params, x_top)),
+                                                         True, "start", options, s.label) for s in starts])
+            chains: list[dict] = []
+            start_rows = []
+            for s, rec in zip(starts, start_recs):
+                records_all.append((s.label, rec))
+                hunting = rec["verdict"] == PERSISTS and rec["amplitude_m"] > options.hunting_threshold_m
+                chain = None
+                if hunting:
+                    chain = next((c for c in chains if _same(c["rep"], rec)), None)
+                    if chain is None:
+                        chain = {"name": s.label, "rep": rec, "starts": []}
+                        chains.append(chain)
+                    chain["starts"].append(s.label)
+                start_rows.append({**s.to_dict(), "speed_ms": top, "hunting": hunting,
+                                   "chain": chain["name"] if chain else None,
+                                   **{k: rec[k] for k in ("amplitude_m", "motion", "lean_m", "frequency_hz",
+                                                          "reason")}})
+            # a default top speed can lie below the hunting: in a curve the least stable mode need
+            # not be the hunting (the Cooperrider bogie in a 1600 m curve loses stability at 9.5
+            # m/s and hunts from 46 m/s); the top is raised until a start hunts, within the
+            # speeds the linear analysis searched
+            higher = top * options.top_growth
+            if chains or vmax is not None or options.top_growth == 1.0 or higher > lin.search_range_ms[1]:
+                break
+            ok, x_higher = equilibrium(model, params, higher)
+            if not ok:
+                break
+            raised_from.append(top)
+            top, x_top = higher, x_higher
+        n_steps = max(1, int(math.ceil((top - bottom) / step - 1e-9)))
+        sweep_speeds = tuple(max(bottom, top - k * step) for k in range(1, n_steps + 1))
+        raised = (f"; started at {top:.6g} m/s: no start hunted at the default top speed"
+                  f"{'s' if len(raised_from) > 1 else ''} {', '.join(f'{v:.4g}' for v in raised_from)} m/s"
+                  if raised_from else "")
         sim = sum(r["simulated_s"] for _, r in records_all)
         cpu = sum(r["cpu_s"] for _, r in records_all)
 
@@ -265,6 +284,10 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                     f"the top speed is {options.vmax_factor:g} times the linear critical speed {vc:.6g} m/s, whose "
                     f"mode can oscillate there below the hunting threshold {options.hunting_threshold_m:g} m (in a "
                     "curve: a mode other than the hunting); give a vmax where the vehicle hunts")
+            if raised_from:
+                hint = (f"raised from {raised_from[0]:.4g} m/s by {options.top_growth:g}x up to {top:.4g} m/s "
+                        f"within the linear search's {lin.search_range_ms[1]:g} m/s; give a vmax where the vehicle "
+                        "hunts, or a larger hunting threshold")
             return done(Status.NOT_FOUND, f"no hunting at vmax={top:g} m/s from any start ({why}): the range "
                         f"holds no hunting to follow ({hint})")
         # 2. the down-sweep of every chain
@@ -391,7 +414,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
         v_nl = 0.5 * (lo + hi)
         fold = _fold_check(params, records_all, best, lo, hi, resolution_ms, top, vc, options, model)
         msg = (f"hunting persists at {hi:.6g} m/s and dies at {lo:.6g} m/s (chain {best.get('path', best['name'])}, "
-               f"{len(chains)} distinct attractor{'s' if len(chains) > 1 else ''} at {top:.6g} m/s)")
+               f"{len(chains)} distinct attractor{'s' if len(chains) > 1 else ''} at {top:.6g} m/s{raised})")
         if fold is not None:
             msg += (f"; fold of cycles by continuation {fold['speed_ms']:.6g} m/s "
                     f"({'agrees' if fold['agrees'] else 'does not agree'})" if fold["status"] in ("success",)

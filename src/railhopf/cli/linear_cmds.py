@@ -162,8 +162,12 @@ def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_, top_m
     if not bottom < top:
         raise ParameterError(f"--nonlinear: the speed range {bottom:g}..{top:g} m/s is empty (the search runs from "
                              "1.05 times the linear critical speed down to 0.2 times it, within --vmin/--vmax)")
+    # the API's own default top when it lies within --vmax: then the API may raise it where no
+    # start hunts there (a vehicle in a curve)
+    default_top = top_ms is None and math.isfinite(vc) and o.vmax_factor * vc <= hi
     with managed_runner(scheduler, workers) as runner:
-        r = nonlinear_critical_speed(params, vmin=bottom, vmax=top, resolution_ms=resolution, runner=runner, options=o)
+        r = nonlinear_critical_speed(params, vmin=bottom, vmax=None if default_top else top, resolution_ms=resolution,
+                                     runner=runner, options=o)
     if not r.status.ok:
         warn(f"no nonlinear critical speed: {r.message} (exit code {_guard.EXIT_FAILED})")
     if json_:
