@@ -122,6 +122,16 @@ def test_top_speed_and_threshold_reach_the_search(dossier, tmp_path):
     assert json.loads(r.stdout)["nonlinear_critical_speed_ms"] is None
 
 
+def test_verdict_in_the_unit_asked_for(dossier, tmp_path):
+    src, _ = dossier
+    out = tmp_path / "ms"
+    shutil.copytree(src, out)
+    r = runner.invoke(app, ["assess", "--out", str(out), "--unit", "ms", "--operating-speed", "40"])
+    assert r.exit_code == 0, r.output
+    line = next(x for x in r.output.splitlines() if x.startswith("verdict:"))
+    assert "stable at 40 m/s" in line and "43.481 m/s" in line and "km/h" not in line
+
+
 @pytest.mark.parametrize("args, message", [
     (["--model", "no-such-model"], "no-such-model"),
     (["--operating-speed", "0"], "--operating-speed"),

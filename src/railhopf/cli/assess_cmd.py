@@ -8,6 +8,7 @@ verdict per operating speed. Exit code 3 when a stage failed or a critical speed
 from __future__ import annotations
 
 import math
+import re
 import time
 from pathlib import Path
 from typing import List, Optional
@@ -25,6 +26,7 @@ from ._common import (
     err_console,
     fmt,
     handle_errors,
+    in_unit,
     kv_table,
     params_title,
     print_json,
@@ -127,7 +129,9 @@ def assess_cmd(
                      + f" (this run {s['run_time_s']:.1f} s)"))
         console.print(kv_table("Stability dossier", rows))
         for v in s["verdict"]:
-            console.print(f"verdict: {v['text']}", soft_wrap=True)
+            # the verdict speaks km/h with m/s beside it; under --unit ms once is enough
+            text = re.sub(r"([-+\d.eE]+ m/s) = \1", r"\1", in_unit(v["text"]))
+            console.print(f"verdict: {text}", soft_wrap=True)
         console.print(f"report: {res.files['report']}\nsummary: {res.files['summary']}")
     if failed:
         raise typer.Exit(code=_guard.EXIT_FAILED)
