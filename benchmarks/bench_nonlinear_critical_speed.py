@@ -3,7 +3,8 @@ track) by attractors (``railhopf.attractors``) against DYTSI's down-sweep for th
 
     python benchmarks/bench_nonlinear_critical_speed.py                 # default starts, 2 workers
     python benchmarks/bench_nonlinear_critical_speed.py --seeds 1,2     # one run per asymmetric seed alone
-    python benchmarks/bench_nonlinear_critical_speed.py --window 4      # every window doubled
+    python benchmarks/bench_nonlinear_critical_speed.py --window 4      # the persistence tests' windows doubled
+    python benchmarks/bench_nonlinear_critical_speed.py --path-window 4 # the path's windows doubled
     python benchmarks/bench_nonlinear_critical_speed.py --model survey-wheelset --resolution 0.02
     python benchmarks/bench_nonlinear_critical_speed.py --record-state 56    # the state tests/test_attractors.py starts from
     python benchmarks/bench_nonlinear_critical_speed.py --lyapunov off      # without the exponents (cost comparison)
@@ -192,7 +193,10 @@ def main(argv=None) -> int:
     ap.add_argument("--model", default="cooperrider-car")
     ap.add_argument("--preset", default=None, help="default: dytsi for the Cooperrider models, else the model's own")
     ap.add_argument("--resolution", type=float, default=0.1, help="bracket width [m/s]")
-    ap.add_argument("--window", type=float, default=AttractorOptions().window_s, help="window length [s]")
+    ap.add_argument("--window", type=float, default=AttractorOptions().window_s,
+                    help="window length of the persistence tests [s]")
+    ap.add_argument("--path-window", type=float, default=AttractorOptions().path_window_s,
+                    help="window length of the starts, the down-sweep and the ramps [s]")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seeds", default=None, help="comma-separated seeds: one run per seed, its asymmetric start alone")
     ap.add_argument("--json", type=Path, default=None, help="write every result's to_dict() here")
@@ -227,9 +231,10 @@ def main(argv=None) -> int:
     if a.radius:
         p = p.replace(curve_radius=a.radius, cant=a.cant)
         track = track.replace("straight track", f"curve R = {a.radius:g} m, cant {a.cant:g} rad")
-    opts = AttractorOptions(window_s=a.window, hunting_threshold_m=a.threshold, lyapunov_method=a.lyapunov)
+    opts = AttractorOptions(window_s=a.window, path_window_s=a.path_window, hunting_threshold_m=a.threshold,
+                            lyapunov_method=a.lyapunov)
     print(f"machine: {machine()}; railhopf {rh.__version__}; {a.model} ({preset}), {track}")
-    print(f"options: window {opts.window_s:g} s, refinement tests {opts.observe_windows} windows, sweep step "
+    print(f"options: window {opts.window_s:g} s (path {opts.path_window_s:g} s), refinement tests {opts.observe_windows} windows, sweep step "
           f"{opts.step_fraction:g} Vc, resolution {a.resolution:g} m/s, hunting threshold {opts.hunting_threshold_m:g} m, "
           f"Lyapunov exponents {opts.lyapunov_method} ({opts.lyapunov_for(model)}), {a.workers} workers (threads)")
     # warm-up: the compiled kernels load from numba's cache once per process

@@ -315,7 +315,7 @@ def _roessler(c, opts):
 
 
 def test_roessler_cycles_are_classified_with_their_period():
-    opts = AttractorOptions(window_s=60.0)   # ten turns of the Roessler band per window
+    opts = AttractorOptions(window_s=60.0, path_window_s=60.0)   # ten turns of the Roessler band per window
     r1, r2 = _roessler(2.5, opts), _roessler(3.5, opts)
     # a = b = 0.2: the cycle period-doubles at c ~ 2.83 (the model's description)
     assert (r1["verdict"], r1["motion"]) == ("persists", "periodic")
@@ -326,7 +326,7 @@ def test_roessler_cycles_are_classified_with_their_period():
 
 
 def test_roessler_chaos_is_told_by_its_lyapunov_exponent():
-    r = _roessler(5.7, AttractorOptions(window_s=60.0, lyapunov_time_s=500.0))
+    r = _roessler(5.7, AttractorOptions(window_s=60.0, path_window_s=60.0, lyapunov_time_s=500.0))
     assert r["verdict"] == "persists" and r["motion"] == "chaotic"
     # the largest exponent of the Roessler attractor (a = b = 0.2, c = 5.7) is 0.0714 (Sprott,
     # Chaos and Time-Series Analysis, 2003); 0.015 covers the scatter of a 500-unit estimate

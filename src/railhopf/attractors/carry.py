@@ -52,12 +52,12 @@ def carry(task: RampTask) -> dict:
     integ = o.integrator_for(model)
     # ~100 states per window: the nearest is within rate * window / 100 of any speed (0.004 m/s
     # on the car), a jump far below every resolution
-    integ = dataclasses.replace(integ, save_dt=o.window_s / 100)
+    integ = dataclasses.replace(integ, save_dt=o.path_window_s / 100)
     v, x = float(task.speed_from_ms), np.asarray(task.x0, float)
     speeds, states, env = [], [], []
     extinction, death, t_sim = None, None, 0.0
     while v > task.speed_to_ms + 1e-12:
-        dur = min(o.window_s, (v - task.speed_to_ms) / task.rate_ms2)
+        dur = min(o.path_window_s, (v - task.speed_to_ms) / task.rate_ms2)
         tr = simulate(params, v, x, dur, options=integ, speed_rate=-task.rate_ms2)
         t_sim += float(tr.t_end_s - tr.t0_s)
         if not tr.status.ok:

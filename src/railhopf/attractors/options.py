@@ -154,9 +154,15 @@ class AttractorOptions:
     Attributes
     ----------
     window_s : float
-        Length of one envelope window [s] (2.0: about ten hunting periods of the survey wheelset
-        and of the Cooperrider vehicles at 4.7 Hz). Every time below is a number of windows, so
-        doubling ``window_s`` doubles every observation (the test of window independence).
+        Length of one envelope window of a refinement (persistence) test [s] (2.0: about ten
+        hunting periods of the survey wheelset and of the Cooperrider vehicles at 4.7 Hz). A test's
+        times are numbers of windows, so doubling ``window_s`` doubles every observation (the test
+        of window independence) and leaves the path alone.
+    path_window_s : float
+        Window [s] of what carries the hunting down: the starts, the down-sweep and the ramps
+        (2.0). Apart from ``window_s`` because where attractors coexist (the Cooperrider car below
+        57 m/s) it decides which one the search carries down: changing it changes the path, as a
+        start set does (docs/benchmarks.md, "Path dependence, measured").
     sweep_windows : int
         Windows a speed of the down-sweep runs at most before the envelope verdict (10). A sweep
         speed stops early when two successive windows agree to ``rtol`` (settled) or the motion
@@ -184,8 +190,7 @@ class AttractorOptions:
         after which a death is taken as it is (longer ones are tested again, see
         ``railhopf.attractors.search``).
     ramp_s : float
-        Time [s] a refinement ramp takes to cross one sweep step (20: 0.22 m/s^2 on the car);
-        independent of ``window_s``, so that doubling the windows does not change the paths.
+        Time [s] a refinement ramp takes to cross one sweep step (20: 0.22 m/s^2 on the car).
     ramp_rates : tuple of float
         Rates of the ramps each refined chain is carried down on, as multiples of
         step / ``ramp_s`` (1, 0.5): each ramp is a path refined on its own, and the lowest wins.
@@ -217,6 +222,7 @@ class AttractorOptions:
     """
 
     window_s: float = 2.0
+    path_window_s: float = 2.0
     sweep_windows: int = 10
     observe_windows: int = 10
     start_windows: int = 20
@@ -239,7 +245,7 @@ class AttractorOptions:
 
     def __post_init__(self):
         own = "AttractorOptions"
-        for name in ("window_s", "rtol", "hunting_threshold_m", "step_fraction", "vmax_factor", "vmin_factor",
+        for name in ("window_s", "path_window_s", "rtol", "hunting_threshold_m", "step_fraction", "vmax_factor", "vmin_factor",
                      "poincare_rtol", "ramp_s"):
             _positive(own, name, getattr(self, name))
         for name in ("sweep_windows", "start_windows"):

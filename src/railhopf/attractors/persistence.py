@@ -164,6 +164,7 @@ def run_speed(task: SpeedTask) -> dict:
     y_eq = float(x_eq[lat]) if found else None
     x = np.asarray(task.x0, float) + (x_eq if (task.displacement and found) else 0.0)
     base = {"sweep": o.sweep_windows, "refine": o.observe_windows, "start": o.start_windows}[task.mode]
+    window = o.window_s if task.mode == "refine" else o.path_window_s
     amps: list[float] = []
     verdict, reason = UNDECIDED, ""
     status = Status.SUCCESS
@@ -174,13 +175,13 @@ def run_speed(task: SpeedTask) -> dict:
     death = None
     n_steps = 0
     while True:
-        tr = simulate(params, task.speed_ms, x, o.window_s, options=integ)
+        tr = simulate(params, task.speed_ms, x, window, options=integ)
         n_steps += tr.stats.n_accepted
         if not tr.status.ok or not np.all(np.isfinite(tr.final_state)):
             status = tr.status if not tr.status.ok else Status.DIVERGED
             verdict, reason = DIES, f"the simulation failed at t = {t + tr.t_end_s:.4g} s of this test: {status.value}"
             break
-        t += o.window_s
+        t += window
         x = np.asarray(tr.final_state, float)
         y = tr.states[:, lat]
         if y_eq is None:
