@@ -77,12 +77,30 @@ class Discretisation(Protocol):
 
 class Defaults:
     """Defaults of a discretisation (a mixin): the full-period equations, one flow per period, the
-    floquet test functions of the full-period monodromy, the same discretisation at every step."""
+    cycle z = (x0, T, lam) itself as the unknowns (with the problem's scales), the floquet test
+    functions of the full-period monodromy, the same discretisation at every step."""
 
     equations = "full-period"
     segments = 0
     where = ""
     extrapolates = False
+
+    @property
+    def z_scale(self) -> np.ndarray:
+        return self.problem.z_scale
+
+    @property
+    def residual_scale(self) -> np.ndarray:
+        return self.problem.residual_scale
+
+    def unknowns(self, z) -> np.ndarray:
+        return np.array(z, float)
+
+    def point(self, w) -> np.ndarray:
+        return w
+
+    def border(self, c) -> np.ndarray:
+        return c
 
     def at(self, base):
         return self

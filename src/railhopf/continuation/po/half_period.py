@@ -35,23 +35,6 @@ class HalfPeriod(Defaults):
     equations = "half-period"
     where = " on the half period"
 
-    @property
-    def z_scale(self) -> np.ndarray:
-        return self.problem.z_scale
-
-    @property
-    def residual_scale(self) -> np.ndarray:
-        return self.problem.residual_scale
-
-    def unknowns(self, z) -> np.ndarray:
-        return np.array(z, float)
-
-    def point(self, w) -> np.ndarray:
-        return w
-
-    def border(self, c) -> np.ndarray:
-        return c
-
     def evaluate(self, w, jacobian: bool):
         return half_eval(self.problem, w, self.settings, jacobian)
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..newton import newton, newton_reuse
 from ..shooting import IntegratorSettings, evaluate
 from .base import Defaults
@@ -21,23 +19,6 @@ class SingleShooting(Defaults):
     # the Jacobian changes smoothly along a branch of cycles, so the predictor's linear
     # extrapolation of it starts the quasi-Newton iterations O(ds^2) instead of O(ds) off
     extrapolates = True
-
-    @property
-    def z_scale(self) -> np.ndarray:
-        return self.problem.z_scale
-
-    @property
-    def residual_scale(self) -> np.ndarray:
-        return self.problem.residual_scale
-
-    def unknowns(self, z) -> np.ndarray:
-        return np.array(z, float)
-
-    def point(self, w) -> np.ndarray:
-        return w
-
-    def border(self, c) -> np.ndarray:
-        return c
 
     def evaluate(self, w, jacobian: bool):
         return evaluate(self.problem, w, self.settings, jacobian=jacobian)
