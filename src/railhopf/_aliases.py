@@ -21,28 +21,46 @@ import types
 import warnings
 
 
-def renamed(new: str, old: str) -> property:
-    """The read-only property ``old`` of a result: attribute ``new``, with a DeprecationWarning."""
+class renamed(property):
+    """``old = renamed("new")`` in a result class: the read-only property ``old`` (the name it is
+    bound to) reads attribute ``new``, with a DeprecationWarning."""
 
-    def get(self):
-        warnings.warn(f"{type(self).__name__}.{old} is deprecated (removed in the next release): use {new}",
+    def __init__(self, new: str):
+        super().__init__(self._read)
+        self.new = new
+        self.__doc__ = f"Deprecated: ``{new}``."  # the instance's, not the class docstring
+
+    def __set_name__(self, owner, old: str):
+        self.old = old
+
+    def _read(self, obj):
+        warnings.warn(f"{type(obj).__name__}.{self.old} is deprecated (removed in the next release): use {self.new}",
                       DeprecationWarning, stacklevel=2)
-        return getattr(self, new)
-
-    return property(get, doc=f"Deprecated: ``{new}``.")
+        return getattr(obj, self.new)
 
 
-def renamed_method(new: str, old: str):
-    """The method ``old`` of a result: method ``new``, with a DeprecationWarning."""
+class renamed_method:
+    """``old = renamed_method("new")`` in a result class: the method ``old`` (the name it is bound
+    to) calls method ``new``, with a DeprecationWarning."""
 
-    def call(self, *args, **kwargs):
-        warnings.warn(f"{type(self).__name__}.{old}() is deprecated (removed in the next release): use {new}()",
-                      DeprecationWarning, stacklevel=2)
-        return getattr(self, new)(*args, **kwargs)
+    def __init__(self, new: str):
+        self.new = new
+        self.__doc__ = f"Deprecated: ``{new}()``."
 
-    call.__name__ = old
-    call.__doc__ = f"Deprecated: ``{new}()``."
-    return call
+    def __set_name__(self, owner, old: str):
+        self.old = old
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        new, old = self.new, self.old
+
+        def call(*args, **kwargs):
+            warnings.warn(f"{type(obj).__name__}.{old}() is deprecated (removed in the next release): use {new}()",
+                          DeprecationWarning, stacklevel=2)
+            return getattr(obj, new)(*args, **kwargs)
+
+        return call
 
 
 #: keys of saved generic results (sweep points, attractor rows, stage and assess records) that

@@ -474,8 +474,8 @@ class BifurcationPoint:
     amplitude_y_m: float = float("nan")    # max |y - equilibrium_y_m|: max_abs_lateral_m on straight track
     equilibrium_y_m: float = 0.0           # the lateral channel at the equilibrium (curving offset)
 
-    max_abs_y_m = renamed("max_abs_lateral_m", "max_abs_y_m")
-    max_abs_psi_rad = renamed("max_abs_yaw_rad", "max_abs_psi_rad")
+    max_abs_y_m = renamed("max_abs_lateral_m")
+    max_abs_psi_rad = renamed("max_abs_yaw_rad")
 
     @property
     def speed_kmh(self) -> float:
@@ -561,7 +561,7 @@ class BifurcationDiagram:
         v = o["grazing_level_m"] if "grazing_level_m" in o else o.get("flange_clearance_m")
         return float("nan") if v is None else float(v)
 
-    delta_m = renamed("grazing_level_m", "delta_m")
+    delta_m = renamed("grazing_level_m")
 
     def branch(self, direction: str) -> tuple:
         """Points of one sweep ('up' or 'down'), in ascending speed."""

@@ -57,7 +57,7 @@ class SpecialPoint:
     torus_frequency_hz: float = float("nan")
     symmetry: str = ""
 
-    max_abs_y_m = renamed("max_abs_lateral_m", "max_abs_y_m")
+    max_abs_y_m = renamed("max_abs_lateral_m")
 
     @property
     def speed_ms(self) -> float:
@@ -170,12 +170,12 @@ class CycleBranch:
     grazing_overlap_m: np.ndarray | None = None
     grazing_surface: tuple = ()  # per cycle, the name of the surface that overlap is measured on
 
-    y_max_m = renamed("lateral_max_m", "y_max_m")
-    y_min_m = renamed("lateral_min_m", "y_min_m")
-    delta_m = renamed("grazing_level_m", "delta_m")
-    flange_overlap_m = renamed("grazing_overlap_m", "flange_overlap_m")
-    flange_surface = renamed("grazing_surface", "flange_surface")
-    max_abs_y_m = renamed("max_abs_lateral_m", "max_abs_y_m")
+    y_max_m = renamed("lateral_max_m")
+    y_min_m = renamed("lateral_min_m")
+    delta_m = renamed("grazing_level_m")
+    flange_overlap_m = renamed("grazing_overlap_m")
+    flange_surface = renamed("grazing_surface")
+    max_abs_y_m = renamed("max_abs_lateral_m")
 
     # --- derived quantities -----------------------------------------------------------------
     @property
@@ -281,7 +281,7 @@ class CycleBranch:
                 "min_clearance_m": float(-ov[k]) if k is not None else float("nan"),
                 "min_clearance_at": float(self.values[k]) if k is not None else float("nan")}
 
-    flange_contact = renamed_method("grazing_contact", "flange_contact")
+    flange_contact = renamed_method("grazing_contact")
 
     def interpolate_amplitude(self, value: float, stable_only: bool = False) -> np.ndarray:
         """max|y| [m] of every crossing of the branch with the parameter value ``value``

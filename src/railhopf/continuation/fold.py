@@ -116,7 +116,7 @@ class FoldResult:
     grazing_speed_ms: float = float("nan")
     stats: dict = field(default_factory=dict)
 
-    max_abs_y_m = renamed("max_abs_lateral_m", "max_abs_y_m")
+    max_abs_y_m = renamed("max_abs_lateral_m")
 
     @property
     def speed_kmh(self) -> float:

@@ -112,10 +112,10 @@ class Trajectory:
     provenance: Provenance = field(repr=False, default=None)
     model: object = field(repr=False, default=None)
 
-    extrema_y_t_s = renamed("lateral_extrema_t_s", "extrema_y_t_s")
-    extrema_y_m = renamed("lateral_extrema_m", "extrema_y_m")
-    extrema_psi_t_s = renamed("yaw_extrema_t_s", "extrema_psi_t_s")
-    extrema_psi_rad = renamed("yaw_extrema_rad", "extrema_psi_rad")
+    extrema_y_t_s = renamed("lateral_extrema_t_s")
+    extrema_y_m = renamed("lateral_extrema_m")
+    extrema_psi_t_s = renamed("yaw_extrema_t_s")
+    extrema_psi_rad = renamed("yaw_extrema_rad")
 
     # --- convenience views ---
     @property
@@ -284,14 +284,14 @@ class SteadyState:
     lateral_extrema_t_s: np.ndarray = field(repr=False, default_factory=lambda: np.empty(0))
     lateral_extrema_m: np.ndarray = field(repr=False, default_factory=lambda: np.empty(0))
 
-    y_max_m = renamed("lateral_max_m", "y_max_m")
-    y_min_m = renamed("lateral_min_m", "y_min_m")
-    psi_max_rad = renamed("yaw_max_rad", "psi_max_rad")
-    psi_min_rad = renamed("yaw_min_rad", "psi_min_rad")
-    extrema_y_t_s = renamed("lateral_extrema_t_s", "extrema_y_t_s")
-    extrema_y_m = renamed("lateral_extrema_m", "extrema_y_m")
-    max_abs_y_m = renamed("max_abs_lateral_m", "max_abs_y_m")
-    max_abs_psi_rad = renamed("max_abs_yaw_rad", "max_abs_psi_rad")
+    y_max_m = renamed("lateral_max_m")
+    y_min_m = renamed("lateral_min_m")
+    psi_max_rad = renamed("yaw_max_rad")
+    psi_min_rad = renamed("yaw_min_rad")
+    extrema_y_t_s = renamed("lateral_extrema_t_s")
+    extrema_y_m = renamed("lateral_extrema_m")
+    max_abs_y_m = renamed("max_abs_lateral_m")
+    max_abs_psi_rad = renamed("max_abs_yaw_rad")
 
     @property
     def message(self) -> str:

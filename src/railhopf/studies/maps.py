@@ -57,7 +57,7 @@ class AmplitudeMap:
     study: Study = field(repr=False, default=None)
     stats: dict = field(default_factory=dict)
 
-    delta_m = renamed("grazing_level_m", "delta_m")
+    delta_m = renamed("grazing_level_m")
 
     @property
     def speeds_kmh(self) -> np.ndarray:
