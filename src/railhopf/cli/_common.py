@@ -344,6 +344,14 @@ def parse_speeds(text: str, unit: str, name: str = "--speeds", limit: float | No
     return ms
 
 
+def threshold_arg(value, name: str = "--threshold") -> float | None:
+    """A hunting amplitude [m] given on the command line (None: the default); the error names it."""
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise ParameterError(f"{name}={value!r} m is not allowed: a hunting amplitude is a finite number > 0 m "
+                             "(e.g. 1e-3 for 1 mm)")
+    return value
+
+
 def speed_arg(value, unit: str, name: str = "--speed") -> float:
     """A speed given on the command line in ``unit`` -> m/s; the error names it as the user typed it."""
     from ._guard import MAX_SPEED_MS, MIN_SPEED_MS

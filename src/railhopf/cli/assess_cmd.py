@@ -7,7 +7,6 @@ verdict per operating speed. Exit code 3 when a stage failed or a critical speed
 
 from __future__ import annotations
 
-import math
 import re
 import time
 from pathlib import Path
@@ -31,6 +30,7 @@ from ._common import (
     params_title,
     print_json,
     speed_arg,
+    threshold_arg,
     warn,
     with_option_groups,
 )
@@ -85,11 +85,7 @@ def assess_cmd(
     Exit code 3 when a stage failed or a critical speed was not found (the report says why)."""
     ops = tuple(speed_arg(v, unit, "--operating-speed") for v in (operating_speed or ()))
     top_ms = speed_arg(top, unit, "--top") if top is not None else None
-    if threshold is not None and not (math.isfinite(threshold) and threshold > 0):
-        from ..errors import ParameterError
-
-        raise ParameterError(f"--threshold={threshold!r} m is not allowed: a hunting amplitude is a finite number "
-                             "> 0 m (e.g. 1e-3 for 1 mm)")
+    threshold_arg(threshold)
     if tolerances is not None:
         _guard.check_input_file(tolerances, "--tolerances")
     if tolerance_method not in TOLERANCE_METHODS:

@@ -28,6 +28,7 @@ from ._common import (
     print_json,
     scheduler_option,
     speed_arg,
+    threshold_arg,
     vmax_option,
     vmin_option,
     warn,
@@ -74,9 +75,7 @@ def critical_speed_cmd(
         if not (math.isfinite(resolution) and resolution > 0):
             raise ParameterError(f"--resolution={resolution!r} m/s is not allowed: the bracket width is a finite "
                                  "number > 0 m/s (e.g. 0.1)")
-        if threshold is not None and not (math.isfinite(threshold) and threshold > 0):
-            raise ParameterError(f"--threshold={threshold!r} m is not allowed: a hunting amplitude is a finite "
-                                 "number > 0 m (e.g. 1e-3 for 1 mm)")
+        threshold_arg(threshold)
     elif top is not None or threshold is not None:
         raise ParameterError("--top and --threshold belong to --nonlinear: add --nonlinear")
     params = params_spec.resolve()
