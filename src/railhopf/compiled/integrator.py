@@ -1183,11 +1183,14 @@ def integrate(rhs, jac, dfdV, switch_values, swc, ns, track, speed_positive, z0,
         n_rhs += 1
         # a start exactly on a surface takes the side the flow moves into
         moved = False
+        probed = False
         for k in range(ns):
             if gv[k] == 0.0:
-                for i in range(d):
-                    tmp[i] = z[i] + 1e-9 * f[i]
-                _swv(kf)(tmp, p, gnew)
+                if not probed:  # one probe along f serves every surface the start lies on
+                    for i in range(d):
+                        tmp[i] = z[i] + 1e-9 * f[i]
+                    _swv(kf)(tmp, p, gnew)
+                    probed = True
                 if gnew[k] < 0.0:
                     side[k] = -1.0
                     moved = True
