@@ -2,7 +2,8 @@
 track) by attractors (``railhopf.attractors``) against DYTSI's down-sweep for the same answer.
 
     python benchmarks/bench_nonlinear_critical_speed.py                 # default starts, 2 workers
-    python benchmarks/bench_nonlinear_critical_speed.py --seeds 1,2     # one run per asymmetric seed alone
+    python benchmarks/bench_nonlinear_critical_speed.py --seeds 1,2,3   # one run per start set small, flange, asymmetric:SEED
+    python benchmarks/bench_nonlinear_critical_speed.py --seeds 1,2 --alone   # one run per asymmetric start alone
     python benchmarks/bench_nonlinear_critical_speed.py --window 4      # the persistence tests' windows doubled
     python benchmarks/bench_nonlinear_critical_speed.py --path-window 4 # the path's windows doubled
     python benchmarks/bench_nonlinear_critical_speed.py --model survey-wheelset --resolution 0.02
@@ -198,7 +199,9 @@ def main(argv=None) -> int:
     ap.add_argument("--path-window", type=float, default=AttractorOptions().path_window_s,
                     help="window length of the starts, the down-sweep and the ramps [s]")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--seeds", default=None, help="comma-separated seeds: one run per seed, its asymmetric start alone")
+    ap.add_argument("--seeds", default=None,
+                    help="comma-separated seeds: one run per seed, the default start set with asymmetric:SEED")
+    ap.add_argument("--alone", action="store_true", help="with --seeds: the asymmetric start alone")
     ap.add_argument("--json", type=Path, default=None, help="write every result's to_dict() here")
     ap.add_argument("--record-state", type=float, default=None, metavar="SPEED",
                     help="print the hunting state carried to SPEED [m/s] (flange start, down-sweep, ramp) and stop")
@@ -257,8 +260,11 @@ def main(argv=None) -> int:
             a.json.write_text(json.dumps(rows, indent=1))
         return 0
     runs = [("starts small, flange, asymmetric:1", None)]
-    if a.seeds:
+    if a.seeds and a.alone:
         runs = [(f"start asymmetric:{s} alone", (f"asymmetric:{int(s)}",)) for s in a.seeds.split(",")]
+    elif a.seeds:
+        runs = [(f"starts small, flange, asymmetric:{int(s)}", ("small", "flange", f"asymmetric:{int(s)}"))
+                for s in a.seeds.split(",")]
     out = []
     for label, starts in runs:
         runner = make_runner("threads", a.workers)

@@ -2,6 +2,7 @@
 
     python benchmarks/bench_vehicle_integrators.py            # ~3 min on 2 cores
     python benchmarks/bench_vehicle_integrators.py --quick    # ours only, ~20 s
+    python benchmarks/bench_vehicle_integrators.py --envelope # the attractor search's pair, ~1 min
 
 The car (``cooperrider-car --preset dytsi``, 66 states, DYTSI's tabulated contact) in the two
 regimes of a speed sweep, at DYTSI's tolerances (rtol 1e-6, atol 1e-8), 10 s from the
@@ -20,6 +21,12 @@ Printed, side by side in one run:
    steps an explicit method would take if the 250-270 Hz wheel bounce did not have to be
    resolved (a contact damping element, a quasi-static normal contact). Left undamped, the
    unresolved bounce can blow up, which is printed as "diverged".
+
+``--envelope``: what the attractor search (``railhopf.attractors``) measures, the hunting's
+envelope (max and min of ws1's lateral displacement over 4 s), on the car's cycles at 110, 90
+and 75 m/s (carried down from a 5 mm start at 120 m/s) and on its non-periodic hunting at
+56 m/s (the recorded state of tests/test_attractors.py), by DOP853 and RK45 at the search's
+tolerances (rtol 1e-6, atol 1e-9) against DOP853 at rtol 1e-10: relative error and CPU.
 """
 
 from __future__ import annotations
@@ -126,14 +133,60 @@ def scipy_side(rh, v: float, window: float) -> None:
         print(f"| {label} | {len(sol.t) - 1} | {sol.nfev} |", flush=True)
 
 
+def envelope(rh) -> None:
+    import sys
+
+    from railhopf.simulation import IntegratorOptions, simulate
+
+    p = rh.load_preset("dytsi", model="cooperrider-car")
+    m = p.model
+    lat = m.lateral_index
+    ok, x = m.equilibrium_packed(120.0, m.pack(p))
+    x = np.array(x, float)
+    x[lat] += 5e-3
+    carry = IntegratorOptions(rtol=1e-8, atol=1e-11)
+    tr = simulate(p, 120.0, x, 10.0, options=carry)
+    ref = IntegratorOptions(rtol=1e-10, atol=1e-13)
+    pairs = [("DOP853", IntegratorOptions(rtol=1e-6, atol=1e-9)), ("RK45", IntegratorOptions(rtol=1e-6, atol=1e-9,
+                                                                                             method="RK45"))]
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from test_attractors import CAR_STATE_56
+
+    starts = []
+    for V in (110.0, 90.0, 75.0):
+        tr = simulate(p, V, tr.final_state, 10.0, options=carry)
+        starts.append((V, np.asarray(tr.final_state)))
+    starts.append((56.0, np.asarray(CAR_STATE_56, float)))
+    print("\n| V [m/s] | max y, rtol 1e-10 [m] | DOP853: rel. error of max / min, CPU [s] | RK45: the same | "
+          "CPU RK45 / DOP853 |\n|---:|---:|---|---|---:|")
+    for V, x0 in starts:
+        r0 = simulate(p, V, x0, 4.0, options=ref)
+        y0 = r0.states[:, lat]
+        cells, cpu = [], []
+        for _, o in pairs:
+            simulate(p, V, x0, 0.01, options=o)
+            t0 = time.process_time()
+            r = simulate(p, V, x0, 4.0, options=o)
+            cpu.append(time.process_time() - t0)
+            y = r.states[:, lat]
+            cells.append(f"{abs(y.max() - y0.max()) / abs(y0.max()):.1e} / {abs(y.min() - y0.min()) / abs(y0.min()):.1e}, "
+                         f"{cpu[-1]:.2f}")
+        print(f"| {V:g} | {y0.max():.6e} | {cells[0]} | {cells[1]} | {cpu[1] / cpu[0]:.2f} |", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="railhopf's runs only, 126 m/s and 100 m/s")
     ap.add_argument("--window", type=float, default=0.25, help="scipy's hunting window [s] (default 0.25)")
     ap.add_argument("--scipy-only", action="store_true", help="only part 3 (the step counts against scipy)")
+    ap.add_argument("--envelope", action="store_true", help="only the hunting envelope by DOP853 and RK45")
     args = ap.parse_args()
     import railhopf as rh
 
+    if args.envelope:
+        print(f"machine: {machine()}")
+        envelope(rh)
+        return
     print(f"machine: {machine()}; rtol {RTOL:g}, atol {ATOL:g}")
     if args.scipy_only:
         scipy_side(rh, 120.0, args.window)

@@ -242,6 +242,67 @@ def test_serial_bisection_and_threaded_trisection_bracket_the_same_fold(survey, 
         assert lo - 0.02 <= fold <= hi + 0.02
 
 
+def test_every_hunting_start_is_a_chain_and_chains_ending_on_one_cycle_are_refined_once(survey_fine):
+    """survey2012's three starts all hunt on its one symmetric cycle: each is carried down as a
+    chain of its own, the three end their sweeps on that periodic cycle at the same speed, so only
+    the first is refined and the others name it."""
+    rows = {c["chain"]: c for c in survey_fine.chains}
+    assert set(rows) == {"small", "flange", "asymmetric:1"}
+    assert rows["small"]["refined"] and rows["small"]["same_attractor_as"] is None
+    assert rows["small"]["starts"] == ["small", "flange", "asymmetric:1"]
+    for name in ("flange", "asymmetric:1"):
+        assert rows[name]["same_attractor_as"] == "small" and not rows[name]["refined"]
+    sweeps = {r["chain"] for r in survey_fine.attractors if r["stage"] == "sweep"}
+    refined = {r["chain"] for r in survey_fine.attractors if r["stage"] == "refine"}
+    assert sweeps == set(rows) and refined and all(c.startswith("small@") for c in refined)
+
+
+def test_the_lowest_death_is_cross_examined_from_the_other_paths_states(survey):
+    """Between its fold (156.53 km/h) and its Hopf point (160 km/h) survey2012 has two stable
+    motions, rest and the hunting cycle. A path whose state at 158 km/h lies near rest dies there;
+    the cross-examination tests the other paths' states at that speed: the one on the cycle
+    persists, and that path comes back with its bracket top moved down to 158 km/h. A path whose
+    ramp did not get down to that speed is not tested; when every state dies, the lowest path
+    counts the states that confirmed its death."""
+    from railhopf.attractors.search import _cross_examine
+    from railhopf.execution.runners import managed_runner
+
+    v = 158.0 / 3.6
+    cycle = rh.simulate(survey, v, (8e-3, 0.0, 0.0, 0.0), 20.0).final_state   # the 9.37 mm flange cycle
+    rest = np.array([1e-6, 0.0, 0.0, 0.0])
+    assert float(np.max(np.abs(rh.simulate(survey, v, cycle, 4.0).states[:, 0]))) > 9e-3  # on the cycle
+
+    def path(name, hi, lo, speed, x):
+        return {"name": name, "hi": hi, "lo": lo, "lo_tested": True, "ramp": {"speeds_ms": np.array([speed]),
+                                                                             "states": np.array([x], float)}}
+
+    paths = [path("near-rest", v + 0.2, v, v, rest), path("cycle", v + 0.6, v + 0.3, v, cycle),
+             path("stopped-above", v + 0.6, v + 0.4, v + 0.3, cycle)]
+    records = []
+    with managed_runner("serial") as run:
+        revived = _cross_examine(run, survey, paths, AttractorOptions(), 10.0, records)
+        assert revived is paths[1] and paths[1]["hi"] == v and not paths[1]["lo_tested"]
+        assert [(name, r["verdict"]) for name, r in records] == [("cycle", "persists")]
+        both_rest = [path("a", v + 0.2, v, v, rest), path("b", v + 0.6, v + 0.3, v, rest)]
+        assert _cross_examine(run, survey, both_rest, AttractorOptions(), 10.0, records) is None
+    assert both_rest[0]["examined_by"] == 1 and records[-1][0] == "b" and records[-1][1]["verdict"] == "dies"
+
+
+def test_the_vehicles_pair_gives_the_envelope_of_a_tight_integration(car):
+    """The search integrates a vehicle with RK45 at rtol 1e-6 (cheaper where the contact table
+    holds the steps short): over 1 s of the car's non-periodic hunting at 56 m/s its envelope is
+    that of DOP853 at rtol 1e-10 to 1e-5 (benchmarks/bench_vehicle_integrators.py --envelope:
+    within 1.3e-6 on the car's hunting at 56-110 m/s over 4 s)."""
+    from railhopf.simulation import IntegratorOptions
+
+    integ = AttractorOptions().integrator_for(car.model)
+    assert integ.method == "RK45" and AttractorOptions().integrator_for(rh.load_preset("survey2012").model).method == "DOP853"
+    lat = car.model.lateral_index
+    y = rh.simulate(car, 56.0, CAR_STATE_56, 1.0, options=integ).states[:, lat]
+    y_ref = rh.simulate(car, 56.0, CAR_STATE_56, 1.0, options=IntegratorOptions(rtol=1e-10, atol=1e-13)).states[:, lat]
+    assert y.max() == pytest.approx(y_ref.max(), rel=1e-5) and y.min() == pytest.approx(y_ref.min(), rel=1e-5)
+
+
 def test_exported_under_a_name_that_does_not_clash():
     from railhopf.continuation import nonlinear_critical_speed as fold_based
 
@@ -375,7 +436,7 @@ def test_car_hunts_at_55_5_with_dytsis_amplitude(car):
     assert r["verdict"] == "persists", r["reason"]
     # DYTSI's refinement from 56 m/s: steady at 55.5 m/s with max|y| 8.4898 mm; 0.5 %: the window
     # maxima of this non-periodic motion scatter by ~0.1 %, DYTSI's come from another path and
-    # another integrator (BDF against DOP853, both rtol 1e-6)
+    # another integrator (BDF against RK45, both rtol 1e-6)
     assert r["amplitude_m"] == pytest.approx(8.4897764406e-3, rel=5e-3)
     assert r["grazing_contact"] is False and 0 < r["grazing_clearance_m"] < 1e-3   # near, not at, a flange
     assert 4.6 < r["frequency_hz"] < 4.9

@@ -129,11 +129,12 @@ BOGIE_137 = (
 )
 
 
-def test_tangent_vector_grows_as_the_variational_matrix_applied_to_it():
+@pytest.mark.parametrize("pair", [0, 1], ids=["DOP853", "RK45"])
+def test_tangent_vector_grows_as_the_variational_matrix_applied_to_it(pair):
     """One interval of the tangent method against the full variational flow: from the same state
     and the same vector, log |Phi v|_w (Phi by the compiled integrator's variational equations, J
-    exact) and the tangent method's log growth (J v by a difference quotient, its own DOP853
-    loop) on the bogie's chaotic attractor, where the vector grows e^2-fold in 0.5 s."""
+    exact) and the tangent method's log growth (J v by a difference quotient, its own DOP853 or
+    RK45 loop) on the bogie's chaotic attractor, where the vector grows e^2-fold in 0.5 s."""
     from railhopf.compiled import integrator as L
     from railhopf.compiled.engines import engine
     from railhopf.models import get_model, load_preset
@@ -149,7 +150,7 @@ def test_tangent_vector_grows_as_the_variational_matrix_applied_to_it():
     fl = L.Flow._make(eng.loop.flow(*eng.args, x, T, V, m.pack(p), rtol, atol, 0.0, 0.0, 10_000_000, True, True))
     u = fl.Phi @ v0
     st, k, xT, vT, logs, *_ = _tangent_lyapunov(m.pointers[0], x, v0.copy(), w, V, m.pack(p), T, 1, rtol, atol,
-                                                10_000_000)
+                                                10_000_000, pair)
     assert st == L.ST_SUCCESS and k == 1
     assert np.log(np.linalg.norm(u / w)) > 1.5   # a strongly growing direction: a test with teeth
     # measured 3.8e-5 (1e-8 relative from the difference quotient; the rest is the two integrators'
@@ -167,3 +168,7 @@ def test_tangent_method_refuses_more_than_one_exponent_and_unknown_methods():
         lyapunov_exponents(p, 40.0, (0.01, 0, 0, 0), 1.0, method="tangnet")
     with pytest.raises(rh.ParameterError, match="separation=0"):
         lyapunov_exponents(p, 40.0, (0.01, 0, 0, 0), 1.0, method="separation", separation=0)
+    with pytest.raises(rh.ParameterError, match="did you mean 'RK45'"):
+        lyapunov_exponents(p, 40.0, (0.01, 0, 0, 0), 1.0, method="tangent", pair="RK54")
+    with pytest.raises(rh.ParameterError, match="only the 'tangent' method"):
+        lyapunov_exponents(p, 40.0, (0.01, 0, 0, 0), 1.0, method="variational", pair="RK45")

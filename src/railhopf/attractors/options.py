@@ -217,8 +217,9 @@ class AttractorOptions:
         'auto' (a model with at most ``lyapunov_max_states`` states whose lowest attractor is
         periodic), True or False: also compute the fold of cycles by continuation.
     integrator : IntegratorOptions or None
-        Options of the simulations (None: rtol 1e-8, atol 1e-11 for at most 8 states; rtol 1e-6,
-        atol 1e-9 for a vehicle, DYTSI's tolerances).
+        Options of the simulations (None: DOP853 at rtol 1e-8, atol 1e-11 for at most 8 states;
+        RK45 at rtol 1e-6, atol 1e-9 for a vehicle, DYTSI's relative tolerance). The tangent
+        method of the Lyapunov exponent integrates with the same pair.
     """
 
     window_s: float = 2.0
@@ -296,10 +297,13 @@ class AttractorOptions:
         if self.integrator is not None:
             return self.integrator
         # a vehicle's envelope is converged to 1e-3 between windows: rtol 1e-6 (DYTSI's) costs a
-        # third of 1e-8 there; the wheelset is cheap at 1e-8 (the sweeps' tolerance)
+        # third of 1e-8 there. Its hunting steps are held short by the contact table's features,
+        # not by accuracy: RK45 gives the car's envelope within 1.3e-6 of rtol 1e-10 (DOP853
+        # within 1.4e-6) at 0.3-0.6 of DOP853's CPU (docs/integrator.md). The wheelset is cheap
+        # at 1e-8 (the sweeps' tolerance)
         if model.dim <= self.lyapunov_max_states:
             return IntegratorOptions(rtol=1e-8, atol=1e-11)
-        return IntegratorOptions(rtol=1e-6, atol=1e-9)
+        return IntegratorOptions(rtol=1e-6, atol=1e-9, method="RK45")
 
     def to_dict(self) -> dict:
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "integrator"}

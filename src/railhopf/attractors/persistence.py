@@ -114,6 +114,9 @@ class SpeedTask:
     mode: str                # 'start', 'sweep' or 'refine'
     options: object          # AttractorOptions
     tag: str = ""
+    #: give a non-periodic attractor its largest Lyapunov exponent now (False: the caller
+    #: classifies the records it keeps, with :func:`classify`)
+    classify: bool = True
 
 
 def equilibrium(model, params, speed) -> tuple[bool, np.ndarray]:
@@ -266,19 +269,48 @@ def _describe(task, tr, y_eq, hunting, o, integ, lyapunov_exponents) -> dict:
     if motion == "periodic" or motion.startswith("period-"):
         k = 1 if motion == "periodic" else int(motion.split("-")[1])
         out["period_s"] = k / freq if freq > 0 else nan
-    elif motion == "non-periodic" and o.lyapunov_for(model) is not None:
-        res = lyapunov_exponents(params, task.speed_ms, np.asarray(tr.final_state, float), o.lyapunov_time_s,
-                                 renormalisation_interval=o.window_s / 10, rtol=integ.rtol, atol=integ.atol,
-                                 method=o.lyapunov_for(model))
-        if res.status.ok:
-            lam = res.largest_per_s
-            out["lyapunov_per_s"] = lam
-            # positive beyond the scatter of its own running estimate: chaos; a torus has a
-            # neutral largest exponent, whose finite-time estimate scatters around 0
-            motion = "chaotic" if lam > 0 and lam > float(res.spread_per_s[0]) else "quasi-periodic"
+    elif motion == "non-periodic" and task.classify and o.lyapunov_for(model) is not None:
+        motion, out["lyapunov_per_s"] = _by_exponent(params, task.speed_ms, tr.final_state, o, integ,
+                                                     lyapunov_exponents)
     out["motion"] = motion
     return out
 
 
-__all__ = ["Verdict", "envelope_verdict", "trend_verdict", "run_speed", "SpeedTask", "equilibrium", "PERSISTS", "DIES",
-           "UNDECIDED", "COLLAPSE_DROP"]
+def _by_exponent(params, speed, x, o, integ, lyapunov_exponents) -> tuple[str, float]:
+    """(motion, largest exponent [1/s]) of a non-periodic attractor through state x."""
+    how = o.lyapunov_for(params.model)
+    res = lyapunov_exponents(params, speed, np.asarray(x, float), o.lyapunov_time_s,
+                             renormalisation_interval=o.window_s / 10, rtol=integ.rtol, atol=integ.atol,
+                             method=how, pair=integ.method if how == "tangent" else "DOP853")
+    if not res.status.ok:
+        return "non-periodic", float("nan")
+    lam = res.largest_per_s
+    # positive beyond the scatter of its own running estimate: chaos; a torus has a neutral
+    # largest exponent, whose finite-time estimate scatters around 0
+    return ("chaotic" if lam > 0 and lam > float(res.spread_per_s[0]) else "quasi-periodic"), lam
+
+
+@dataclass(frozen=True)
+class ClassifyTask:
+    """The Lyapunov exponent of one record's attractor (picklable)."""
+
+    params: object
+    speed_ms: float
+    x: tuple
+    options: object          # AttractorOptions
+
+
+def classify(task: ClassifyTask) -> dict:
+    """{'motion', 'lyapunov_per_s', 'cpu_s'} of the non-periodic attractor through ``task.x``
+    (the record's final state), as a test with ``classify=True`` gives it."""
+    from ..simulation.lyapunov import lyapunov_exponents
+
+    cpu0 = time.thread_time()
+    o = task.options
+    motion, lam = _by_exponent(task.params, task.speed_ms, task.x, o, o.integrator_for(task.params.model),
+                               lyapunov_exponents)
+    return {"motion": motion, "lyapunov_per_s": lam, "cpu_s": time.thread_time() - cpu0}
+
+
+__all__ = ["Verdict", "envelope_verdict", "trend_verdict", "run_speed", "SpeedTask", "classify", "ClassifyTask",
+           "equilibrium", "PERSISTS", "DIES", "UNDECIDED", "COLLAPSE_DROP"]

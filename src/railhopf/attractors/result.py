@@ -68,9 +68,10 @@ class NonlinearCriticalSpeedResult:
     message : str
     provenance : Provenance
     chains : tuple of dict
-        One per distinct attractor at the top speed: its starts, the lowest speed where it
-        hunted, where it died, and whether its bracket was refined (only the chains within one
-        sweep step of the lowest are).
+        One per hunting start: the lowest speed where it hunted, where it died, whether its
+        bracket was refined (only the chains within one sweep step of the lowest are, and of
+        chains that end their sweep on one periodic cycle only the first: ``same_attractor_as``
+        names it, ``starts`` lists the starts it stands for) and the path of its bracket.
     """
 
     nonlinear_critical_speed_ms: float

@@ -5,11 +5,12 @@ Stages (each runs its independent pieces in parallel on a runner of
 ``railhopf.execution.runners``):
 
 1. *starts* -- every :class:`~railhopf.attractors.options.Start` is simulated at the top speed;
-   starts that reach the same attractor (envelope and lean within 1 %, same kind of motion)
-   share one chain;
+   each start that hunts is a chain of its own (starts on one cycle, at other phases, can land on
+   different attractors further down);
 2. *down-sweep* -- each chain steps down by ``step_fraction`` times the linear critical speed,
    every speed continuing from the previous speed's final state, until the hunting dies
-   (:func:`~railhopf.attractors.persistence.run_speed`);
+   (:func:`~railhopf.attractors.persistence.run_speed`); chains that end on one periodic cycle
+   (envelope and lean within 1 %) at the same speed are one attractor, refined once;
 3. *refinement* -- the lowest hunting of the sweep is carried down a slow ramp (one sweep step
    per sweep observation, :mod:`railhopf.attractors.carry`) until its envelope collapses; then
    constant-speed persistence tests, each started from the ramp's state at its own speed (no
@@ -18,7 +19,9 @@ Stages (each runs its independent pieces in parallel on a runner of
    57 m/s), cut the bracket [collapse, lowest hunting] into k + 1 parts per round (k = the
    runner's workers shared among the chains: bisection on one worker) down to the resolution.
    Where the hunting persists at the ramp's collapse speed (the ramp fell off early) it is
-   carried down again from there.
+   carried down again from there. A path that has died above the lowest speed at which
+   another path hunts is left (it cannot hold the answer). The non-periodic attractors of the
+   refinement get their Lyapunov exponent afterwards, on the path that brackets each chain.
 
 References: Seydel, *Practical Bifurcation and Stability Analysis* (2010), Ch. 2 and 7 (brute
 force, attractor following, ghosts of folds); Kuznetsov, *Elements of Applied Bifurcation
@@ -40,7 +43,7 @@ from ..models.params import model_of
 from ..results import Provenance, Status
 from .carry import RampTask, carried_state, carry
 from .options import DEFAULT_STARTS, AttractorOptions, Start
-from .persistence import PERSISTS, SpeedTask, equilibrium, run_speed
+from .persistence import PERSISTS, ClassifyTask, SpeedTask, classify, equilibrium, run_speed
 from .result import NonlinearCriticalSpeedResult, row_of
 
 #: starts whose attractors at the top speed agree to this fraction of the envelope share a chain
@@ -241,11 +244,11 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                 hunting = rec["verdict"] == PERSISTS and rec["amplitude_m"] > options.hunting_threshold_m
                 chain = None
                 if hunting:
-                    chain = next((c for c in chains if _same(c["rep"], rec)), None)
-                    if chain is None:
-                        chain = {"name": s.label, "rep": rec, "starts": []}
-                        chains.append(chain)
-                    chain["starts"].append(s.label)
+                    # every hunting start is carried down on its own: starts on one cycle at the top
+                    # speed (the same envelope, at another phase) can land on different attractors
+                    # where the hunting turns non-periodic (the Cooperrider car below 69 m/s)
+                    chain = {"name": s.label, "rep": rec, "starts": [s.label]}
+                    chains.append(chain)
                 start_rows.append({**s.to_dict(), "speed_ms": top, "hunting": hunting,
                                    "chain": chain["name"] if chain else None,
                                    **{k: rec[k] for k in ("amplitude_m", "motion", "lean_m", "frequency_hz",
@@ -297,8 +300,20 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
             for r in out["records"]:
                 records_all.append((c["name"], r))
             hi = out["hi"] if out["hi"] is not None else top
+            last = next((r for r in reversed(out["records"]) if r["verdict"] == PERSISTS), c["rep"])
             c.update(hi=hi, x_hi=out["x_hi"] if out["hi"] is not None else c["rep"]["x_final"], lo=out["lo"],
-                     lo_tested=True, finished=out["lo"] is None, ramp=None)
+                     lo_tested=True, finished=out["lo"] is None, ramp=None, last=last)
+        # chains that end their sweep on one periodic cycle (the same envelope and lean, at the same
+        # lowest speed) are one attractor: only the first is refined. Non-periodic ends are kept
+        # apart, an envelope does not identify them
+        for i, c in enumerate(chains):
+            if c["finished"] or c["last"]["motion"] != "periodic":
+                continue
+            twin = next((d for d in chains[:i] if not d.get("same_as") and d["lo"] == c["lo"] and d["hi"] == c["hi"]
+                         and d["last"]["motion"] == "periodic" and _same(d["last"], c["last"])), None)
+            if twin is not None:
+                c["finished"], c["pruned"], c["same_as"] = True, True, twin["name"]
+                twin["starts"].extend(c["starts"])
         # 3. refinement. Only the chains that hunt within one step of the lowest are refined:
         # the nonlinear critical speed is the lowest chain's, and a chain that died a step above
         # it cannot hold it (the car's small cycle near its Hopf point dies at 110 m/s, its
@@ -325,9 +340,20 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                               "x_hi": c["x_hi"], "lo": c["lo"], "lo_tested": True, "ramp": None, "finished": False,
                               "gallop": gallop0})
         for _ in range(400):
+            # a path that died above the lowest speed where another hunts cannot hold the answer
+            # (a death in a constant-speed test from its own ramp's state: one after a sweep's
+            # jump in speed may be the jump's, the car's 4.4 m/s steps below 62 m/s)
+            best_hi = min((q["hi"] for q in paths), default=math.inf)
+            for q in paths:
+                if not q["finished"] and q.get("lo_at_speed") and q["lo_tested"] and q["lo"] >= best_hi:
+                    q["finished"] = q["bounded"] = True
             active = [q for q in paths if not q["finished"]]
             if not active:
-                break
+                revived = _cross_examine(run, params, paths, options, bottom, records_all)
+                if revived is None:
+                    break
+                revived.update(ramp=None, gallop=gallop0, finished=False, bounded=False)
+                continue
             # 3a. a path without carried states is carried down a ramp from its lowest hunting
             need = [q for q in active if q["ramp"] is None]
             if need:
@@ -363,7 +389,8 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                     speeds = [hi - (hi - lo) * j / (k + 1) for j in range(1, k + 1)]
                 for v in speeds:
                     x, _ = carried_state(q["ramp"], v)
-                    batch.append((q, SpeedTask(params, float(v), tuple(x), False, "refine", options, q["name"])))
+                    batch.append((q, SpeedTask(params, float(v), tuple(x), False, "refine", options, q["name"],
+                                               classify=False)))
             if not batch:
                 continue
             recs = _map(run, run_speed, [t for _, t in batch])
@@ -379,7 +406,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                         q["hi"], q["x_hi"] = r["speed_ms"], r["x_final"]
                         q["gallop"] = None  # bracketed from above: bisect from now on
                     else:
-                        q["lo"], q["lo_tested"] = r["speed_ms"], True
+                        q["lo"], q["lo_tested"], q["lo_at_speed"] = r["speed_ms"], True, True
                         break
                 if galloping and q["gallop"] is not None:
                     q["gallop"] *= 4
@@ -395,15 +422,27 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                 continue
             open_paths = [q for q in mine if q["lo"] is None]
             q = min(open_paths or mine, key=lambda q: q["hi"])
-            c.update(hi=q["hi"], lo=q["lo"], path=q["name"])
+            c.update(hi=q["hi"], lo=q["lo"], path=q["name"], examined_by=q.get("examined_by", 0))
+        # the refinement's non-periodic attractors get their exponent only on the path that
+        # brackets each chain (the attractor table's other refinement rows stay 'non-periodic'):
+        # the exponent costs two simulations, and the losing paths' tests were only probes
+        kept = {c["path"] for c in chains if c.get("path")}
+        todo = [r for name, r in records_all if name in kept and r["mode"] == "refine" and r["verdict"] == PERSISTS
+                and r["motion"] == "non-periodic"] if options.lyapunov_for(model) is not None else []
+        for r, got in zip(todo, _map(run, classify, [ClassifyTask(params, r["speed_ms"], tuple(r["x_final"]), options)
+                                                      for r in todo])):
+            r.update(motion=got["motion"], lyapunov_per_s=got["lyapunov_per_s"])
+            sim_extra.append((0.0, got["cpu_s"]))
         sim = sum(r["simulated_s"] for _, r in records_all) + sum(t for t, _ in sim_extra)
         cpu = sum(r["cpu_s"] for _, r in records_all) + sum(u for _, u in sim_extra)
 
         chain_rows = [{"chain": c["name"], "starts": c["starts"], "lowest_hunting_ms": c["hi"],
-                       "died_at_ms": c["lo"], "refined": not c.get("pruned", False), "path": c.get("path")}
+                       "died_at_ms": c["lo"], "refined": not c.get("pruned", False), "path": c.get("path"),
+                       "examined_by_paths": c.get("examined_by", 0), "same_attractor_as": c.get("same_as")}
                       for c in chains]
-        bracketed = [c for c in chains if c["lo"] is not None]
-        open_ = [c for c in chains if c["lo"] is None]
+        chains_kept = [c for c in chains if not c.get("same_as")]
+        bracketed = [c for c in chains_kept if c["lo"] is not None]
+        open_ = [c for c in chains_kept if c["lo"] is None]
         if open_:
             low = min(open_, key=lambda c: c["hi"])
             return done(Status.NOT_FOUND, f"hunting persists down to vmin={bottom:g} m/s (chain {low['name']}, "
@@ -413,8 +452,12 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
         lo, hi = best["lo"], best["hi"]
         v_nl = 0.5 * (lo + hi)
         fold = _fold_check(params, records_all, best, lo, hi, resolution_ms, top, vc, options, model)
-        msg = (f"hunting persists at {hi:.6g} m/s and dies at {lo:.6g} m/s (chain {best.get('path', best['name'])}, "
-               f"{len(chains)} distinct attractor{'s' if len(chains) > 1 else ''} at {top:.6g} m/s{raised})")
+        crossed = best.get("examined_by", 0)
+        also = (f" and from the hunting state{'s' if crossed > 1 else ''} of {crossed} other path{'s' if crossed > 1 else ''}"
+                " there" if crossed else "")
+        msg = (f"hunting persists at {hi:.6g} m/s and dies at {lo:.6g} m/s{also} (chain "
+               f"{best.get('path', best['name'])}, {len(chains)} hunting start{'s' if len(chains) > 1 else ''} at "
+               f"{top:.6g} m/s{raised})")
         if fold is not None:
             msg += (f"; fold of cycles by continuation {fold['speed_ms']:.6g} m/s "
                     f"({'agrees' if fold['agrees'] else 'does not agree'})" if fold["status"] in ("success",)
@@ -425,6 +468,43 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
             # only to the resolution
             v_nl, method = fold["speed_ms"], "fold of cycles (continuation), confirmed by attractors"
         return done(Status.SUCCESS, msg, v=v_nl, bracket=(lo, hi), fold=fold, chains=chain_rows, method=method)
+
+
+def _cross_examine(run, params, paths, options, bottom, records_all):
+    """Test the lowest bracket's lower end from every other path's carried state there.
+
+    Each path's bisection tests the states of its own ramp; where the hunting is non-periodic
+    and several attractors coexist (the Cooperrider car at 55-56 m/s) one path's state can die
+    where another's lives. The death that ends the search must hold for all of them: every
+    other path whose ramp passed that speed still hunting is tested there. Returns the first
+    path whose state persists, its bracket top moved down to that speed (to be carried down
+    again), or None when every state dies (or there is nothing to cross-examine).
+    """
+    done = [q for q in paths if q["lo"] is not None]
+    if not done or any(q["lo"] is None for q in paths):
+        return None
+    best = min(done, key=lambda q: q["hi"])
+    v = best["lo"]
+    others = [q for q in paths if q is not best and q["ramp"] is not None and q["ramp"]["speeds_ms"].size
+              and q["ramp"]["speeds_ms"][0] <= v + 1e-9 and v not in q.setdefault("examined_at", set())]
+    if not others or v <= bottom * (1 + 1e-12):
+        return None
+    tasks = []
+    for q in others:
+        q["examined_at"].add(v)
+        x, _ = carried_state(q["ramp"], v)
+        tasks.append(SpeedTask(params, float(v), tuple(x), False, "refine", options, q["name"], classify=False))
+    recs = _map(run, run_speed, tasks)
+    revived = None
+    for q, r in zip(others, recs):
+        records_all.append((q["name"], r))
+        if r["verdict"] == PERSISTS and revived is None:
+            revived = q
+            q["hi"], q["x_hi"], q["lo_at_speed"] = r["speed_ms"], r["x_final"], False
+            q["lo_tested"] = False   # its own death (above, or below) is replaced by its new ramp's
+    if revived is None:
+        best["examined_by"] = best.get("examined_by", 0) + len(others)
+    return revived
 
 
 def _fold_check(params, records_all, chain, lo, hi, resolution_ms, top, vc, options, model):

@@ -108,6 +108,12 @@ _B = np.ascontiguousarray(TB.B, dtype=np.float64)
 _E3 = np.ascontiguousarray(TB.E3, dtype=np.float64)
 _E5 = np.ascontiguousarray(TB.E5, dtype=np.float64)
 _NST = 12
+_A45 = np.ascontiguousarray(TB.RK45_A, dtype=np.float64)
+_B45 = np.ascontiguousarray(TB.RK45_B, dtype=np.float64)
+_E45 = np.ascontiguousarray(TB.RK45_E, dtype=np.float64)
+_NST45 = TB.RK45_N_STAGES
+#: the Runge-Kutta pairs of the tangent method (``IntegratorOptions.method``)
+PAIRS = ("DOP853", "RK45")
 #: the relative size of the difference step of J v (the square root of the float64 epsilon: the
 #: truncation error of the one-sided quotient and its rounding error are then both ~1e-8)
 FD_STEP = 1.4901161193847656e-08
@@ -144,11 +150,15 @@ def _wnorm(z, d, w):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, max_steps):
+def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, max_steps, pair):
     """Integrate x' = f(x), v' = J(x) v over ``n_intervals`` intervals of ``interval`` [s] with
-    DOP853 (scipy's controller, error norm on x only), renormalising v to unit w-scaled length
-    at the end of each; returns (status, intervals done, x, v, log growth per interval,
-    accepted, rejected, right-hand sides)."""
+    DOP853 (``pair`` 0) or Dormand and Prince's 5(4) pair (``pair`` 1), scipy's controller and
+    error norm on x only, renormalising v to unit w-scaled length at the end of each; returns
+    (status, intervals done, x, v, log growth per interval, accepted, rejected, right-hand
+    sides)."""
+    rk45 = pair == 1
+    nst = _NST45 if rk45 else _NST
+    expo = -1.0 / 5.0 if rk45 else -1.0 / 8.0
     d = x0.shape[0]
     n = 2 * d
     z = np.empty(n)
@@ -188,7 +198,7 @@ def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, m
     for i in range(d):
         d2 += ((znew[i] - f[i]) / (atol + abs(z[i]) * rtol)) ** 2
     d2 = math.sqrt(d2 / d) / h0
-    h1 = max(1e-6, h0 * 1e-3) if (d1 <= 1e-15 and d2 <= 1e-15) else (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    h1 = max(1e-6, h0 * 1e-3) if (d1 <= 1e-15 and d2 <= 1e-15) else (0.01 / max(d1, d2)) ** (-expo)
     h = min(100.0 * h0, h1, interval)
     status = L.ST_SUCCESS
     k = 0
@@ -203,38 +213,49 @@ def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, m
             break
         for i in range(n):
             K[0, i] = f[i]
-        for s in range(1, _NST):
+        for s in range(1, nst):
             for i in range(n):
                 acc = 0.0
                 for j in range(s):
-                    acc += _A[s, j] * K[j, i]
+                    acc += (_A45[s, j] if rk45 else _A[s, j]) * K[j, i]
                 tmp[i] = z[i] + hs * acc
             _tangent_rhs(rhs, d, tmp, V, p, w, K[s], xp, fp)
         for i in range(n):
             acc = 0.0
-            for j in range(_NST):
-                acc += _B[j] * K[j, i]
+            for j in range(nst):
+                acc += (_B45[j] if rk45 else _B[j]) * K[j, i]
             znew[i] = z[i] + hs * acc
-        _tangent_rhs(rhs, d, znew, V, p, w, K[_NST], xp, fp)
-        n_rhs += 2 * _NST
-        e5, e3 = 0.0, 0.0
-        for i in range(d):
-            sc = atol + max(abs(z[i]), abs(znew[i])) * rtol
-            a5, a3 = 0.0, 0.0
-            for j in range(_NST + 1):
-                a5 += _E5[j] * K[j, i]
-                a3 += _E3[j] * K[j, i]
-            e5 += (a5 / sc) ** 2
-            e3 += (a3 / sc) ** 2
-        err = 0.0 if (e5 == 0.0 and e3 == 0.0) else hs * e5 / math.sqrt((e5 + 0.01 * e3) * d)
+        _tangent_rhs(rhs, d, znew, V, p, w, K[nst], xp, fp)
+        n_rhs += 2 * nst
+        if rk45:
+            # scipy's RK45 norm: RMS of h (K^T E) over atol + rtol max(|z|, |z_new|)
+            e = 0.0
+            for i in range(d):
+                sc = atol + max(abs(z[i]), abs(znew[i])) * rtol
+                a = 0.0
+                for j in range(nst + 1):
+                    a += _E45[j] * K[j, i]
+                e += (hs * a / sc) ** 2
+            err = math.sqrt(e / d)
+        else:
+            e5, e3 = 0.0, 0.0
+            for i in range(d):
+                sc = atol + max(abs(z[i]), abs(znew[i])) * rtol
+                a5, a3 = 0.0, 0.0
+                for j in range(nst + 1):
+                    a5 += _E5[j] * K[j, i]
+                    a3 += _E3[j] * K[j, i]
+                e5 += (a5 / sc) ** 2
+                e3 += (a3 / sc) ** 2
+            err = 0.0 if (e5 == 0.0 and e3 == 0.0) else hs * e5 / math.sqrt((e5 + 0.01 * e3) * d)
         if err < 1.0:  # False for NaN: rejected
-            factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
+            factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** expo)
             if rejected:
                 factor = min(1.0, factor)
             ok = True
             for i in range(n):
                 z[i] = znew[i]
-                f[i] = K[_NST, i]
+                f[i] = K[nst, i]
                 if not math.isfinite(z[i]) or abs(z[i]) > 1e10 and i < d:
                     ok = False
             if not ok:
@@ -262,7 +283,7 @@ def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, m
                 break
         else:
             n_rej += 1
-            h = hs * (max(0.2, 0.9 * err ** (-1.0 / 8.0)) if math.isfinite(err) else 0.2)
+            h = hs * (max(0.2, 0.9 * err ** expo) if math.isfinite(err) else 0.2)
             rejected = True
     return status, k, z[:d].copy(), z[d:].copy(), logs, n_acc, n_rej, n_rhs
 
@@ -280,7 +301,7 @@ MIN_STEPS_PER_INTERVAL = 20
 def lyapunov_exponents(params, speed: float, x0, duration: float, *, n_exponents: int = 1,
                        renormalisation_interval: float = 0.1, transient: float = 0.0, alignment_intervals: int = 10,
                        rtol: float = 1e-9, atol: float = 1e-12, method: str = "variational",
-                       separation: float = 1e-6) -> LyapunovResult:
+                       separation: float = 1e-6, pair: str = "DOP853") -> LyapunovResult:
     """The ``n_exponents`` largest Lyapunov exponents [1/s] at ``speed`` [m/s] from ``x0``.
 
     Parameters
@@ -314,6 +335,11 @@ def lyapunov_exponents(params, speed: float, x0, duration: float, *, n_exponents
         With 'separation': the distance of the two trajectories after each renormalisation, in
         units of the state scales (default 1e-6): far above the integration error (give tight
         tolerances) and far below the size of the motion.
+    pair : str
+        With 'tangent': the Runge-Kutta pair, 'DOP853' (default) or 'RK45' (the
+        ``IntegratorOptions.method`` of the simulations whose attractor it measures; cheaper
+        where the steps are held short by the vector field's features, as on a vehicle's contact
+        table). The other methods integrate with the compiled flow's DOP853.
 
     Returns
     -------
@@ -343,6 +369,12 @@ def lyapunov_exponents(params, speed: float, x0, duration: float, *, n_exponents
     if method != "variational" and n_exponents != 1:
         raise ParameterError(f"n_exponents={n_exponents!r} with method={method!r}: that method gives the largest "
                              "exponent only (n_exponents=1); use method='variational' for more")
+    if pair not in PAIRS:
+        raise ParameterError(f"pair={pair!r} is not a Runge-Kutta pair of the tangent method{closest(str(pair), PAIRS)}; "
+                             f"allowed: {', '.join(PAIRS)}")
+    if pair != "DOP853" and method != "tangent":
+        raise ParameterError(f"pair={pair!r} with method={method!r}: only the 'tangent' method has a choice of pair "
+                             "(the others integrate with the compiled flow's DOP853)")
     if not (isinstance(separation, (int, float)) and math.isfinite(separation) and 0 < separation < 1e-2):
         raise ParameterError(f"separation={separation!r} must be a finite number in (0, 1e-2) (state scales)")
     n_int = int(math.ceil(duration / renormalisation_interval - 1e-9))
@@ -353,7 +385,8 @@ def lyapunov_exponents(params, speed: float, x0, duration: float, *, n_exponents
     prov = Provenance.of(params, speed_ms=V, x0=x, duration_s=duration, transient_s=transient,
                          renormalisation_interval_s=renormalisation_interval, n_exponents=n_exponents,
                          rtol=rtol, atol=atol, method=method,
-                         **({"separation": separation} if method == "separation" else {}))
+                         **({"separation": separation} if method == "separation" else {}),
+                         **({"pair": pair} if method == "tangent" else {}))
 
     # the flow controls its step on the state alone: at (or within atol of) an equilibrium it
     # sees no error and would cross an interval in a few growing steps, leaving Phi, whose
@@ -375,7 +408,8 @@ def lyapunov_exponents(params, speed: float, x0, duration: float, *, n_exponents
         x = np.asarray(fl.xT)
     h = duration / n_int
     if method == "tangent":
-        return _by_tangent(model, params, eng, p, V, x, h, n_int, alignment_intervals, rtol, atol, prov)
+        return _by_tangent(model, params, eng, p, V, x, h, n_int, alignment_intervals, rtol, atol, prov,
+                           PAIRS.index(pair))
     if method == "separation":
         return _by_separation(model, params, run, V, x, h, n_int, alignment_intervals, separation, prov)
     Q = np.eye(d)[:, :n_exponents]
@@ -419,12 +453,12 @@ def _averaged(logs, h, n_align, V, interval, x, status, message, prov, method, d
                           np.asarray(x, float), status, message, prov, method, np.asarray(direction, float))
 
 
-def _by_tangent(model, params, eng, p, V, x, h, n_int, n_align, rtol, atol, prov) -> LyapunovResult:
+def _by_tangent(model, params, eng, p, V, x, h, n_int, n_align, rtol, atol, prov, pair) -> LyapunovResult:
     w = np.ascontiguousarray(model.x_scale(params)[0], dtype=float)
     v0 = _start_direction(model.dim, w)
     st, k, xe, v_end, logs, n_acc, n_rej, n_rhs = _tangent_lyapunov(
         model.pointers[0], np.ascontiguousarray(x, dtype=float), v0, w, float(V), p, float(h), n_align + n_int,
-        float(rtol), float(atol), 10_000_000)
+        float(rtol), float(atol), 10_000_000, pair)
     status = status_from_code(st)
     if status.ok:
         message = f"{n_int} renormalisations over {n_int * h:g} s ({n_acc} steps, {n_rej} rejected, {n_rhs} RHS)"
