@@ -121,12 +121,15 @@ def pair_crossings(p, lo: float, hi: float, band=(2.0, 6.0), step: float = 0.5, 
     return out
 
 
-CHECKS = {"tangent": ("tangent", None, None), "tangent_tight": ("tangent", 1e-10, 1e-13),
-          "separation_tight": ("separation", 1e-10, 1e-13)}
+#: label: (method, rtol, atol, Runge-Kutta pair); None: the search's own (RK45 at rtol 1e-6 on a vehicle)
+CHECKS = {"tangent": ("tangent", None, None, None), "tangent_tight": ("tangent", 1e-10, 1e-13, "DOP853"),
+          "separation_tight": ("separation", 1e-10, 1e-13, "DOP853"),
+          "tangent_dop853": ("tangent", None, None, "DOP853")}
+DEFAULT_CHECKS = ("tangent", "tangent_tight", "separation_tight")
 
 
 def classify(p, opts: AttractorOptions, speeds, duration: float, top: float | None = None,
-             checks=tuple(CHECKS)) -> list[dict]:
+             checks=DEFAULT_CHECKS) -> list[dict]:
     """The attractor at each speed as the search carries it there (flange start at the top, the
     stepped down-sweep, a ramp from the sweep speed above at the first ramp rate, a sweep test at
     the speed), then its largest Lyapunov exponent from the test's final state: one tangent vector
@@ -171,10 +174,11 @@ def classify(p, opts: AttractorOptions, speeds, duration: float, top: float | No
         row = {k: rec[k] for k in ("speed_ms", "verdict", "motion", "amplitude_m", "frequency_hz")}
         x = np.asarray(rec["x_final"])
         for label in checks:
-            method, rtol, atol = CHECKS[label]
+            method, rtol, atol, pair = CHECKS[label]
             c0 = time.process_time()
             lr = lyapunov_exponents(p, v, x, duration, renormalisation_interval=opts.window_s / 10,
-                                    rtol=rtol or integ.rtol, atol=atol or integ.atol, method=method)
+                                    rtol=rtol or integ.rtol, atol=atol or integ.atol, method=method,
+                                    **({"pair": pair or integ.method} if method == "tangent" else {}))
             # the states that carry the growth: the largest entries of the final unit tangent vector
             # in state scales
             u = np.abs(lr.direction / model.x_scale(p)[0])
@@ -221,7 +225,7 @@ def main(argv=None) -> int:
                          "two nearby trajectories, then stop")
     ap.add_argument("--lyapunov-time", type=float, default=AttractorOptions().lyapunov_time_s,
                     help="averaging time [s] of --classify")
-    ap.add_argument("--checks", default=",".join(CHECKS),
+    ap.add_argument("--checks", default=",".join(DEFAULT_CHECKS),
                     help=f"the estimates of --classify, comma-separated: {', '.join(CHECKS)}")
     a = ap.parse_args(argv)
     model = get_model(a.model)
