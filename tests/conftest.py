@@ -54,3 +54,16 @@ def no_leaked_global_state():
 
         changed = [k for k, v in matplotlib.rcParams.items() if k in rc and rc[k] != v and k != "backend"]
         assert not changed, f"test changed matplotlib rcParams: {changed[:5]}"
+
+
+@pytest.fixture
+def python_sigint():
+    """Python's own SIGINT handler for a test of Ctrl-C, restored afterwards. A test run started in
+    the background of a non-interactive shell (``cmd &``, nohup) inherits SIGINT ignored, and the
+    interpreter then installs no handler: ``_thread.interrupt_main`` does nothing, and a subprocess
+    ignores Ctrl-C too."""
+    import signal
+
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)

@@ -50,7 +50,7 @@ def test_start_beyond_a_state_limit_is_refused_and_a_vehicle_start_is_named():
     assert "Simulation — cooperrider-car, " in r.output  # the title names the model
 
 
-def test_ctrl_c_keeps_the_run_so_far_and_exits_130(tmp_path, monkeypatch):
+def test_ctrl_c_keeps_the_run_so_far_and_exits_130(tmp_path, monkeypatch, python_sigint):
     """Ctrl-C during a long run: the table and the CSV hold what was integrated, exit 130."""
     import _thread
     import threading

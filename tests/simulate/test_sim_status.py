@@ -145,7 +145,7 @@ def _interrupt_after(seconds):
     return timer
 
 
-def test_ctrl_c_during_one_long_compiled_run_ends_it_within_a_step():
+def test_ctrl_c_during_one_long_compiled_run_ends_it_within_a_step(python_sigint):
     """One long run (no chunks) runs its compiled loop in a worker thread: Ctrl-C stops it at its
     next step, well before the end, with every sample so far -- the same samples, bit for bit,
     as an uninterrupted run (the same steps up to there)."""
@@ -194,7 +194,7 @@ def test_a_short_run_stays_in_the_calling_thread():
         S._interruptible = real
 
 
-def test_steady_state_interrupted_raises():
+def test_steady_state_interrupted_raises(python_sigint):
     """A steady state measured on part of its window is none: Ctrl-C propagates."""
     timer = _interrupt_after(0.3)
     try:
