@@ -55,7 +55,7 @@ class NonlinearCriticalSpeedResult:
         whether one was touched.
     starts : tuple of dict
         Every start (kind, level, seed), its attractor at the top speed and the chain that
-        follows it (starts on the same attractor share one chain).
+        follows it (each hunting start its own).
     fold_check : dict or None
         The fold of cycles by continuation (``railhopf.continuation.nonlinear_critical_speed``)
         where it was computed: speed, status, difference and whether the two agree (the fold
