@@ -202,6 +202,8 @@ def test_survey_result_is_frozen_and_its_dict_has_the_keys(survey_fine):
     assert abs(d["linear_critical_speed_ms"] * 3.6 - 160.0) < 1e-3
     assert d["cost"]["simulated_s"] > 0 and d["cost"]["n_tests"] == len(d["attractors"])
     assert [s["seed"] for s in d["starts"]] == [0, 0, 1]
+    integ = d["provenance"]["options"]["integrator"]   # what the tests ran with, not the None asked for
+    assert integ["method"] == "DOP853" and integ["rtol"] == 1e-8 and integ["atol"] == 1e-11
     with pytest.raises(dataclasses.FrozenInstanceError):
         survey_fine.nonlinear_critical_speed_ms = 0.0
 

@@ -191,8 +191,9 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
     model, starts = _check_inputs(params, vmin, vmax, resolution_ms, starts, options)
     nan = float("nan")
     vc = nan
+    # the integrator the tests ran with, also where the options leave it to the model's size
     prov = Provenance.of(params, options, vmin_ms=vmin, vmax_ms=vmax, resolution_ms=resolution_ms,
-                         starts=[s.to_dict() for s in starts])
+                         starts=[s.to_dict() for s in starts], integrator=options.integrator_for(model))
 
     def result(status, message, v=nan, bracket=(nan, nan), rows=(), start_rows=(), fold=None, sim=0.0, cpu=0.0,
                n=0, lo_v=None, hi_v=None, describe=None, chains=(), method="attractors"):
