@@ -290,6 +290,21 @@ def test_the_lowest_death_is_cross_examined_from_the_other_paths_states(survey):
     assert both_rest[0]["examined_by"] == 1 and records[-1][0] == "b" and records[-1][1]["verdict"] == "dies"
 
 
+def test_a_path_that_died_above_another_paths_lowest_hunting_is_left():
+    """Only a constant-speed death from the path's own ramp leaves a path: one after the sweep's
+    jump in speed (the path's lower end before its first refinement test) does not."""
+    from railhopf.attractors.search import _leave_beaten
+
+    def path(hi, lo, at_speed, tested=True):
+        return {"hi": hi, "lo": lo, "lo_tested": tested, "lo_at_speed": at_speed, "finished": False}
+
+    paths = [path(55.2, 55.1, True), path(56.7, 56.4, True), path(57.8, 57.5, False), path(56.0, 55.9, True),
+             path(56.9, 56.5, True, tested=False)]
+    _leave_beaten(paths)
+    assert [q["finished"] for q in paths] == [False, True, False, True, False]
+    assert paths[1]["bounded"] and "bounded" not in paths[0]
+
+
 def test_the_vehicles_pair_gives_the_envelope_of_a_tight_integration(car):
     """The search integrates a vehicle with RK45 at rtol 1e-6 (cheaper where the contact table
     holds the steps short): over 1 s of the car's non-periodic hunting at 56 m/s its envelope is

@@ -341,13 +341,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                               "x_hi": c["x_hi"], "lo": c["lo"], "lo_tested": True, "ramp": None, "finished": False,
                               "gallop": gallop0})
         for _ in range(400):
-            # a path that died above the lowest speed where another hunts cannot hold the answer
-            # (a death in a constant-speed test from its own ramp's state: one after a sweep's
-            # jump in speed may be the jump's, the car's 4.4 m/s steps below 62 m/s)
-            best_hi = min((q["hi"] for q in paths), default=math.inf)
-            for q in paths:
-                if not q["finished"] and q.get("lo_at_speed") and q["lo_tested"] and q["lo"] >= best_hi:
-                    q["finished"] = q["bounded"] = True
+            _leave_beaten(paths)
             active = [q for q in paths if not q["finished"]]
             if not active:
                 revived = _cross_examine(run, params, paths, options, bottom, records_all)
@@ -469,6 +463,17 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
             # only to the resolution
             v_nl, method = fold["speed_ms"], "fold of cycles (continuation), confirmed by attractors"
         return done(Status.SUCCESS, msg, v=v_nl, bracket=(lo, hi), fold=fold, chains=chain_rows, method=method)
+
+
+def _leave_beaten(paths) -> None:
+    """Finish (``bounded``) every path that has died above the lowest speed at which any path
+    hunts: it cannot hold the answer. Only a death in a constant-speed test from the path's own
+    ramp counts; one after a sweep's jump in speed may be the jump's (the Cooperrider car's
+    4.4 m/s steps below 62 m/s)."""
+    best_hi = min((q["hi"] for q in paths), default=math.inf)
+    for q in paths:
+        if not q["finished"] and q.get("lo_at_speed") and q["lo_tested"] and q["lo"] >= best_hi:
+            q["finished"] = q["bounded"] = True
 
 
 def _cross_examine(run, params, paths, options, bottom, records_all):
