@@ -441,8 +441,9 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
         if open_:
             low = min(open_, key=lambda c: c["hi"])
             return done(Status.NOT_FOUND, f"hunting persists down to vmin={bottom:g} m/s (chain {low['name']}, "
-                        f"lowest test {low['hi']:.6g} m/s): the nonlinear critical speed is below the range; give a "
-                        "lower vmin", bracket=(nan, low["hi"]), chains=chain_rows)
+                        f"lowest test {low['hi']:.6g} m/s{raised}): the nonlinear critical speed is below the range; "
+                        "give a lower vmin, or a larger hunting threshold if that motion is not the hunting",
+                        bracket=(nan, low["hi"]), chains=chain_rows)
         best = min(bracketed, key=lambda c: c["hi"])
         lo, hi = best["lo"], best["hi"]
         v_nl = 0.5 * (lo + hi)
