@@ -129,7 +129,7 @@ BOGIE_137 = (
 )
 
 
-@pytest.mark.parametrize("pair", [0, 1], ids=["DOP853", "RK45"])
+@pytest.mark.parametrize("pair", ["METHOD_DOP853", "METHOD_RK45"], ids=["DOP853", "RK45"])
 def test_tangent_vector_grows_as_the_variational_matrix_applied_to_it(pair):
     """One interval of the tangent method against the full variational flow: from the same state
     and the same vector, log |Phi v|_w (Phi by the compiled integrator's variational equations, J
@@ -150,7 +150,7 @@ def test_tangent_vector_grows_as_the_variational_matrix_applied_to_it(pair):
     fl = L.Flow._make(eng.loop.flow(*eng.args, x, T, V, m.pack(p), rtol, atol, 0.0, 0.0, 10_000_000, True, True))
     u = fl.Phi @ v0
     st, k, xT, vT, logs, *_ = _tangent_lyapunov(m.pointers[0], x, v0.copy(), w, V, m.pack(p), T, 1, rtol, atol,
-                                                10_000_000, pair)
+                                                10_000_000, getattr(L, pair))
     assert st == L.ST_SUCCESS and k == 1
     assert np.log(np.linalg.norm(u / w)) > 1.5   # a strongly growing direction: a test with teeth
     # measured 3.8e-5 (1e-8 relative from the difference quotient; the rest is the two integrators'

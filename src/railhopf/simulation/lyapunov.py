@@ -22,9 +22,9 @@ Three methods (``method``):
   extra right-hand side per stage, no Jacobian), renormalised every interval (Benettin). The
   step s v moves each state by ``sqrt(eps)`` of its typical size (``Model.x_scale``): the
   difference quotient is then accurate to ~1e-8 relative, far below the scatter of a
-  finite-time exponent. Its own adaptive DOP853 loop (same tableau and controller as the
-  compiled integrator, error control on x only) steps over the switches without locating
-  them: f is continuous there, so the step control only shortens the steps that straddle a
+  finite-time exponent. Its own adaptive DOP853 or RK45 loop (the compiled integrator's
+  tableaux, error norms and step-size control, the error on x only) steps over the switches
+  without locating them: f is continuous there, so the step control only shortens the steps that straddle a
   kink. About twice a plain simulation.
 * ``'separation'``: two nearby trajectories, each by the compiled integrator's plain flow, their
   difference rescaled to ``separation`` (relative to the state scales) every interval (Wolf et
@@ -102,15 +102,11 @@ class LyapunovResult:
 
 
 # --- the tangent method's integrator ---------------------------------------------------------
-_C = np.ascontiguousarray(TB.C, dtype=np.float64)
 _A = np.ascontiguousarray(TB.A, dtype=np.float64)
 _B = np.ascontiguousarray(TB.B, dtype=np.float64)
-_E3 = np.ascontiguousarray(TB.E3, dtype=np.float64)
-_E5 = np.ascontiguousarray(TB.E5, dtype=np.float64)
 _NST = 12
 _A45 = np.ascontiguousarray(TB.RK45_A, dtype=np.float64)
 _B45 = np.ascontiguousarray(TB.RK45_B, dtype=np.float64)
-_E45 = np.ascontiguousarray(TB.RK45_E, dtype=np.float64)
 _NST45 = TB.RK45_N_STAGES
 #: the Runge-Kutta pairs of the tangent method (``IntegratorOptions.method``)
 PAIRS = ("DOP853", "RK45")
@@ -152,13 +148,13 @@ def _wnorm(z, d, w):
 @njit(cache=True, nogil=True, error_model="numpy")
 def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, max_steps, pair):
     """Integrate x' = f(x), v' = J(x) v over ``n_intervals`` intervals of ``interval`` [s] with
-    DOP853 (``pair`` 0) or Dormand and Prince's 5(4) pair (``pair`` 1), scipy's controller and
-    error norm on x only, renormalising v to unit w-scaled length at the end of each; returns
-    (status, intervals done, x, v, log growth per interval, accepted, rejected, right-hand
-    sides)."""
-    rk45 = pair == 1
+    DOP853 or Dormand and Prince's 5(4) pair (``pair``: the compiled integrator's
+    ``METHOD_DOP853`` / ``METHOD_RK45``), with its error norm (on x only) and step-size control,
+    renormalising v to unit w-scaled length at the end of each; returns (status, intervals done,
+    x, v, log growth per interval, accepted, rejected, right-hand sides)."""
+    rk45 = pair == L.METHOD_RK45
     nst = _NST45 if rk45 else _NST
-    expo = -1.0 / 5.0 if rk45 else -1.0 / 8.0
+    expo = L.ERR_EXP45 if rk45 else L.ERR_EXP
     d = x0.shape[0]
     n = 2 * d
     z = np.empty(n)
@@ -227,31 +223,11 @@ def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, m
             znew[i] = z[i] + hs * acc
         _tangent_rhs(rhs, d, znew, V, p, w, K[nst], xp, fp)
         n_rhs += 2 * nst
-        if rk45:
-            # scipy's RK45 norm: RMS of h (K^T E) over atol + rtol max(|z|, |z_new|)
-            e = 0.0
-            for i in range(d):
-                sc = atol + max(abs(z[i]), abs(znew[i])) * rtol
-                a = 0.0
-                for j in range(nst + 1):
-                    a += _E45[j] * K[j, i]
-                e += (hs * a / sc) ** 2
-            err = math.sqrt(e / d)
-        else:
-            e5, e3 = 0.0, 0.0
-            for i in range(d):
-                sc = atol + max(abs(z[i]), abs(znew[i])) * rtol
-                a5, a3 = 0.0, 0.0
-                for j in range(nst + 1):
-                    a5 += _E5[j] * K[j, i]
-                    a3 += _E3[j] * K[j, i]
-                e5 += (a5 / sc) ** 2
-                e3 += (a3 / sc) ** 2
-            err = 0.0 if (e5 == 0.0 and e3 == 0.0) else hs * e5 / math.sqrt((e5 + 0.01 * e3) * d)
-        if err < 1.0:  # False for NaN: rejected
-            factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** expo)
-            if rejected:
-                factor = min(1.0, factor)
+        # the norm over x alone (the first d components)
+        err = (L._error_norm45(K, hs, z, znew, rtol, atol, d) if rk45 else
+               L._error_norm(K, hs, z, znew, rtol, atol, d))
+        accepted, h_retry, h_next = L._control_step(err, hs, rejected, pair)
+        if accepted:
             ok = True
             for i in range(n):
                 z[i] = znew[i]
@@ -264,7 +240,7 @@ def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, m
             n_acc += 1
             rejected = False
             # a step shortened to land on the interval's end says nothing against the proposal
-            h = max(h, hs * factor) if last else hs * factor
+            h = max(h, h_next) if last else h_next
             if last:
                 nv = _wnorm(z, d, w)
                 if not (nv > 0.0 and math.isfinite(nv)):
@@ -283,7 +259,7 @@ def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, m
                 break
         else:
             n_rej += 1
-            h = hs * (max(0.2, 0.9 * err ** expo) if math.isfinite(err) else 0.2)
+            h = h_retry
             rejected = True
     return status, k, z[:d].copy(), z[d:].copy(), logs, n_acc, n_rej, n_rhs
 
@@ -409,7 +385,7 @@ def lyapunov_exponents(params, speed: float, x0, duration: float, *, n_exponents
     h = duration / n_int
     if method == "tangent":
         return _by_tangent(model, params, eng, p, V, x, h, n_int, alignment_intervals, rtol, atol, prov,
-                           PAIRS.index(pair))
+                           L.METHOD_RK45 if pair == "RK45" else L.METHOD_DOP853)
     if method == "separation":
         return _by_separation(model, params, run, V, x, h, n_int, alignment_intervals, separation, prov)
     Q = np.eye(d)[:, :n_exponents]
