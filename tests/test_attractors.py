@@ -282,11 +282,12 @@ def test_the_lowest_death_is_cross_examined_from_the_other_paths_states(survey):
              path("stopped-above", v + 0.6, v + 0.4, v + 0.3, cycle)]
     records = []
     with managed_runner("serial") as run:
-        revived = _cross_examine(run, survey, paths, AttractorOptions(), 10.0, records)
+        revived = _cross_examine(run, survey, paths, AttractorOptions(), 10.0, records, 0.2)
         assert revived is paths[1] and paths[1]["hi"] == v and not paths[1]["lo_tested"]
+        assert paths[1]["ramp"] is None and paths[1]["gallop"] == 0.2 and not paths[1]["finished"]  # carried anew
         assert [(name, r["verdict"]) for name, r in records] == [("cycle", "persists")]
         both_rest = [path("a", v + 0.2, v, v, rest), path("b", v + 0.6, v + 0.3, v, rest)]
-        assert _cross_examine(run, survey, both_rest, AttractorOptions(), 10.0, records) is None
+        assert _cross_examine(run, survey, both_rest, AttractorOptions(), 10.0, records, 0.2) is None
     assert both_rest[0]["examined_by"] == 1 and records[-1][0] == "b" and records[-1][1]["verdict"] == "dies"
 
 

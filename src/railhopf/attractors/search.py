@@ -46,7 +46,8 @@ from .options import DEFAULT_STARTS, AttractorOptions, Start
 from .persistence import PERSISTS, ClassifyTask, SpeedTask, classify, equilibrium, run_speed
 from .result import NonlinearCriticalSpeedResult, row_of
 
-#: starts whose attractors at the top speed agree to this fraction of the envelope share a chain
+#: chains that end their sweep on periodic cycles agreeing to this fraction of the envelope (and
+#: lean) at the same speed are one attractor, refined once
 SAME_ATTRACTOR_RTOL = 0.01
 
 
@@ -344,10 +345,8 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
             _leave_beaten(paths)
             active = [q for q in paths if not q["finished"]]
             if not active:
-                revived = _cross_examine(run, params, paths, options, bottom, records_all)
-                if revived is None:
+                if _cross_examine(run, params, paths, options, bottom, records_all, gallop0) is None:
                     break
-                revived.update(ramp=None, gallop=gallop0, finished=False, bounded=False)
                 continue
             # 3a. a path without carried states is carried down a ramp from its lowest hunting
             need = [q for q in active if q["ramp"] is None]
@@ -477,15 +476,16 @@ def _leave_beaten(paths) -> None:
             q["finished"] = q["bounded"] = True
 
 
-def _cross_examine(run, params, paths, options, bottom, records_all):
+def _cross_examine(run, params, paths, options, bottom, records_all, gallop):
     """Test the lowest bracket's lower end from every other path's carried state there.
 
     Each path's bisection tests the states of its own ramp; where the hunting is non-periodic
     and several attractors coexist (the Cooperrider car at 55-56 m/s) one path's state can die
     where another's lives. The death that ends the search must hold for all of them: every
     other path whose ramp passed that speed still hunting is tested there. Returns the first
-    path whose state persists, its bracket top moved down to that speed (to be carried down
-    again), or None when every state dies (or there is nothing to cross-examine).
+    path whose state persists, reopened with its bracket top moved down to that speed (to be
+    carried down a new ramp from there, galloping from ``gallop``), or None when every state dies
+    (or there is nothing to cross-examine).
     """
     done = [q for q in paths if q["lo"] is not None]
     if not done or any(q["lo"] is None for q in paths):
@@ -507,8 +507,9 @@ def _cross_examine(run, params, paths, options, bottom, records_all):
         records_all.append((q["name"], r))
         if r["verdict"] == PERSISTS and revived is None:
             revived = q
-            q["hi"], q["x_hi"], q["lo_at_speed"] = r["speed_ms"], r["x_final"], False
-            q["lo_tested"] = False   # its own death (above, or below) is replaced by its new ramp's
+            # its own death (above, or below) is replaced by that of its new ramp
+            q.update(hi=r["speed_ms"], x_hi=r["x_final"], lo_at_speed=False, lo_tested=False, ramp=None,
+                     gallop=gallop, finished=False, bounded=False)
     if revived is None:
         best["examined_by"] = best.get("examined_by", 0) + len(others)
     return revived
