@@ -3,6 +3,7 @@
     python benchmarks/bench_vehicle_integrators.py            # ~3 min on 2 cores
     python benchmarks/bench_vehicle_integrators.py --quick    # ours only, ~20 s
     python benchmarks/bench_vehicle_integrators.py --envelope # the attractor search's pair, ~1 min
+    python benchmarks/bench_vehicle_integrators.py --smoothed # the table smoothed: ours only, ~40 s
 
 The car (``cooperrider-car --preset dytsi``, 66 states, DYTSI's tabulated contact) in the two
 regimes of a speed sweep, at DYTSI's tolerances (rtol 1e-6, atol 1e-8), 10 s from the
@@ -14,7 +15,10 @@ Printed, side by side in one run:
 1. the fastest modes of the linearisation (what bounds an explicit step by stability);
 2. railhopf's DOP853 and RK45: CPU, accepted and rejected steps, right-hand-side evaluations
    and the evaluation rate; also on the same car with the table interpolated by PCHIP (the
-   default of a user's table), whose second derivative jumps at every node;
+   default of a user's table), whose second derivative jumps at every node, and with DYTSI's
+   table smoothed (every column replaced by the natural spline through every 10th node,
+   sampled back at all nodes): what the hunting runs' step owes to the table's fine structure
+   (a changed vehicle: its max|y| is printed beside the original's);
 3. the same window integrated by scipy's implicit BDF and Radau with the analytic Jacobian
    (step counts only: their CPU is Python's), and by scipy's DOP853 and RK45 with the
    wheelsets' vertical and roll states left out of the error control (atol 1e-2 there): the
@@ -50,6 +54,28 @@ def _pchip_car() -> str:
     text = src.replace('interpolation = "spline"', 'interpolation = "pchip"')
     text = text.replace('name = "cooperrider-car"', 'name = "cooperrider-car-pchip"', 1)
     path = Path(tempfile.mkdtemp()) / "cooperrider_car_pchip.toml"
+    path.write_text(text)
+    return str(path)
+
+
+def _smoothed_car(every: int = 10) -> str:
+    """The built-in car on DYTSI's table smoothed: each column (not y) replaced by the natural
+    cubic spline through every ``every``-th node, sampled back at all nodes (temporary files)."""
+    from scipy.interpolate import CubicSpline
+
+    raw = resources.files("railhopf.models.vehicle").joinpath("data/RSGEO_1o40.dat").read_text().splitlines()
+    head = [ln for ln in raw if ln.startswith(("#", '"'))]
+    rows = np.array([[float(v) for v in ln.split()] for ln in raw if ln.strip() and not ln.startswith(("#", '"'))])
+    idx = np.unique(np.r_[np.arange(0, len(rows), every), len(rows) - 1])
+    smooth = rows.copy()
+    smooth[:, 1:] = CubicSpline(rows[idx, 0], rows[idx, 1:], axis=0, bc_type="natural")(rows[:, 0])
+    folder = Path(tempfile.mkdtemp())
+    table = folder / "RSGEO_smoothed.dat"
+    table.write_text("\n".join(head + [" ".join(f"{v:.10e}" for v in r) for r in smooth]) + "\n")
+    src = resources.files("railhopf.models.vehicle").joinpath("vehicles/cooperrider_car.toml").read_text()
+    text = src.replace('table = "RSGEO_1o40"', f'table = "{table}"')
+    text = text.replace('name = "cooperrider-car"', 'name = "cooperrider-car-smoothed"', 1)
+    path = folder / "cooperrider_car_smoothed.toml"
     path.write_text(text)
     return str(path)
 
@@ -180,6 +206,7 @@ def main() -> None:
     ap.add_argument("--window", type=float, default=0.25, help="scipy's hunting window [s] (default 0.25)")
     ap.add_argument("--scipy-only", action="store_true", help="only part 3 (the step counts against scipy)")
     ap.add_argument("--envelope", action="store_true", help="only the hunting envelope by DOP853 and RK45")
+    ap.add_argument("--smoothed", action="store_true", help="only railhopf's runs on the original and the smoothed table")
     args = ap.parse_args()
     import railhopf as rh
 
@@ -191,10 +218,15 @@ def main() -> None:
     if args.scipy_only:
         scipy_side(rh, 120.0, args.window)
         return
+    if args.smoothed:
+        for name in ("cooperrider-car", _smoothed_car()):
+            ours(rh, name, (100.0, 120.0, 126.0), 10.01)
+        return
     modes(rh, 100.0)
     ours(rh, "cooperrider-car", (100.0, 126.0) if args.quick else (100.0, 120.0, 126.0), 10.01)
     if not args.quick:
         ours(rh, _pchip_car(), (100.0, 120.0, 126.0), 10.01)
+        ours(rh, _smoothed_car(), (100.0, 120.0, 126.0), 10.01)
         scipy_side(rh, 120.0, args.window)
 
 
