@@ -550,7 +550,7 @@ def test_car_in_the_curve_hunts_at_a_millimetre_down_to_dytsis_bracket(car):
     """DYTSI's curve runs (from rest through its 20 s curve entry, then 20 s) hunt at 45 m/s (ws1
     1.0219 mm about its mean) and not at 40 m/s (2e-7 m): mm-size hunting ends in (40, 45] m/s.
     railhopf's attractor carried down from 60 m/s, tested with a 1 mm hunting threshold: it
-    persists at 45 m/s at DYTSI's size and falls below 1 mm by 44 m/s (the search's 44.77 m/s,
+    persists at 45 m/s at DYTSI's size and falls below 1 mm by 44 m/s (the search's 44.96 m/s,
     docs/benchmarks.md), inside DYTSI's bracket."""
     from railhopf.attractors.persistence import SpeedTask, run_speed
 
@@ -590,6 +590,41 @@ def test_car_in_the_curve_hunts_below_dytsis_bracket_once_hunting(car):
     assert 0.30e-3 < hunt["amplitude_m"] < 0.35e-3 and 4.0 < hunt["frequency_hz"] < 4.2
     assert hunt["grazing_clearance_m"] > 4e-3
 
+
+
+def test_a_windows_envelope_is_its_oscillation_when_that_is_below_the_threshold():
+    from railhopf.attractors.persistence import _window_envelope
+
+    t = np.linspace(0.0, 2.0, 2001)
+    none = np.array([])
+    ripple = 1e-3 + 4e-4 + 1e-5 * np.sin(20 * t)           # at rest 0.4 mm off y_eq = 1 mm
+    assert _window_envelope(ripple, none, 1e-3, 1e-4) == pytest.approx(1e-5, rel=1e-6)
+    cycle = 1e-3 + 2e-3 * np.sin(20 * t)                   # hunting about y_eq
+    assert _window_envelope(cycle, none, 1e-3, 1e-4) == pytest.approx(2e-3, rel=1e-6)
+    lean = 1e-3 + 5e-4 + 2e-3 * np.sin(20 * t)             # hunting with a lean: its far side
+    assert _window_envelope(lean, none, 1e-3, 1e-4) == pytest.approx(2.5e-3, rel=1e-6)
+    # the located extrema between samples count as samples: one 0.2 mm above the ripple makes
+    # its half range 0.105 mm, hunting size, and the envelope the far side's 0.6 mm
+    assert _window_envelope(ripple, np.array([1e-3 + 4e-4 + 2e-4]), 1e-3, 1e-4) == pytest.approx(6e-4, rel=1e-9)
+
+
+def test_car_at_rest_off_the_curving_equilibrium_is_not_hunting(car):
+    """Carried down from its 0.32 mm cycle at 40 m/s in DYTSI's 1600 m curve, the car comes to rest
+    0.11-0.13 mm off the equilibrium Newton finds (another quasi-static position, near the table's
+    contact-point jumps): measured from that equilibrium its envelope would stay above the 0.1 mm
+    threshold at every speed down to vmin (the search's NOT_FOUND before); its oscillation is
+    below it, so the test dies."""
+    from railhopf.attractors.persistence import SpeedTask, run_speed
+
+    p = car.replace(curve_radius=1600.0, cant=0.073399221302151)
+    x = CURVE_STATE_40
+    for v in (37.0, 34.0, 30.0, 25.0, 20.0, 20.0):   # each dies in its first 2 s window
+        x = run_speed(SpeedTask(p, v, tuple(x), False, "sweep", AttractorOptions(), "carried"))["x_final"]
+    r = run_speed(SpeedTask(p, 20.0, tuple(x), False, "refine", AttractorOptions(), "carried"))
+    off = (r["lateral_min_m"] - r["equilibrium_y_m"], r["lateral_max_m"] - r["equilibrium_y_m"])
+    assert 1.0e-4 < off[0] < off[1] < 1.7e-4, off           # the whole window beyond the threshold
+    assert r["verdict"] == "dies" and r["amplitude_m"] == pytest.approx(0.5 * (off[1] - off[0]), rel=1e-9)
+    assert r["amplitude_m"] < 0.5e-4 and "below the death level 0.0001 m" in r["reason"]
 
 
 def test_car_in_the_curve_without_an_equilibrium(car):

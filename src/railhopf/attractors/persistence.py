@@ -2,7 +2,9 @@
 windows, and what kind of attractor it is.
 
 The verdict reads the *envelope* A_k = max|y - y_eq| of window k (y_eq the lateral channel at
-the equilibrium: 0 on straight track, the curving offset in a curve), never one window alone:
+the equilibrium: 0 on straight track, the curving offset in a curve; where the window's half
+range is below the hunting threshold, that half range: a motion at rest elsewhere is not
+hunting), never one window alone:
 
 1. collapsed: A_k below the death level (a fraction of the envelope the test started with, or
    the hunting threshold) -> dies;
@@ -135,6 +137,21 @@ def _centre(found: bool, x_eq, y, lat) -> float:
     return 0.5 * (float(np.max(y)) + float(np.min(y))) if np.size(y) else 0.0
 
 
+def _window_envelope(y, extrema, y_eq: float, threshold: float) -> float:
+    """The envelope [m] of one window: max|y - y_eq| over its samples and located extrema, or,
+    where the window's oscillation (half its range) is below the hunting threshold, that half
+    range. A motion that has come to rest away from the equilibrium Newton found (in a curve,
+    another quasi-static position of a wheelset near the table's contact-point jumps: the car
+    in the 1600 m curve sits 0.1-0.4 mm off it below 36 m/s) is at rest, not hunting."""
+    hi, lo = float(y.max()), float(y.min())
+    if extrema.size:
+        hi, lo = max(hi, float(extrema.max())), min(lo, float(extrema.min()))
+    half_range = 0.5 * (hi - lo)
+    if half_range < threshold:
+        return half_range
+    return max(hi - y_eq, y_eq - lo, 0.0)
+
+
 def _clearances(model, params, states):
     """(smallest clearance [m] to a grazing surface over the window, that surface's name): the
     surface offset minus the largest excursion towards it, at the integrator's steps."""
@@ -189,9 +206,7 @@ def run_speed(task: SpeedTask) -> dict:
         y = tr.states[:, lat]
         if y_eq is None:
             y_eq = _centre(False, x_eq, y, lat)
-        a = max(float(y.max()) - y_eq, y_eq - float(y.min()), 0.0)
-        if tr.lateral_extrema_m.size:
-            a = max(a, float(tr.lateral_extrema_m.max()) - y_eq, y_eq - float(tr.lateral_extrema_m.min()))
+        a = _window_envelope(y, tr.lateral_extrema_m, y_eq, o.hunting_threshold_m)
         amps.append(a)
         last = tr
         if death is None:

@@ -43,7 +43,7 @@ from ..models.params import model_of
 from ..results import Provenance, Status
 from .carry import RampTask, carried_state, carry
 from .options import DEFAULT_STARTS, AttractorOptions, Start
-from .persistence import PERSISTS, ClassifyTask, SpeedTask, classify, equilibrium, run_speed
+from .persistence import DIES, PERSISTS, ClassifyTask, SpeedTask, classify, equilibrium, run_speed
 from .result import NonlinearCriticalSpeedResult, row_of
 
 #: chains that end their sweep on periodic cycles agreeing to this fraction of the envelope (and
@@ -453,6 +453,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
         msg = (f"hunting persists at {hi:.6g} m/s and dies at {lo:.6g} m/s{also} (chain "
                f"{best.get('path', best['name'])}, {len(chains)} hunting start{'s' if len(chains) > 1 else ''} at "
                f"{top:.6g} m/s{raised})")
+        msg += _faded(records_all, best.get("path", best["name"]), lo, options.hunting_threshold_m)
         if fold is not None:
             msg += (f"; fold of cycles by continuation {fold['speed_ms']:.6g} m/s "
                     f"({'agrees' if fold['agrees'] else 'does not agree'})" if fold["status"] in ("success",)
@@ -463,6 +464,22 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
             # only to the resolution
             v_nl, method = fold["speed_ms"], "fold of cycles (continuation), confirmed by attractors"
         return done(Status.SUCCESS, msg, v=v_nl, bracket=(lo, hi), fold=fold, chains=chain_rows, method=method)
+
+
+def _faded(records_all, path: str, lo: float, threshold: float) -> str:
+    """A note for the message when the bracket's death is a motion fading through the hunting
+    threshold rather than collapsing: its last envelope still above half the threshold. Then the
+    bracket is where the motion's size crosses the threshold, and moves with it."""
+    rec = next((r for name, r in reversed(records_all) if name == path and r["speed_ms"] == lo
+                and r["verdict"] == DIES), None)
+    if rec is None or not rec["envelope_m"] or rec["death_level_m"] > threshold * (1 + 1e-12):
+        return ""
+    last = rec["envelope_m"][-1]
+    if not last >= 0.5 * threshold:
+        return ""
+    return (f"; there the motion fades through the hunting threshold ({last:.3g} m against {threshold:g} m) "
+            "instead of collapsing: the bracket is where its size crosses the threshold, and a larger "
+            "threshold asks for larger hunting")
 
 
 def _leave_beaten(paths) -> None:
