@@ -233,6 +233,54 @@ def test_doubling_the_windows_moves_the_result_less_than_the_resolution(survey, 
     assert abs(r2.attractor_estimate_ms - survey_fine.attractor_estimate_ms) < 0.02
 
 
+def test_a_journal_resumes_an_interrupted_search_with_the_same_result(survey, survey_fine, tmp_path, monkeypatch):
+    """Stopped by Ctrl-C after 12 tests, a search given a journal folder keeps them; run again
+    with the folder it computes every other test and none of those 12, and gives the
+    uninterrupted search's result. A changed parameter set reuses nothing; a file is no folder."""
+    import functools
+
+    import railhopf.attractors.search as S
+
+    real = S.run_speed
+    calls = []
+    stop = [None]
+
+    @functools.wraps(real)   # the same name: the journal's keys are those of the real function
+    def counted(task):
+        if stop[0] is not None and len(calls) >= stop[0]:
+            raise KeyboardInterrupt
+        calls.append(task.speed_ms)
+        return real(task)
+
+    monkeypatch.setattr(S, "run_speed", counted)
+    fresh = nonlinear_critical_speed(survey, resolution_ms=0.02, runner="serial", journal=tmp_path / "fresh")
+    n_fresh = len(calls)
+    journal = tmp_path / "journal"
+    calls.clear()
+    stop[0] = 12
+    with pytest.raises(KeyboardInterrupt):
+        nonlinear_critical_speed(survey, resolution_ms=0.02, runner="serial", journal=journal)
+    assert len(calls) == 12
+    calls.clear()
+    stop[0] = None
+    r = nonlinear_critical_speed(survey, resolution_ms=0.02, runner="serial", journal=journal)
+    assert len(calls) == n_fresh - 12 and r.cost["journal"]["reused_tasks"] > 0
+    ref = survey_fine.to_dict()
+    for got in (fresh.to_dict(), r.to_dict()):
+        for k in ref:
+            if k not in ("cost", "provenance"):
+                assert got[k] == ref[k], k
+    assert r.cost["n_tests"] == survey_fine.cost["n_tests"]
+    calls.clear()
+    again = nonlinear_critical_speed(survey, resolution_ms=0.02, journal=journal)   # threads: all from the journal
+    assert again.bracket_ms == survey_fine.bracket_ms and not calls and again.cost["journal"]["computed_tasks"] == 0
+    other = nonlinear_critical_speed(survey.replace(Kx=1.1 * survey.Kx), resolution_ms=0.02, journal=journal)
+    assert other.cost["journal"]["reused_tasks"] == 0
+    (tmp_path / "f").write_text("")
+    with pytest.raises(ParameterError, match="is a file, not a folder"):
+        nonlinear_critical_speed(survey, journal=tmp_path / "f")
+
+
 def test_serial_bisection_and_threaded_trisection_bracket_the_same_fold(survey, survey_fine):
     # one worker bisects, two trisect: different speeds are tested, yet both brackets (widened by
     # the resolution) hold the continuation's fold
@@ -351,6 +399,21 @@ def test_cli_prints_both_critical_speeds_and_exits_by_the_status():
     assert cli.invoke(app, ["critical-speed", "--nonlinear", "--vmax", "150"]).exit_code == 3
     bad = cli.invoke(app, ["critical-speed", "--nonlinear", "--resolution", "0"])
     assert bad.exit_code == 2 and "--resolution" in bad.output
+
+
+def test_cli_journal_resumes_and_belongs_to_nonlinear(tmp_path):
+    from typer.testing import CliRunner
+
+    from railhopf.cli import app
+
+    cli = CliRunner()
+    args = ["critical-speed", "--nonlinear", "--json", "--journal", str(tmp_path / "j")]
+    first, second = (json.loads(cli.invoke(app, args).stdout) for _ in range(2))
+    assert first["cost"]["journal"]["computed_tasks"] > 0 and first["cost"]["journal"]["reused_tasks"] == 0
+    assert second["cost"]["journal"]["computed_tasks"] == 0
+    assert second["nonlinear_bracket_ms"] == first["nonlinear_bracket_ms"]
+    bad = cli.invoke(app, ["critical-speed", "--journal", str(tmp_path / "j")])
+    assert bad.exit_code == 2 and "--journal belong to --nonlinear" in bad.output
 
 
 def test_a_process_pool_gives_the_thread_pools_table(survey, survey_fine):

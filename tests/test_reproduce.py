@@ -190,6 +190,40 @@ def test_missing_upstream_and_failing_stage_are_reported(tmp_path):
     assert not list(tmp_path.glob(".cache/b-*.json"))  # a failure is not cached: the next run tries again
 
 
+def test_an_interrupted_stage_resumes_from_its_work_folder_which_goes_once_it_is_stored(tmp_path):
+    """A stage keeps its finished pieces in ctx.work_dir(): a run stopped inside it (Ctrl-C) keeps
+    them, the next run takes them, and the folder is removed once the stage's result is cached.
+    Without the cache there is no work folder: everything is recomputed."""
+    prog = Progress()
+    computed = []
+
+    def pieces(ctx, stop_at=None):
+        w = ctx.work_dir()
+        total = 0
+        for i in range(4):
+            f = w / f"{i}.txt"
+            if f.is_file():
+                total += int(f.read_text())
+                continue
+            if i == stop_at:
+                raise KeyboardInterrupt
+            computed.append(i)
+            f.write_text(str(10 * i))
+            total += 10 * i
+        return {"total": total}
+
+    with pytest.raises(KeyboardInterrupt):
+        run_stage(Stage("w", "work", lambda ctx: pieces(ctx, stop_at=2)), survey(), {}, {}, {}, tmp_path, prog)
+    assert computed == [0, 1] and sorted(p.name for p in (tmp_path / ".cache" / "work-w").iterdir()) == ["0.txt", "1.txt"]
+    oc = run_stage(Stage("w", "work", pieces), survey(), {}, {}, {}, tmp_path, prog)
+    assert oc.status == "computed" and oc.result == {"total": 60} and computed == [0, 1, 2, 3]
+    assert not (tmp_path / ".cache" / "work-w").exists()
+    seen = []
+    run_stage(Stage("n", "no cache", lambda ctx: seen.append(ctx.work_dir()) or {}), survey(), {}, {}, {}, tmp_path,
+              prog, use_cache=False)
+    assert seen == [None]
+
+
 def _outcome(name, result):
     return StageOutcome(name, name, "computed", "", result, (), "k", 0.0)
 

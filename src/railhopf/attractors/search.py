@@ -42,6 +42,7 @@ from ..models.interface import POSITION
 from ..models.params import model_of
 from ..results import Provenance, Status
 from .carry import RampTask, carried_state, carry
+from .journal import Journal
 from .options import DEFAULT_STARTS, AttractorOptions, Start
 from .persistence import DIES, PERSISTS, ClassifyTask, SpeedTask, classify, equilibrium, run_speed
 from .result import NonlinearCriticalSpeedResult, row_of
@@ -60,6 +61,9 @@ class ChainTask:
     speeds_ms: tuple
     x0: tuple
     options: AttractorOptions
+    #: where each speed's finished test is kept (a chain's sweep is long: a resumed search
+    #: takes its finished speeds from there); not part of what the task computes
+    journal: Journal | None = None
 
 
 def follow_chain(task: ChainTask) -> dict:
@@ -71,22 +75,36 @@ def follow_chain(task: ChainTask) -> dict:
     x = task.x0
     hi, recs = None, []
     for v in task.speeds_ms:
-        rec = run_speed(SpeedTask(task.params, float(v), tuple(x), False, "sweep", task.options, task.chain))
+        st = SpeedTask(task.params, float(v), tuple(x), False, "sweep", task.options, task.chain)
+        rec = task.journal.run(run_speed, st) if task.journal is not None else run_speed(st)
         recs.append(rec)
         if rec["verdict"] != PERSISTS:
-            return {"records": recs, "hi": hi, "x_hi": x, "lo": float(v)}
+            break
         hi, x = float(v), rec["x_final"]
-    return {"records": recs, "hi": hi, "x_hi": x, "lo": None}
+    else:
+        v = None
+    return {"records": recs, "hi": hi, "x_hi": x, "lo": None if v is None else float(v)}
 
 
-def _map(runner, fn, tasks):
-    """fn over tasks on the runner, results in input order."""
-    futures = [runner.submit(fn, t) for t in tasks]
+def _map(runner, fn, tasks, journal: Journal | None = None):
+    """fn over tasks on the runner, results in input order; with a journal, the tasks it holds
+    are taken from it and every other one is written to it as soon as it finishes."""
+    keys = [Journal.key(fn, t) for t in tasks] if journal is not None else [None] * len(tasks)
+    out = [journal.get(k) if journal is not None else None for k in keys]
+    todo = [i for i, r in enumerate(out) if r is None]
+    futures = {runner.submit(fn, tasks[i]): i for i in todo}
     pending = list(futures)
     try:
         while pending:
-            _, pending = runner.wait_first(pending)
-        return [f.result() for f in futures]
+            done, pending = runner.wait_first(pending)
+            if journal is not None:
+                for f in done:
+                    i = futures[f]
+                    out[i] = f.result()
+                    journal.put(keys[i], out[i])
+        for f, i in futures.items():
+            out[i] = f.result()
+        return out
     except BaseException:
         for f in futures:
             f.cancel()
@@ -133,7 +151,7 @@ def _same(a: dict, b: dict) -> bool:
 
 def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float | None = None,
                              resolution_ms: float = 0.1, starts=DEFAULT_STARTS, runner=None,
-                             options: AttractorOptions = AttractorOptions()) -> NonlinearCriticalSpeedResult:
+                             options: AttractorOptions = AttractorOptions(), journal=None) -> NonlinearCriticalSpeedResult:
     """The nonlinear critical speed by following hunting attractors down in speed: the lowest
     speed at which hunting, once started, persists -- periodic, quasi-periodic or chaotic.
 
@@ -153,6 +171,12 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
         Where the starts, chains and refinement tests run (default: a thread pool over the
         cores; ``railhopf.execution.runners``).
     options : AttractorOptions
+    journal : str, path or None
+        A folder where every finished test is kept (created if missing). Given the same folder
+        again, the same search takes its finished tests from there and computes only the rest:
+        an interrupted search resumes where it stopped, with the same result. ``cost`` then
+        counts the reused tests' simulated seconds and CPU as they were spent, and
+        ``cost['journal']`` says how many tasks were reused and how many computed.
 
     Returns
     -------
@@ -190,6 +214,8 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
 
     wall0, cpu0 = time.perf_counter(), time.thread_time()
     model, starts = _check_inputs(params, vmin, vmax, resolution_ms, starts, options)
+    if journal is not None and not isinstance(journal, Journal):
+        journal = Journal(journal)
     nan = float("nan")
     vc = nan
     # the integrator the tests ran with, also where the options leave it to the model's size
@@ -200,6 +226,10 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                n=0, lo_v=None, hi_v=None, describe=None, chains=(), method="attractors"):
         cost = {"wall_s": time.perf_counter() - wall0, "cpu_s": cpu + time.thread_time() - cpu0, "simulated_s": sim,
                 "n_tests": n, "runner": describe}
+        if journal is not None:
+            # counted in this process: a process runner's workers count their chains' tests themselves
+            cost["journal"] = {"path": str(journal.path), "reused_tasks": journal.reused,
+                               "computed_tasks": journal.computed}
         return NonlinearCriticalSpeedResult(v, tuple(bracket), method, float(resolution_ms), vc,
                                             lo_v if lo_v is not None else nan, hi_v if hi_v is not None else nan,
                                             tuple(rows), tuple(start_rows), fold, cost, status, message, prov,
@@ -238,7 +268,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
         while True:
             # 1. the starts at the top speed
             start_recs = _map(run, run_speed, [SpeedTask(params, top, tuple(s.displacement(model, params, x_top)),
-                                                         True, "start", options, s.label) for s in starts])
+                                                         True, "start", options, s.label) for s in starts], journal)
             chains: list[dict] = []
             start_rows = []
             for s, rec in zip(starts, start_recs):
@@ -297,7 +327,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                         f"holds no hunting to follow ({hint})")
         # 2. the down-sweep of every chain
         outs = _map(run, follow_chain, [ChainTask(params, c["name"], sweep_speeds, tuple(c["rep"]["x_final"]),
-                                                  options) for c in chains])
+                                                  options, journal) for c in chains], journal)
         for c, out in zip(chains, outs):
             for r in out["records"]:
                 records_all.append((c["name"], r))
@@ -345,14 +375,14 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
             _leave_beaten(paths)
             active = [q for q in paths if not q["finished"]]
             if not active:
-                if _cross_examine(run, params, paths, options, bottom, records_all, gallop0) is None:
+                if _cross_examine(run, params, paths, options, bottom, records_all, gallop0, journal) is None:
                     break
                 continue
             # 3a. a path without carried states is carried down a ramp from its lowest hunting
             need = [q for q in active if q["ramp"] is None]
             if need:
                 ramps = _map(run, carry, [RampTask(params, q["name"], q["hi"], max(bottom, q["hi"] - 2 * step),
-                                                   q["rate"], tuple(q["x_hi"]), options) for q in need])
+                                                   q["rate"], tuple(q["x_hi"]), options) for q in need], journal)
                 for q, rp in zip(need, ramps):
                     q["ramp"] = rp
                     sim_extra.append((rp["simulated_s"], rp["cpu_s"]))
@@ -387,7 +417,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
                                                classify=False)))
             if not batch:
                 continue
-            recs = _map(run, run_speed, [t for _, t in batch])
+            recs = _map(run, run_speed, [t for _, t in batch], journal)
             for q in active:
                 mine = sorted([r for (qq, _), r in zip(batch, recs) if qq is q], key=lambda r: -r["speed_ms"])
                 if not mine:
@@ -424,7 +454,7 @@ def nonlinear_critical_speed(params, *, vmin: float | None = None, vmax: float |
         todo = [r for name, r in records_all if name in kept and r["mode"] == "refine" and r["verdict"] == PERSISTS
                 and r["motion"] == "non-periodic"] if options.lyapunov_for(model) is not None else []
         for r, got in zip(todo, _map(run, classify, [ClassifyTask(params, r["speed_ms"], tuple(r["x_final"]), options)
-                                                      for r in todo])):
+                                                      for r in todo], journal)):
             r.update(motion=got["motion"], lyapunov_per_s=got["lyapunov_per_s"])
             sim_extra.append((0.0, got["cpu_s"]))
         sim = sum(r["simulated_s"] for _, r in records_all) + sum(t for t, _ in sim_extra)
@@ -493,7 +523,7 @@ def _leave_beaten(paths) -> None:
             q["finished"] = q["bounded"] = True
 
 
-def _cross_examine(run, params, paths, options, bottom, records_all, gallop):
+def _cross_examine(run, params, paths, options, bottom, records_all, gallop, journal=None):
     """Test the lowest bracket's lower end from every other path's carried state there.
 
     Each path's bisection tests the states of its own ramp; where the hunting is non-periodic
@@ -518,7 +548,7 @@ def _cross_examine(run, params, paths, options, bottom, records_all, gallop):
         q["examined_at"].add(v)
         x, _ = carried_state(q["ramp"], v)
         tasks.append(SpeedTask(params, float(v), tuple(x), False, "refine", options, q["name"], classify=False))
-    recs = _map(run, run_speed, tasks)
+    recs = _map(run, run_speed, tasks, journal)
     revived = None
     for q, r in zip(others, recs):
         records_all.append((q["name"], r))

@@ -61,8 +61,11 @@ def critical_speed_cmd(
                                         "(in --unit; default 1.05 times the linear critical speed). In a curve, "
                                         "give a speed where the vehicle hunts."),
     threshold: Optional[float] = typer.Option(None, "--threshold", help="With --nonlinear: the amplitude [m] "
-                                              "about the equilibrium below which motion is not hunting "
-                                              "(default 1e-4)."),
+                                              "about the equilibrium below which motion is not hunting; a motion "
+                                              "whose half range is below it is at rest (default 1e-4)."),
+    journal: Optional[str] = typer.Option(None, "--journal", help="With --nonlinear: a folder that keeps every "
+                                          "finished test; the same command given the same folder again resumes "
+                                          "an interrupted search where it stopped, with the same result."),
     scheduler: Optional[str] = scheduler_option("With --nonlinear: 'threads' (default: local pool over all cores), "
                                                 "'processes', 'serial' or a Dask tcp://host:port."),
     workers: Optional[int] = workers_option("With --nonlinear: local workers (default: all cores)."),
@@ -76,8 +79,8 @@ def critical_speed_cmd(
             raise ParameterError(f"--resolution={resolution!r} m/s is not allowed: the bracket width is a finite "
                                  "number > 0 m/s (e.g. 0.1)")
         threshold_arg(threshold)
-    elif top is not None or threshold is not None:
-        raise ParameterError("--top and --threshold belong to --nonlinear: add --nonlinear")
+    elif top is not None or threshold is not None or journal is not None:
+        raise ParameterError("--top, --threshold and --journal belong to --nonlinear: add --nonlinear")
     params = params_spec.resolve()
     lo, hi = speed_arg(vmin, unit, "--vmin"), speed_arg(vmax, unit, "--vmax")
     if not hi > lo:
@@ -87,7 +90,7 @@ def critical_speed_cmd(
         warn(f"no critical speed found: {res.message}")
     if nonlinear:
         top_ms = speed_arg(top, unit, "--top") if top is not None else None
-        return _nonlinear(params, res, lo, hi, resolution, scheduler, workers, json_, top_ms, threshold)
+        return _nonlinear(params, res, lo, hi, resolution, scheduler, workers, json_, top_ms, threshold, journal)
     if json_:
         print_json(res)
         return
@@ -139,11 +142,11 @@ def _status_text(params, res) -> str:
             f"{lam.real:+.3g} 1/s at {lo * 3.6:.4g} km/h")
 
 
-def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_, top_ms=None, threshold=None):
+def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_, top_ms=None, threshold=None, journal=None):
     """The nonlinear critical speed of --nonlinear: the search runs between the attractor search's
     default multiples of the linear critical speed (0.2 and 1.05, AttractorOptions) within
     --vmin/--vmax, or over --vmin/--vmax without one; --top sets the start speed, --threshold
-    the hunting amplitude."""
+    the hunting amplitude, --journal the folder of finished tests."""
     import dataclasses
 
     from ..attractors import AttractorOptions, nonlinear_critical_speed
@@ -166,7 +169,7 @@ def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_, top_m
     default_top = top_ms is None and math.isfinite(vc) and o.vmax_factor * vc <= hi
     with managed_runner(scheduler, workers) as runner:
         r = nonlinear_critical_speed(params, vmin=bottom, vmax=None if default_top else top, resolution_ms=resolution,
-                                     runner=runner, options=o)
+                                     runner=runner, options=o, journal=journal)
     if not r.status.ok:
         warn(f"no nonlinear critical speed: {r.message} (exit code {_guard.EXIT_FAILED})")
     if json_:
@@ -192,6 +195,10 @@ def _nonlinear(params, lin, lo, hi, resolution, scheduler, workers, json_, top_m
             ("cost", f"{r.cost['wall_s']:.1f} s wall, {r.cost['cpu_s']:.1f} s CPU, {r.cost['simulated_s']:.0f} s "
                      f"simulated, {r.cost['n_tests']} tests"),
         ]
+        if "journal" in r.cost:
+            j = r.cost["journal"]
+            rows.append(("journal", f"{j['reused_tasks']} tasks taken from {j['path']}, {j['computed_tasks']} "
+                                    "computed (the cost counts the taken ones as first spent)"))
         console.print(kv_table(f"Critical speeds — {params.model.name}, {params.source or 'custom parameters'}", rows))
     if not r.status.ok:
         raise typer.Exit(code=_guard.EXIT_FAILED)

@@ -233,10 +233,13 @@ def _nonlinear_stage(ctx) -> dict:
     o = AttractorOptions()
     if ctx.options.get("hunting_threshold_m") is not None:
         o = dataclasses.replace(o, hunting_threshold_m=ctx.options["hunting_threshold_m"])
+    # the search's finished tests are kept in the stage's work folder: an interrupted dossier
+    # resumes inside the search, the longest stage
     r = nonlinear_critical_speed(ctx.params, vmax=ctx.options.get("top_speed_ms"),
-                                 resolution_ms=ctx.options["resolution_ms"], options=o)
+                                 resolution_ms=ctx.options["resolution_ms"], options=o, journal=ctx.work_dir())
     d = r.to_dict()
     d.pop("provenance", None)
+    d["cost"].pop("journal", None)   # a path of this run's cache, not part of the result
     rows = list(d["attractors"])
     if rows:
         data = ctx.csv("attractors", rows, "Attractor table: every tested speed, its verdict and the motion")

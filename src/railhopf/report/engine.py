@@ -128,8 +128,9 @@ class StageContext:
     """What a stage sees: parameters, its options, upstream results, and file writers."""
 
     def __init__(self, stage: Stage, params, options: dict, upstream: dict, out: Path,
-                 progress: Progress, runner: Callable[[], Any] | None = None):
+                 progress: Progress, runner: Callable[[], Any] | None = None, use_cache: bool = True):
         self._runner = runner
+        self.use_cache = use_cache
         self.stage = stage
         self.params = params
         self.options = options
@@ -153,6 +154,16 @@ class StageContext:
         """The run's shared runner for simulation chains ('serial' if none was set up): one process
         pool for every stage, so its start-up (and numba's cache load in each worker) is paid once."""
         return self._runner() if self._runner is not None else "serial"
+
+    def work_dir(self) -> Path | None:
+        """A folder for the stage's finished pieces of work (``<out>/.cache/work-<stage>``), so that
+        a run interrupted inside a long stage resumes there; removed once the stage's result is
+        stored. None when the run does not use the cache (every stage recomputed)."""
+        if not self.use_cache:
+            return None
+        w = work_dir(self.out, self.stage.name)
+        w.mkdir(parents=True, exist_ok=True)
+        return w
 
     def csv(self, name: str, rows: list[dict], caption: str, fieldnames=None) -> str:
         rel = f"{DATA_DIR}/{name}.csv"
@@ -268,6 +279,11 @@ def _store_cache(out: Path, name: str, key: str, result: dict, files: list[dict]
     _prune(out / CACHE_DIR, name)
 
 
+def work_dir(out: Path, name: str) -> Path:
+    """Where stage ``name`` keeps its finished pieces of work until its result is stored."""
+    return out / CACHE_DIR / f"work-{name}"
+
+
 def _prune(cache: Path, name: str, keep: int = CACHE_KEEP) -> None:
     """Drop all but the ``keep`` most recent cached results of stage ``name``."""
     recs = sorted(cache.glob(f"{name}-*.json"), key=lambda p: p.stat().st_mtime, reverse=True)
@@ -294,7 +310,7 @@ def run_stage(stage: Stage, params, options: dict, upstream: dict, upstream_keys
             files = tuple({k: v for k, v in f.items() if k != "sha256"} for f in rec["files"])
             return StageOutcome(stage.name, stage.title, CACHED, f"cache hit (computed in {rec.get('seconds', 0):.1f} s)",
                                 rec["result"], files, key, time.perf_counter() - t0, float(rec.get("seconds", 0.0)))
-    ctx = StageContext(stage, params, options, upstream, out, progress, runner)
+    ctx = StageContext(stage, params, options, upstream, out, progress, runner, use_cache)
     try:
         result = to_jsonable(stage.fn(ctx))
     except StageUnavailable as exc:
@@ -307,6 +323,7 @@ def run_stage(stage: Stage, params, options: dict, upstream: dict, upstream_keys
                             tuple(ctx.files), key, time.perf_counter() - t0)
     seconds = time.perf_counter() - t0
     _store_cache(out, stage.name, key, result, ctx.files, seconds)
+    shutil.rmtree(work_dir(out, stage.name), ignore_errors=True)
     return StageOutcome(stage.name, stage.title, COMPUTED, f"computed in {seconds:.1f} s", result, tuple(ctx.files),
                         key, seconds, seconds)
 
