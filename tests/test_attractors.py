@@ -416,11 +416,14 @@ def test_cli_journal_resumes_and_belongs_to_nonlinear(tmp_path):
     assert bad.exit_code == 2 and "--journal belong to --nonlinear" in bad.output
 
 
-def test_a_process_pool_gives_the_thread_pools_table(survey, survey_fine):
-    # the same tasks with the same inputs on spawned workers: bitwise the same attractors
-    r = nonlinear_critical_speed(survey, resolution_ms=0.02, runner="processes")
+def test_a_process_pool_gives_the_thread_pools_table(survey, survey_fine, tmp_path):
+    # the same tasks with the same inputs on spawned workers: bitwise the same attractors; with a
+    # journal the workers store their chains' tests in it and a second run computes nothing
+    r = nonlinear_critical_speed(survey, resolution_ms=0.02, runner="processes", journal=tmp_path)
     assert r.cost["runner"]["runner"] == "processes"
     assert r.attractors == survey_fine.attractors and r.bracket_ms == survey_fine.bracket_ms
+    again = nonlinear_critical_speed(survey, resolution_ms=0.02, runner="serial", journal=tmp_path)
+    assert again.attractors == survey_fine.attractors and again.cost["journal"]["computed_tasks"] == 0
 
 
 

@@ -43,6 +43,7 @@ class Journal:
                                  "writable folder for the search's finished tests") from None
         self.reused = 0
         self.computed = 0
+        self._worker = False
 
     def __getstate__(self):
         # a worker process writes its own chain's tests; the counts stay with the caller's copy
@@ -51,6 +52,8 @@ class Journal:
     def __setstate__(self, state):
         self.path = state["path"]
         self.reused = self.computed = 0
+        # a worker on another machine (Dask) may not see the folder: it computes without storing
+        self._worker = True
 
     @staticmethod
     def key(fn, task) -> str:
@@ -74,7 +77,12 @@ class Journal:
 
     def put(self, key: str, value) -> None:
         """Store a result atomically: a reader sees the whole file or none."""
-        fd, tmp = tempfile.mkstemp(dir=self.path, prefix=".tmp-", suffix=".pkl")
+        try:
+            fd, tmp = tempfile.mkstemp(dir=self.path, prefix=".tmp-", suffix=".pkl")
+        except OSError:
+            if self._worker:   # not this worker's folder: the caller stores the chain's result
+                return
+            raise
         try:
             with os.fdopen(fd, "wb") as fh:
                 pickle.dump(value, fh, protocol=4)
