@@ -4,6 +4,7 @@
     python benchmarks/bench_vehicle_integrators.py --quick    # ours only, ~20 s
     python benchmarks/bench_vehicle_integrators.py --envelope # the attractor search's pair, ~1 min
     python benchmarks/bench_vehicle_integrators.py --smoothed # the table smoothed: ours only, ~40 s
+    python benchmarks/bench_vehicle_integrators.py --frozen   # the wheels' bounce frozen (scipy's step counts), ~1 min
 
 The car (``cooperrider-car --preset dytsi``, 66 states, DYTSI's tabulated contact) in the two
 regimes of a speed sweep, at DYTSI's tolerances (rtol 1e-6, atol 1e-8), 10 s from the
@@ -19,6 +20,10 @@ Printed, side by side in one run:
    table smoothed (every column replaced by the natural spline through every 10th node,
    sampled back at all nodes): what the hunting runs' step owes to the table's fine structure
    (a changed vehicle: its max|y| is printed beside the original's);
+   with ``--frozen``, scipy's DOP853 and RK45 on the car with its wheelsets' vertical and roll
+   coordinates frozen at the equilibrium (no bounce, no dynamic load transfer), and its linear
+   critical speed: what a constrained normal contact would let an explicit method do (a proxy,
+   not a model railhopf offers);
 3. the same window integrated by scipy's implicit BDF and Radau with the analytic Jacobian
    (step counts only: their CPU is Python's), and by scipy's DOP853 and RK45 with the
    wheelsets' vertical and roll states left out of the error control (atol 1e-2 there): the
@@ -78,6 +83,58 @@ def _smoothed_car(every: int = 10) -> str:
     path = folder / "cooperrider_car_smoothed.toml"
     path.write_text(text)
     return str(path)
+
+
+def frozen_side(rh, speeds, duration: float) -> None:
+    """scipy's DOP853 and RK45 (step counts) on the car as it is and with its wheelsets' vertical
+    and roll coordinates frozen at the equilibrium (their derivatives set to 0: no bounce, and each
+    wheel keeps the normal load of its lateral position, without dynamic load transfer), and the
+    linear critical speed of both (the crossing of the largest real part of the eigenvalues)."""
+    from scipy.integrate import solve_ivp
+
+    from railhopf.models.vehicle.kernels import vehicle_rhs
+
+    model = rh.get_model("cooperrider-car")
+    params = rh.load_preset("dytsi", model="cooperrider-car")
+    packed = model.pack(params)
+    frozen = [i for i, st in enumerate(model.states)
+              if st.name.startswith("ws") and st.name.split(".")[1] in ("z", "zd", "phi", "phid")]
+    keep = [i for i in range(model.dim) if i not in frozen]
+
+    def growth(v, reduced):
+        J = model.jacobian(params, v, model.equilibrium_state(params, v))
+        if reduced:
+            J = J[np.ix_(keep, keep)]
+        w = np.linalg.eigvals(J)
+        # the hunting pair (29.5 rad/s at Vc); the car body's undamped 49.8 rad/s pair has real part 0
+        return float(np.max(w.real[(np.abs(w.imag) > 15.0) & (np.abs(w.imag) < 45.0)]))
+
+    grid = np.arange(104.0, 114.01, 1.0)
+    for reduced in (False, True):
+        g = np.array([growth(v, reduced) for v in grid])
+        k = int(np.argmax(g > 0))
+        vc = grid[k - 1] - g[k - 1] * (grid[k] - grid[k - 1]) / (g[k] - g[k - 1])
+        print(f"  linear critical speed (the hunting pair's crossing, interpolated on a 1 m/s grid), "
+              f"{'bounce frozen' if reduced else 'as it is'}: {vc:.3f} m/s", flush=True)
+    print("\n| V [m/s] | scipy method | RHS evaluations, as it is / bounce frozen | max\\|y\\| last 2 s [m], the same |")
+    print("|---:|---|---:|---:|")
+    for v in speeds:
+        x0 = model.equilibrium_state(params, v) + model.lateral_state(Y0)
+        for method in ("DOP853", "RK45"):
+            cells = []
+            for fr in (False, True):
+                def f(t, x, fr=fr):
+                    d = np.empty_like(x)
+                    vehicle_rhs(x, v, packed, d)   # the compiled field: model.rhs checks its inputs at every call
+                    if fr:
+                        d[frozen] = 0.0
+                    return d
+                sol = solve_ivp(f, (0.0, duration), x0, method=method, rtol=RTOL, atol=ATOL,
+                                t_eval=np.arange(0.0, duration, 0.01))
+                y = sol.y[model.lateral_index][sol.t >= duration - 2.0]
+                cells.append((sol.nfev, float(np.abs(y).max())))
+            print(f"| {v:g} | {method} | {cells[0][0]} / {cells[1][0]} | {cells[0][1]:.4e} / {cells[1][1]:.4e} |",
+                  flush=True)
 
 
 def ours(rh, name: str, speeds, duration: float) -> None:
@@ -207,6 +264,7 @@ def main() -> None:
     ap.add_argument("--scipy-only", action="store_true", help="only part 3 (the step counts against scipy)")
     ap.add_argument("--envelope", action="store_true", help="only the hunting envelope by DOP853 and RK45")
     ap.add_argument("--smoothed", action="store_true", help="only railhopf's runs on the original and the smoothed table")
+    ap.add_argument("--frozen", action="store_true", help="only scipy's step counts with and without the wheels' bounce")
     args = ap.parse_args()
     import railhopf as rh
 
@@ -221,6 +279,9 @@ def main() -> None:
     if args.smoothed:
         for name in ("cooperrider-car", _smoothed_car()):
             ours(rh, name, (100.0, 120.0, 126.0), 10.01)
+        return
+    if args.frozen:
+        frozen_side(rh, (100.0, 120.0, 126.0), 10.01)
         return
     modes(rh, 100.0)
     ours(rh, "cooperrider-car", (100.0, 126.0) if args.quick else (100.0, 120.0, 126.0), 10.01)
