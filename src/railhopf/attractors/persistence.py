@@ -137,15 +137,21 @@ def _centre(found: bool, x_eq, y, lat) -> float:
     return 0.5 * (float(np.max(y)) + float(np.min(y))) if np.size(y) else 0.0
 
 
+def _lateral_range(y, extrema) -> tuple[float, float]:
+    """(max, min) [m] of the lateral channel over a window's samples and its located extrema."""
+    hi, lo = float(y.max()), float(y.min())
+    if extrema.size:
+        hi, lo = max(hi, float(extrema.max())), min(lo, float(extrema.min()))
+    return hi, lo
+
+
 def _window_envelope(y, extrema, y_eq: float, threshold: float) -> float:
     """The envelope [m] of one window: max|y - y_eq| over its samples and located extrema, or,
     where the window's oscillation (half its range) is below the hunting threshold, that half
     range. A motion that has come to rest away from the equilibrium Newton found (in a curve,
     another quasi-static position of a wheelset near the table's contact-point jumps: the car
     in the 1600 m curve sits 0.1-0.4 mm off it below 36 m/s) is at rest, not hunting."""
-    hi, lo = float(y.max()), float(y.min())
-    if extrema.size:
-        hi, lo = max(hi, float(extrema.max())), min(lo, float(extrema.min()))
+    hi, lo = _lateral_range(y, extrema)
     half_range = 0.5 * (hi - lo)
     if half_range < threshold:
         return half_range
@@ -264,8 +270,7 @@ def _describe(task, tr, y_eq, hunting, o, integ, lyapunov_exponents) -> dict:
         return out
     params, model = task.params, task.params.model
     y = tr.states[:, model.lateral_index]
-    ymax = max(float(y.max()), float(tr.lateral_extrema_m.max()) if tr.lateral_extrema_m.size else -math.inf)
-    ymin = min(float(y.min()), float(tr.lateral_extrema_m.min()) if tr.lateral_extrema_m.size else math.inf)
+    ymax, ymin = _lateral_range(y, tr.lateral_extrema_m)
     out.update(lateral_max_m=ymax, lateral_min_m=ymin)
     gap, surface = _clearances(model, params, tr.states)
     crossed = any(c.surface in {s.name for s in model.surfaces if s.grazing} for c in tr.crossings)

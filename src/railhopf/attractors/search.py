@@ -79,11 +79,9 @@ def follow_chain(task: ChainTask) -> dict:
         rec = task.journal.run(run_speed, st) if task.journal is not None else run_speed(st)
         recs.append(rec)
         if rec["verdict"] != PERSISTS:
-            break
+            return {"records": recs, "hi": hi, "x_hi": x, "lo": float(v)}
         hi, x = float(v), rec["x_final"]
-    else:
-        v = None
-    return {"records": recs, "hi": hi, "x_hi": x, "lo": None if v is None else float(v)}
+    return {"records": recs, "hi": hi, "x_hi": x, "lo": None}
 
 
 def _map(runner, fn, tasks, journal: Journal | None = None):
