@@ -155,6 +155,8 @@ def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, m
     rk45 = pair == L.METHOD_RK45
     nst = _NST45 if rk45 else _NST
     expo = L.ERR_EXP45 if rk45 else L.ERR_EXP
+    A = _A45 if rk45 else _A   # the pair's tableau, chosen once rather than per stage coefficient
+    B = _B45 if rk45 else _B
     d = x0.shape[0]
     n = 2 * d
     z = np.empty(n)
@@ -213,13 +215,13 @@ def _tangent_lyapunov(rhs, x0, v0, w, V, p, interval, n_intervals, rtol, atol, m
             for i in range(n):
                 acc = 0.0
                 for j in range(s):
-                    acc += (_A45[s, j] if rk45 else _A[s, j]) * K[j, i]
+                    acc += A[s, j] * K[j, i]
                 tmp[i] = z[i] + hs * acc
             _tangent_rhs(rhs, d, tmp, V, p, w, K[s], xp, fp)
         for i in range(n):
             acc = 0.0
             for j in range(nst):
-                acc += (_B45[j] if rk45 else _B[j]) * K[j, i]
+                acc += B[j] * K[j, i]
             znew[i] = z[i] + hs * acc
         _tangent_rhs(rhs, d, znew, V, p, w, K[nst], xp, fp)
         n_rhs += 2 * nst
