@@ -53,14 +53,27 @@ RTOL, ATOL = 1e-6, 1e-8
 Y0 = 1e-4
 
 
-def _pchip_car() -> str:
-    """The built-in car's description with its table interpolated by PCHIP (a temporary file)."""
-    src = resources.files("railhopf.models.vehicle").joinpath("vehicles/cooperrider_car.toml").read_text()
-    text = src.replace('interpolation = "spline"', 'interpolation = "pchip"')
-    text = text.replace('name = "cooperrider-car"', 'name = "cooperrider-car-pchip"', 1)
-    path = Path(tempfile.mkdtemp()) / "cooperrider_car_pchip.toml"
+def _car_variant(suffix: str, replace: dict, folder: Path | None = None) -> str:
+    """The built-in car's description with the texts of ``replace`` replaced, named
+    ``cooperrider-car-<suffix>`` (a temporary file, in ``folder`` if given)."""
+    text = resources.files("railhopf.models.vehicle").joinpath("vehicles/cooperrider_car.toml").read_text()
+    for old, new in replace.items():
+        text = text.replace(old, new)
+    text = text.replace('name = "cooperrider-car"', f'name = "cooperrider-car-{suffix}"', 1)
+    path = (folder or Path(tempfile.mkdtemp())) / f"cooperrider_car_{suffix}.toml"
     path.write_text(text)
     return str(path)
+
+
+def _bounce_states(model) -> list[int]:
+    """The wheelsets' vertical and roll coordinates and their rates: the 250-270 Hz bounce."""
+    return [i for i, st in enumerate(model.states)
+            if st.name.startswith("ws") and st.name.partition(".")[2] in ("z", "zd", "phi", "phid")]
+
+
+def _pchip_car() -> str:
+    """The built-in car's description with its table interpolated by PCHIP (a temporary file)."""
+    return _car_variant("pchip", {'interpolation = "spline"': 'interpolation = "pchip"'})
 
 
 def _smoothed_car(every: int = 10) -> str:
@@ -77,12 +90,7 @@ def _smoothed_car(every: int = 10) -> str:
     folder = Path(tempfile.mkdtemp())
     table = folder / "RSGEO_smoothed.dat"
     table.write_text("\n".join(head + [" ".join(f"{v:.10e}" for v in r) for r in smooth]) + "\n")
-    src = resources.files("railhopf.models.vehicle").joinpath("vehicles/cooperrider_car.toml").read_text()
-    text = src.replace('table = "RSGEO_1o40"', f'table = "{table}"')
-    text = text.replace('name = "cooperrider-car"', 'name = "cooperrider-car-smoothed"', 1)
-    path = folder / "cooperrider_car_smoothed.toml"
-    path.write_text(text)
-    return str(path)
+    return _car_variant("smoothed", {'table = "RSGEO_1o40"': f'table = "{table}"'}, folder)
 
 
 def frozen_side(rh, speeds, duration: float) -> None:
@@ -97,8 +105,7 @@ def frozen_side(rh, speeds, duration: float) -> None:
     model = rh.get_model("cooperrider-car")
     params = rh.load_preset("dytsi", model="cooperrider-car")
     packed = model.pack(params)
-    frozen = [i for i, st in enumerate(model.states)
-              if st.name.startswith("ws") and st.name.split(".")[1] in ("z", "zd", "phi", "phid")]
+    frozen = _bounce_states(model)
     keep = [i for i in range(model.dim) if i not in frozen]
 
     def growth(v, reduced):
@@ -193,10 +200,7 @@ def scipy_side(rh, v: float, window: float) -> None:
     f = lambda t, x: model.rhs(params, v, x)  # noqa: E731
     jac = lambda t, x: model.jacobian(params, v, x)  # noqa: E731
     loose = np.full(model.dim, ATOL)
-    for i, st in enumerate(model.states):
-        body, _, coord = st.name.partition(".")
-        if body.startswith("ws") and coord in ("z", "zd", "phi", "phid"):
-            loose[i] = 1e-2
+    loose[_bounce_states(model)] = 1e-2
     tr = simulate(params, v, xs, window, options=IntegratorOptions(rtol=RTOL, atol=ATOL, save_dt=None))
     print(f"\n{v:g} m/s, hunting, {window:g} s from the state reached after 8 s: steps (accepted + rejected for ours)")
     print("| integrator | steps | RHS evaluations |")
