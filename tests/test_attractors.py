@@ -279,6 +279,10 @@ def test_a_journal_resumes_an_interrupted_search_with_the_same_result(survey, su
     (tmp_path / "f").write_text("")
     with pytest.raises(ParameterError, match="is a file, not a folder"):
         nonlinear_critical_speed(survey, journal=tmp_path / "f")
+    with pytest.raises(ParameterError, match="an empty path would be the current folder"):
+        nonlinear_critical_speed(survey, journal="")
+    with pytest.raises(ParameterError, match="cannot create or write that folder"):
+        nonlinear_critical_speed(survey, journal=tmp_path / "f" / "below")
 
 
 def test_serial_bisection_and_threaded_trisection_bracket_the_same_fold(survey, survey_fine):

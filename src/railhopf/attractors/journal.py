@@ -32,14 +32,19 @@ class Journal:
     """
 
     def __init__(self, path):
+        if not str(path).strip():
+            raise ParameterError("journal='': give a folder for the search's finished tests (an empty path would "
+                                 "be the current folder)")
         self.path = Path(path)
         if self.path.exists() and not self.path.is_dir():
             raise ParameterError(f"journal={str(path)!r} is a file, not a folder; give a folder for the search's "
                                  "finished tests")
         try:
             self.path.mkdir(parents=True, exist_ok=True)
+            # found unwritable now rather than at the first finished test
+            tempfile.TemporaryFile(dir=self.path).close()
         except OSError as exc:
-            raise ParameterError(f"journal={str(path)!r}: cannot create that folder ({exc.strerror}); give a "
+            raise ParameterError(f"journal={str(path)!r}: cannot create or write that folder ({exc.strerror}); give a "
                                  "writable folder for the search's finished tests") from None
         self.reused = 0
         self.computed = 0
