@@ -48,7 +48,8 @@ def linear_matrix(params, speed: float) -> np.ndarray:
 
 
 def spectral_abscissa(params, speed: float) -> float:
-    """Largest real part of the eigenvalues of A(V) [1/s]; > 0 means the equilibrium is unstable."""
+    """Largest real part of the eigenvalues of A(V) [1/s], each less 1e-11 |lambda| (an undamped
+    mode's real part is rounding of either sign); > 0 means the equilibrium is unstable."""
     model = model_of(params)
     return float(_S(model).abscissa_at(*_kernels(model), model.check_speed(speed), model.pack(params)))
 

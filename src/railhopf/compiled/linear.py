@@ -36,6 +36,13 @@ CS_STABLE = 1           # stable over the whole range
 CS_UNSTABLE = 2         # unstable over the whole range
 CS_RESTABILISES = 3     # unstable at vmin, stable again later, no loss of stability after that
 
+#: an undamped oscillation's real part is the eigensolver's rounding (~1e-16 |lambda|, of either
+#: sign from speed to speed: a car's frame pitch on rigid wheelsets has no damping at all), so the
+#: stability test is Re(lambda) < NEUTRAL_ZETA |lambda|, a damping ratio above -1e-11: the
+#: abscissa is taken of Re - NEUTRAL_ZETA |lambda|, which keeps it continuous in the speed (a
+#: simple root for Brent). The hunting mode (~30 rad/s, dRe/dV ~ 0.1 1/s per m/s) crosses it
+#: 3e-9 m/s after Re = 0, within the search's xtol
+NEUTRAL_ZETA = 1e-11
 NEWTON_TOL = 1e-12   # |f| relative to 1 + |x| at which the equilibrium is accepted
 NEWTON_MAXIT = 50
 NEWTON_STEP_TOL = 1e-12  # a Newton step this small relative to 1 + |x| ends the iteration
@@ -181,15 +188,17 @@ def linear_matrix(kf, d, V, p):
 
 @njit(cache=True)
 def spectral_abscissa(kf, d, V, p):
-    """Largest real part of the eigenvalues of A(V) [1/s] (NaN without an equilibrium)."""
+    """Largest Re(lambda) - NEUTRAL_ZETA |lambda| of the eigenvalues of A(V) [1/s] (NaN without an
+    equilibrium): negative when every mode is damped or undamped, positive when one grows."""
     A = linear_matrix(kf, d, V, p)
     if not _finite(A):
         return np.nan
     ev = np.linalg.eigvals(A.astype(np.complex128))
     m = -np.inf
     for k in range(ev.shape[0]):
-        if ev[k].real > m:
-            m = ev[k].real
+        g = ev[k].real - NEUTRAL_ZETA * abs(ev[k])
+        if g > m:
+            m = g
     return m
 
 

@@ -274,6 +274,7 @@ class VehicleModelBuilder:
                 template[o + VK.C_TOFF] = toffs[table_key(ct)]
                 template[o + VK.C_NCELL] = t.coef.shape[0]
                 template[o + VK.C_GRID: o + VK.C_GRID + 4] = t.grid
+                template[o + VK.C_NORMAL] = VK.NORMAL_CONSTRAINED if ct.normal == "constrained" else VK.NORMAL_ELASTIC
             else:
                 template[o + VK.C_KIND] = VK.CONTACT_CONICAL
         for k, s in enumerate(self._surfaces):

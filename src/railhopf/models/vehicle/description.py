@@ -41,6 +41,9 @@ Format (docs/vehicles.md has the full reference)::
 
 A vehicle may also start from another (``base = "cooperrider-car"`` or a TOML path) and replace
 the table of every table contact by profiles (a top-level ``contact = { wheel = ..., ... }``).
+``normal_contact = "constrained"`` replaces the semi-elastic normal contact of every table
+contact by the rigid one: those wheelsets lose z and phi (their height and roll follow the
+profiles) and each wheel's load comes from the wheelset's vertical and roll balance.
 """
 
 from __future__ import annotations
@@ -65,6 +68,10 @@ BODY_KINDS = ("rigid", "wheelset")
 LINK_KINDS = ("spring", "damper", "spring_line", "damper_line", "deadband_spring", "damper_poly")
 AXES = ("x", "y", "z")
 CONTACT_KINDS = ("table", "conical")
+#: normal contact of the table contacts: 'elastic' (DYTSI's semi-elastic Hertz contact, the
+#: wheelsets with z and phi) or 'constrained' (height and roll follow the profiles, each wheel's
+#: load from the wheelset's vertical and roll balance; docs/vehicles.md)
+NORMAL_CONTACTS = ("elastic", "constrained")
 #: interpolations of a contact table
 TABLE_INTERPOLATIONS = tuple(INTERPOLATIONS)
 CREEP_LAWS = ("linear", "she", "vermeulen-johnson", "polach")
@@ -217,6 +224,7 @@ class Contact:
     values: dict = field(default_factory=dict)   # name -> Expr (see CONTACT_FIELDS)
     interpolation: str = "pchip"                 # of the table (TABLE_INTERPOLATIONS)
     profiles: ProfileSpec | None = None          # the table computed from profiles instead of read
+    normal: str = "elastic"                      # of a table contact (NORMAL_CONTACTS)
 
 
 #: the numbers of a profile table: key -> (parameter made from a number, unit, rule, default,
@@ -372,6 +380,22 @@ def _builtin_vehicle_docs() -> dict:
     return out
 
 
+def _constrain_wheelsets(doc: dict) -> dict:
+    """``doc`` with z and phi removed from the DOFs of every wheelset on a table contact: with the
+    constrained normal contact its height and roll follow the profiles."""
+    on_table = {c.get("wheelset") for c in doc.get("contacts", []) or []
+                if isinstance(c, dict) and c.get("kind", "table") == "table"}
+    bodies = doc.get("bodies")
+    if not isinstance(bodies, list):
+        return doc
+    out = []
+    for b in bodies:
+        if isinstance(b, dict) and b.get("name") in on_table and isinstance(b.get("dofs"), list):
+            b = {**b, "dofs": [d for d in b["dofs"] if d not in ("z", "phi")]}
+        out.append(b)
+    return {**doc, "bodies": out}
+
+
 def _with_base(doc: dict, source: str) -> dict:
     """``doc`` on top of the vehicle it names in ``base``: parameters and presets are merged by name
     (this file's win), every other key of this file replaces the base's (bodies, links and contacts
@@ -477,8 +501,14 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
     if isinstance(doc, dict) and "base" in doc:
         doc = _with_base(doc, source)
     top = ("name", "description", "lateral", "yaw", "parameters", "bodies", "links", "contacts", "presets",
-           "default_preset", "base", "contact")
+           "default_preset", "base", "contact", "normal_contact")
     _check_keys(doc, top, source)
+    normal = doc.get("normal_contact", "elastic")
+    if normal not in NORMAL_CONTACTS:
+        raise ConfigError(f"{source}: normal_contact = {normal!r}{closest(str(normal), NORMAL_CONTACTS)}; allowed: "
+                          f"{', '.join(NORMAL_CONTACTS)} (the table contacts' normal model)")
+    if normal == "constrained":
+        doc = _constrain_wheelsets(doc)
     name = str(_need(doc, "name", source))
     params = _parameters(doc.get("parameters", {}), "parameters", source)
     known = {p.name for p in params}
@@ -662,10 +692,12 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
             if creep not in CREEP_LAWS:
                 raise ConfigError(f"{w}.creep = {creep!r}{closest(str(creep), CREEP_LAWS)}; allowed: {', '.join(CREEP_LAWS)} "
                                   f"(or {', '.join(CREEP_ALIASES)})")
-            need = {"y", "z", "phi", "psi", "beta"}
+            need = {"y", "z", "phi", "psi", "beta"} if normal == "elastic" else {"y", "psi", "beta"}
             if not need <= set(bodies[wi].dofs):
-                raise ConfigError(f"{w}: a table contact needs the wheelset DOFs y, z, phi, psi, beta; "
-                                  f"{bodies[wi].name} has {', '.join(bodies[wi].dofs)}")
+                raise ConfigError(f"{w}: a table contact needs the wheelset DOFs {', '.join(sorted(need))}; "
+                                  f"{bodies[wi].name} has {', '.join(bodies[wi].dofs)}"
+                                  + (" (or normal_contact = 'constrained': height and roll follow the profiles)"
+                                     if normal == "elastic" else ""))
         else:
             if "profiles" in c:
                 raise ConfigError(f"{w}.profiles: only a table contact is computed from profiles (this one is conical)")
@@ -676,7 +708,8 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
             if not {"y", "psi"} <= set(bodies[wi].dofs) or set(bodies[wi].dofs) - {"y", "psi"}:
                 raise ConfigError(f"{w}: a conical contact acts on a wheelset with the DOFs y and psi only; "
                                   f"{bodies[wi].name} has {', '.join(bodies[wi].dofs)}")
-        contacts.append(Contact(wi, kind, w, table, creep, vals, interpolation, profiles))
+        contacts.append(Contact(wi, kind, w, table, creep, vals, interpolation, profiles,
+                                normal if kind == "table" else "elastic"))
     params = params + tuple(extra_params)
 
     state_names = [f"{b.name}.{d}{s}" for b in bodies for d in b.dofs for s in (("",) if d == "beta" else ("", "d"))]

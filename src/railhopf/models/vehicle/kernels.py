@@ -62,10 +62,15 @@ C_KIND, C_BODY, C_LAW = 0, 1, 2
 C_MU, C_G, C_KA, C_KS, C_PA, C_PB, C_XT, C_SPIN, C_HALF, C_ROLL = 3, 4, 5, 6, 7, 8, 9, 10, 11, 12
 C_TOFF, C_NCELL = 13, 14
 C_GRID = 15       # 4 entries: y0, dy, y_min, y_max
+C_NORMAL = 19     # the normal contact: NORMAL_ELASTIC or NORMAL_CONSTRAINED
 # conical contact (the survey's linear theory)
 C_LAM, C_A, C_CR0, C_F11, C_F12, C_F22, C_F33, C_W, C_GYRO = 3, 4, 5, 6, 7, 8, 9, 10, 11
 CW = 20
 CONTACT_TABLE, CONTACT_CONICAL = 0, 1
+NORMAL_ELASTIC, NORMAL_CONSTRAINED = 0, 1
+#: fixed-point iterations of a constrained contact's loads on the creep forces' vertical parts
+#: (a fixed count keeps the vector field smooth; docs/vehicles.md, "Constrained normal contact")
+CONSTRAINED_ITERATIONS = 2
 
 SW = 2            # surface: component, offset
 
@@ -80,7 +85,8 @@ N_MIN = 1.0
 EDGE_WINDOW = 1e-9
 
 _OPTS = {"cache": True, "error_model": "numpy"}
-NFM = 17  # columns of the per-body scratch of vehicle_field
+NFM = 19  # columns of the per-body scratch of vehicle_field
+FM_LOAD = 17      # FM[i, 17:19]: normal loads [N] of wheelset i's left and right wheel
 
 
 @njit(**_OPTS)
@@ -189,6 +195,7 @@ def _table_contact(x, V, p, c, FM):
         N = N0 * s * scale
         if not N.real > N_MIN:                # DYTSI's cut-off: no force from a wheel below 1 N
             continue
+        FM[bi, FM_LOAD + side] = N
         ea = _col(p, base, tc, T_A) * scale
         eb = _col(p, base, tc, T_B) * scale
         c11 = _col(p, base, tc, T_C11)
@@ -212,6 +219,117 @@ def _table_contact(x, V, p, c, FM):
         FM[bi, 3] += sg * aw * (fz + nz - (fy + ny) * phi) + roll_lever * r * (fy + ny)
         FM[bi, 5] += -sg * aw * (fx + (fy + ny) * psi0)
         FM[bi, 6] += -r * (fx + (fy + ny) * psi0)
+
+
+@njit(**_OPTS)
+def _wheel_forces(FM, bi, sg, N, cx, cy, cd, sd, aw, r, psi0, roll_lever):
+    """Add one wheel's forces to FM[bi] at zero roll: normal load N, creep forces (cx N, cy N)."""
+    fcx = cx * N
+    fcy = cy * N
+    fx = fcx - fcy * psi0 * cd
+    fy = fcx * psi0 + fcy * cd
+    fz = sg * fcy * sd
+    ny = -sg * N * sd
+    nz = N * cd
+    FM[bi, 0] += fx
+    FM[bi, 1] += fy + ny
+    FM[bi, 2] += fz + nz
+    FM[bi, 3] += sg * aw * (fz + nz) + roll_lever * r * (fy + ny)
+    FM[bi, 5] += -sg * aw * (fx + (fy + ny) * psi0)
+    FM[bi, 6] += -r * (fx + (fy + ny) * psi0)
+
+
+@njit(**_OPTS)
+def _constrained_contact(x, V, p, c, FM):
+    """Both wheels of a wheelset whose height and roll follow the profiles (rigid normal contact).
+
+    The wheelset has no z and phi: it sits where the table puts it at its lateral position, and
+    each wheel's normal load is what keeps it there, the constraint force of the wheelset's
+    vertical and roll balance (what the links already put into FM[bi], the weight, the
+    centrifugal force and the gyroscopic roll moment). The creep forces depend on the loads
+    (saturation mu N, semi-axes ~ N^(1/3)) and their vertical parts enter the balance, so the
+    loads are iterated a fixed number of times (CONSTRAINED_ITERATIONS): each iteration
+    evaluates the creep law at the current loads and solves the 2x2 balance with the creep forces
+    taken proportional to the load. The forces applied are those of the last solve, which the
+    balance then holds exactly. A wheel whose balance load falls below N_MIN exerts no force: it
+    lifts, which this contact does not follow (the elastic contact does).
+    """
+    ob = int(p[H_OB])
+    bi = int(p[c + C_BODY])
+    w = ob + BW * bi
+    y = _get(x, p, w, B_POS)
+    psi0 = _get(x, p, w, B_POS + 4)
+    yd = _get(x, p, w, B_VEL)
+    psid = _get(x, p, w, B_VEL + 4)
+    beta = _get(x, p, w, B_BETA)
+    kappa = p[H_KAPPA]
+    cant = p[H_CANT]
+    cos_cant = np.cos(cant)
+    sin_cant = np.sin(cant)
+    half = p[c + C_HALF]
+    roll_lever = p[c + C_ROLL]
+    spin = p[c + C_SPIN]
+    r0 = p[w + B_R0]
+    omega = V / r0 + beta if r0 > 0.0 else 0.0 * x[0]
+    psi_c = psi0 + p[c + C_XT] * kappa
+    law = int(p[c + C_LAW])
+    m = p[w + B_M]
+    yaw_rate = V * kappa * cos_cant
+    # what the two loads balance (as vehicle_field adds it for a body with z and phi)
+    Fz = FM[bi, 2] - m * p[H_G] * cos_cant - m * V * V * kappa * sin_cant
+    Mx = FM[bi, 3] + p[w + B_GR] * omega * (psid - yaw_rate) + p[w + B_GC] * omega * yaw_rate
+    z0 = 0.0 * x[0]
+    N0l = N0r = cdl = cdr = sdl = sdr = awl = awr = rl = rr = z0
+    al = ar = bl = br = c11l = c11r = c22l = c22r = c23l = c23r = z0
+    xxl = xxr = xyl = xyr = xsl = xsr = z0
+    for side in range(2):
+        sg = 1.0 if side == 0 else -1.0
+        base, tc = _cell(p, c, sg * y)
+        N0 = _col(p, base, tc, T_N0)
+        delta = _col(p, base, tc, T_DELTA)
+        aw = _col(p, base, tc, T_AW)
+        r = _col(p, base, tc, T_R)
+        cd = np.cos(delta)
+        sd = np.sin(delta)
+        xi_x = (V + psi_c * yd - r * omega - sg * aw * psid + sg * half * V * cos_cant * kappa) / V
+        xi_y = (-V * psi_c * (1.0 + sg * half * cos_cant * kappa) + yd) * cd / V
+        xi_s = (-sg * omega * sd + psid * cd) / V * spin
+        if side == 0:
+            N0l, cdl, sdl, awl, rl, xxl, xyl, xsl = N0, cd, sd, aw, r, xi_x, xi_y, xi_s
+            al, bl = _col(p, base, tc, T_A), _col(p, base, tc, T_B)
+            c11l, c22l, c23l = _col(p, base, tc, T_C11), _col(p, base, tc, T_C22), _col(p, base, tc, T_C23)
+        else:
+            N0r, cdr, sdr, awr, rr, xxr, xyr, xsr = N0, cd, sd, aw, r, xi_x, xi_y, xi_s
+            ar, br = _col(p, base, tc, T_A), _col(p, base, tc, T_B)
+            c11r, c22r, c23r = _col(p, base, tc, T_C11), _col(p, base, tc, T_C22), _col(p, base, tc, T_C23)
+    if not (N0l.real > 1.0 and N0r.real > 1.0):
+        return                                # off the table: no contact point for a wheel
+    Nl, Nr = N0l, N0r
+    cxl = cyl = cxr = cyr = z0
+    for _ in range(CONSTRAINED_ITERATIONS):
+        cxl = cyl = cxr = cyr = z0
+        if Nl.real > N_MIN:
+            sl = (Nl / N0l) ** (1.0 / 3.0)
+            fx, fy = _creep(p, c, law, xxl, xyl, xsl, al * sl, bl * sl, c11l, c22l, c23l, Nl, V)
+            cxl, cyl = fx / Nl, fy / Nl
+        if Nr.real > N_MIN:
+            sr = (Nr / N0r) ** (1.0 / 3.0)
+            fx, fy = _creep(p, c, law, xxr, xyr, xsr, ar * sr, br * sr, c11r, c22r, c23r, Nr, V)
+            cxr, cyr = fx / Nr, fy / Nr
+        # vertical and roll balance, linear in (Nl, Nr) with the creep forces proportional to them
+        vl = cdl + cyl * sdl
+        vr = cdr - cyr * sdr
+        ml = awl * vl + roll_lever * rl * (cxl * psi0 + cyl * cdl - sdl)
+        mr = -awr * vr + roll_lever * rr * (cxr * psi0 + cyr * cdr + sdr)
+        det = vl * mr - vr * ml
+        Nl = (-Fz * mr + Mx * vr) / det
+        Nr = (-Mx * vl + Fz * ml) / det
+    if Nl.real > N_MIN:
+        _wheel_forces(FM, bi, 1.0, Nl, cxl, cyl, cdl, sdl, awl, rl, psi0, roll_lever)
+        FM[bi, FM_LOAD] = Nl
+    if Nr.real > N_MIN:
+        _wheel_forces(FM, bi, -1.0, Nr, cxr, cyr, cdr, sdr, awr, rr, psi0, roll_lever)
+        FM[bi, FM_LOAD + 1] = Nr
 
 
 @njit(**_OPTS)
@@ -324,7 +442,10 @@ def _contacts(x, V, p, FM):
     for k in range(int(p[H_NC])):
         c = oc + CW * k
         if int(p[c + C_KIND]) == CONTACT_TABLE:
-            _table_contact(x, V, p, c, FM)
+            if int(p[c + C_NORMAL]) == NORMAL_CONSTRAINED:
+                _constrained_contact(x, V, p, c, FM)
+            else:
+                _table_contact(x, V, p, c, FM)
         else:
             _conical_contact(x, V, p, c, FM)
 
@@ -389,14 +510,16 @@ def _links(x, p, FM, KIN):
 
 @njit(**_OPTS)
 def vehicle_field(x, V, p, out, FM):
-    """dx/dt of the packed vehicle into out; FM is (n_bodies, 17) scratch of x's number type:
-    columns 0-6 the forces, moments and spin torque on each body, 7-16 its coordinates and rates."""
+    """dx/dt of the packed vehicle into out; FM is (n_bodies, NFM) scratch of x's number type:
+    columns 0-6 the forces, moments and spin torque on each body, 7-16 its coordinates and rates,
+    17-18 a wheelset's wheel loads (left, right; 0 for a wheel without contact)."""
     nb = int(p[H_NB])
     ob = int(p[H_OB])
-    KIN = FM[:, 7:]
+    KIN = FM[:, 7:FM_LOAD]
     for i in range(nb):
         for j in range(7):
             FM[i, j] = 0.0 * x[0]
+        FM[i, FM_LOAD] = FM[i, FM_LOAD + 1] = 0.0 * x[0]
     _kinematics(x, p, KIN)
     _links(x, p, FM, KIN)
     _contacts(x, V, p, FM)
@@ -613,6 +736,23 @@ def _link_jacobian(x, p, KIN, D):
                 D[bq, 5, c] += -sgq * (r[q, 0] * cy - r[q, 1] * cx)
 
 
+@njit(**_OPTS)
+def _jac_complex_step(x, V, p, out):
+    d = int(p[H_DIM])
+    xc = np.empty(d, dtype=np.complex128)
+    for i in range(d):
+        xc[i] = x[i]
+    fc = np.empty(d, dtype=np.complex128)
+    FM = np.empty((int(p[H_NB]), NFM), dtype=np.complex128)
+    vc = V + 0.0j
+    for j in range(d):
+        xc[j] = x[j] + CSTEP * 1j
+        vehicle_field(xc, vc, p, fc, FM)
+        for i in range(d):
+            out[i, j] = fc[i].imag / CSTEP
+        xc[j] = x[j]
+
+
 #: the wheelset coordinates a contact reads (record slots), perturbed together for all wheelsets
 _CONTACT_SLOTS = (B_POS, B_POS + 1, B_POS + 2, B_POS + 4, B_VEL, B_VEL + 1, B_VEL + 2, B_VEL + 4, B_BETA)
 
@@ -621,12 +761,17 @@ _CONTACT_SLOTS = (B_POS, B_POS + 1, B_POS + 2, B_POS + 4, B_VEL, B_VEL + 1, B_VE
 def vehicle_jac(x, V, p, out):
     """df/dx: the links analytically, the contacts by complex steps (a contact reads only its own
     wheelset's coordinates, so one step perturbs the same coordinate of every wheelset at once:
-    nine complex evaluations of the contacts, whatever the number of wheelsets)."""
+    nine complex evaluations of the contacts, whatever the number of wheelsets). A constrained
+    contact's loads depend on every force on its wheelset, so with one the whole field is stepped."""
     d = int(p[H_DIM])
     nb = int(p[H_NB])
     ob = int(p[H_OB])
     oc = int(p[H_OC])
     nc = int(p[H_NC])
+    for k in range(nc):
+        if int(p[oc + CW * k + C_NORMAL]) == NORMAL_CONSTRAINED:
+            _jac_complex_step(x, V, p, out)
+            return
     KIN = np.empty((nb, 10))
     _kinematics(x, p, KIN)
     D = np.zeros((nb, 7, d))
@@ -699,19 +844,7 @@ def vehicle_jac(x, V, p, out):
 @njit(JAC_SIG, **_OPTS)
 def vehicle_jac_complex_step(x, V, p, out):
     """df/dx by complex steps on every state (the reference the analytic Jacobian is tested against)."""
-    d = int(p[H_DIM])
-    xc = np.empty(d, dtype=np.complex128)
-    for i in range(d):
-        xc[i] = x[i]
-    fc = np.empty(d, dtype=np.complex128)
-    FM = np.empty((int(p[H_NB]), NFM), dtype=np.complex128)
-    vc = V + 0.0j
-    for j in range(d):
-        xc[j] = x[j] + CSTEP * 1j
-        vehicle_field(xc, vc, p, fc, FM)
-        for i in range(d):
-            out[i, j] = fc[i].imag / CSTEP
-        xc[j] = x[j]
+    _jac_complex_step(x, V, p, out)
 
 
 @njit(DFDV_SIG, **_OPTS)

@@ -7,7 +7,8 @@ without the vertical preloads of its springs, a table computed for another axle 
 equilibrium sits at another penetration and every creep force is that of another vehicle,
 silently. ``check_wheel_loads`` (the model's ``validate`` hook, so it runs for every parameter
 set) finds the straight-track equilibrium and warns when a wheelset's normal load differs from its
-table's by more than ``LOAD_RTOL``.
+table's by more than ``LOAD_RTOL``. A constrained (rigid) normal contact has no penetration to
+solve for: its loads are the wheelset's vertical and roll balance as the vector field computes it.
 
 Threshold. The built-in vehicles match their table to 0.1 %. The creep coefficients scale with
 the contact area, a b ~ N^{2/3}, the gravitational stiffness with N: a 5 % load error moves the
@@ -74,13 +75,30 @@ def wheel_loads(builder, params) -> list[dict] | None:
     if not ok:
         return None
     v = {name: getattr(params, name) for name in model.parameter_names}
+    FM = np.zeros((int(p[VK.H_NB]), VK.NFM))
+    if any(ct.kind == "table" and ct.normal == "constrained" for ct in builder.desc.contacts):
+        # a constrained contact's loads are the wheelset's balance, which only the field computes
+        VK.vehicle_field(np.asarray(x, dtype=float), _CHECK_SPEED, p, np.empty(len(x)), FM)
     out = []
     for ct in builder.desc.contacts:
         if ct.kind != "table":
             continue
+        table = builder.table_at(table_key(ct), v)
+        if ct.normal == "constrained":
+            y = float(x[builder.slots[ct.wheelset][0][0]])
+            n = float(FM[ct.wheelset, VK.FM_LOAD] + FM[ct.wheelset, VK.FM_LOAD + 1])
+            try:
+                rows = [{k: val for k, (val, _) in table.evaluate(sg * y).items()} for sg in (1.0, -1.0)]
+            except ValueError:
+                return None
+            n0 = rows[0]["N0"] + rows[1]["N0"]
+            q0 = 0.5 * (rows[0]["q0"] + rows[1]["q0"])
+            # rigid: the penetration is the table's whatever the load
+            out.append({"wheelset": builder.desc.bodies[ct.wheelset].name, "normal_load_n": n, "table_load_n": n0,
+                        "ratio": n / n0, "penetration_m": q0, "table_penetration_m": q0, "table": table.source})
+            continue
         pos = builder.slots[ct.wheelset][0]
         y, z, phi = (float(x[pos[j]]) if pos[j] >= 0 else 0.0 for j in range(3))
-        table = builder.table_at(table_key(ct), v)
         try:
             left = _wheel(table, y, z, phi, "left")
             right = _wheel(table, y, z, phi, "right")

@@ -1,0 +1,180 @@
+"""The constrained (rigid) normal contact of a table contact (``normal_contact = "constrained"``).
+
+Its wheelsets lose z and phi and each wheel's load is the constraint force of the wheelset's
+vertical and roll balance. Checked against the elastic contact it replaces: the loads at any
+state equal the elastic contact's once its wheelset's bounce and roll are settled (a stiff
+spring at rest transmits what a rigid support does), the linear critical speed and the hunting
+amplitude stay within 1 % of the elastic car's, and the Jacobian is the field's derivative."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import fsolve
+
+import railhopf as rh
+from railhopf.errors import ConfigError
+from railhopf.models.vehicle import kernels as VK
+from railhopf.models.vehicle import loads
+from railhopf.simulation import IntegratorOptions, simulate
+
+REPO = Path(__file__).resolve().parents[3]
+VEHICLES = REPO / "src" / "railhopf" / "models" / "vehicle" / "vehicles"
+RIGID_TOML = 'base = "cooperrider-car"\nname = "cooperrider-car-rigid"\nnormal_contact = "constrained"\n'
+
+
+@pytest.fixture(scope="module")
+def cars(tmp_path_factory):
+    path = tmp_path_factory.mktemp("rigid") / "rigid.toml"
+    path.write_text(RIGID_TOML)
+    elastic = rh.get_model("cooperrider-car")
+    rigid = rh.get_model(str(path))
+    return (elastic, rh.load_preset("dytsi", model=elastic)), (rigid, rh.load_preset("dytsi", model=rigid))
+
+
+def _field_loads(model, params, V, x):
+    """(rhs, FM): the vector field and the kernels' per-body scratch (wheel loads in FM_LOAD:)."""
+    p = np.array(model.pack(params))
+    FM = np.zeros((int(p[VK.H_NB]), VK.NFM))
+    out = np.empty(len(x))
+    VK.vehicle_field(np.asarray(x, dtype=float), float(V), p, out, FM)
+    return out, FM
+
+
+def _wheelset_rows(model):
+    return sorted({int(n[2]) for n in model.state_names if n.startswith("ws") and n[2].isdigit()})
+
+
+def test_the_wheelsets_lose_height_and_roll(cars):
+    (elastic, _), (rigid, _) = cars
+    assert len(elastic.state_names) == 66 and len(rigid.state_names) == 50
+    assert not [n for n in rigid.state_names if n.startswith("ws") and n.split(".")[1] in ("z", "zd", "phi", "phid")]
+    assert set(rigid.state_names) < set(elastic.state_names)
+
+
+def test_loads_equal_the_elastic_contacts_once_its_bounce_and_roll_settle(cars):
+    """At a random state, the elastic car's wheelsets' z and phi solved for zero vertical and roll
+    acceleration (their rates zero): its Hertz loads are a spring's at rest, so they must be the
+    rigid contact's balance loads. The residual is the elastic contact's geometry at the settled
+    penetration (a few um out of the table's ~100 um, moving contact angles by ~1e-4)."""
+    (elastic, pe), (rigid, pr) = cars
+    V = 100.0
+    rng = np.random.default_rng(7)
+    names = rigid.state_names
+    x_r = np.zeros(len(names))
+    for i, n in enumerate(names):
+        dof = n.split(".")[1]
+        scale = {"y": 3e-3, "psi": 2e-3, "yd": 0.05, "psid": 0.05}.get(dof, 1e-4 if not dof.endswith("d") else 1e-3)
+        x_r[i] = rng.uniform(-1, 1) * (0.0 if dof == "beta" else scale)
+    x_e0 = np.zeros(len(elastic.state_names))
+    for i, n in enumerate(names):
+        x_e0[elastic.state_names.index(n)] = x_r[i]
+    free = [elastic.state_names.index(n) for n in elastic.state_names
+            if n.startswith("ws") and n.split(".")[1] in ("z", "phi")]
+    acc = [elastic.state_names.index(n + "d") for n in (elastic.state_names[i] for i in free)]
+
+    def residual(q):
+        x = x_e0.copy()
+        x[free] = q
+        return _field_loads(elastic, pe, V, x)[0][acc] * 1e-2
+
+    q, info, ok, msg = fsolve(residual, np.zeros(len(free)), full_output=True, xtol=1e-13)
+    assert ok == 1, msg
+    x_e = x_e0.copy()
+    x_e[free] = q
+    _, FMe = _field_loads(elastic, pe, V, x_e)
+    _, FMr = _field_loads(rigid, pr, V, x_r)
+    rows = [b for b in range(FMe.shape[0]) if FMe[b, VK.FM_LOAD] > 0]
+    assert len(rows) == 4
+    Ne = FMe[rows, VK.FM_LOAD:]
+    Nr = FMr[rows, VK.FM_LOAD:]
+    assert Ne.min() > 4e4 and np.ptp(Ne) > 1e3   # loaded, and unequally: the state is not trivial
+    np.testing.assert_allclose(Nr, Ne, rtol=2e-3)
+
+
+def test_wheel_load_check_reads_the_balance_loads_in_closed_form():
+    """A bogie without the vertical springs' preloads under a fixed car body: on rigid wheels the
+    frame's weight splits between the primary springs (4 k3, on the wheels) and the secondary ones
+    (2 k5) exactly, a wheel carries (m_f 4k3/(4k3 + 2k5) + 2 m_w) g / 4, N = that / cos(delta)
+    against the table's N0 (17.8 %). The elastic contact's compliance moves this by ~1e-4; the
+    rigid one has none, so the ratio holds to the equilibrium's tolerance once the spin creep,
+    whose lateral force has a vertical part (3e-4 of the load), is off. The check warns."""
+    import warnings
+
+    from railhopf.models.vehicle.builder import vehicle_from_text
+    from railhopf.models.vehicle.contact_table import builtin_contact_table
+
+    text = (VEHICLES / "cooperrider_bogie.toml").read_text()
+    lines = [ln for ln in text.splitlines() if not ln.startswith("preload")]
+    text = "\n".join(lines).replace('creep = "she"', 'creep = "she"\nspin_creep = "0"').replace('name = "cooperrider-bogie"',
+                                   'name = "bogie-no-preload-rigid"\nnormal_contact = "constrained"')
+    free = vehicle_from_text(text, source="<no preload, rigid>")
+    assert not [n for n in free.state_names if n.startswith("ws") and n.endswith((".z", ".phi"))]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        p = rh.load_preset("dytsi", model=free)
+    assert [w for w in caught if issubclass(w.category, loads.WheelLoadWarning)]
+    k3, k5 = 4 * p.k3, 2 * p.k5
+    load = (p.m_f * k3 / (k3 + k5) + 2 * p.m_w) * p.g / 4
+    row = builtin_contact_table("RSGEO_1o40", "spline").evaluate(0.0)
+    expected = load / np.cos(row["contact_angle"][0]) / row["N0"][0]
+    ratio = loads.wheel_loads(free.validate.__self__, p)[0]["ratio"]
+    assert ratio == pytest.approx(expected, rel=1e-7)
+
+
+def test_linear_critical_speed_within_one_percent_of_the_elastic_contacts(cars):
+    """The rigid contact drops the elastic contact's compliance (its roll and bounce rates in the
+    creepages): Vc 109.57 m/s against 109.01 (+0.5 %). No false loss of stability below it: the
+    frame's pitch on rigid wheelsets is undamped, an eigenvalue on the imaginary axis that is
+    neither stable nor unstable."""
+    (_, pe), (_, pr) = cars
+    re = rh.critical_speed(pe)
+    rr = rh.critical_speed(pr)
+    assert re.status == rr.status == rh.Status.SUCCESS
+    ve, vr = re.critical_speed_ms, rr.critical_speed_ms
+    assert vr == pytest.approx(ve, rel=1e-2)
+    assert vr > ve   # stiffer: a compliant contact lowers Vc
+
+
+def test_jacobian_is_the_fields_derivative(cars):
+    """Central differences of the field (steps 1e-8 and up: truncation and rounding ~1e-6 of a row)."""
+    (_, _), (rigid, pr) = cars
+    V = 110.0
+    x = rigid.equilibrium_state(pr, V) + rigid.lateral_state(2e-3)
+    J = rigid.jacobian(pr, V, x)
+    f = lambda z: _field_loads(rigid, pr, V, z)[0]  # noqa: E731
+    Jfd = np.empty_like(J)
+    for j in range(len(x)):
+        h = 1e-6 * max(1e-2, abs(x[j]))
+        e = np.zeros(len(x))
+        e[j] = h
+        Jfd[:, j] = (f(x + e) - f(x - e)) / (2 * h)
+    scale = np.abs(J).max(axis=1, keepdims=True) + 1e-30
+    np.testing.assert_array_less(np.abs(J - Jfd) / scale, 1e-5)
+
+
+@pytest.mark.parametrize("bad", ["rigid", "", 3])
+def test_bad_normal_contact_is_refused_by_name(bad):
+    from railhopf.models.vehicle.builder import vehicle_from_text
+
+    text = f'base = "cooperrider-car"\nname = "x"\nnormal_contact = {bad!r}\n'.replace("'", '"')
+    with pytest.raises(ConfigError, match=r"normal_contact.*allowed: elastic, constrained"):
+        vehicle_from_text(text, source="<bad>")
+
+
+def test_hunting_amplitude_within_one_percent_of_the_elastic_contacts(cars):
+    """The settled cycle at 120 m/s (the car hunts from 109 m/s): the lateral half-range of the
+    leading wheelset over the last 4 s of 24 s from the same start. Measured: -0.3 %."""
+    (elastic, pe), (rigid, pr) = cars
+    V = 120.0
+    amp = []
+    for model, p, method in ((elastic, pe, "DOP853"), (rigid, pr, "RK45")):
+        x0 = model.equilibrium_state(p, V) + model.lateral_state(5e-3)
+        tr = simulate(p, V, x0, 24.0, options=IntegratorOptions(rtol=1e-6, atol=1e-8, save_dt=0.005, method=method))
+        assert tr.status == rh.Status.SUCCESS
+        y = tr.states[tr.t_s >= 20.0, model.lateral_index]
+        amp.append(0.5 * np.ptp(y))
+    assert amp[0] > 3e-3   # hunting
+    assert amp[1] == pytest.approx(amp[0], rel=1e-2)
