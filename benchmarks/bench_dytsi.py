@@ -9,6 +9,7 @@ of the executable you built:
     python benchmarks/bench_dytsi.py            # railhopf only; DYTSI's side from dytsi_reference.json
     python benchmarks/bench_dytsi.py --curve [--dytsi /path/to/your/DYTSI --speeds 20,30,40 --record]
     python benchmarks/bench_dytsi.py --method RK45 --contact-damping 8.5e4   # railhopf's hunting-study setting
+    python benchmarks/bench_dytsi.py --method RK45 --normal-contact constrained  # rigid normal contact
 
 Protocol (DYTSI's published straight-track bifurcation input, restricted to the chosen speeds):
 each speed is a fresh run of ``--duration`` s (default 10) from the all-zero state with the
@@ -64,7 +65,7 @@ REFERENCE = HERE / "dytsi_reference.json"
 Y0 = 1e-4  # initial lateral offset of the leading wheelset [m]
 DT_STORE = 0.01  # DYTSI's StoreFrequency [s]
 #: railhopf's side: integrator and contact damping (main() sets them from the command line)
-RAILHOPF = {"method": "DOP853", "contact_damping": 0.0}
+RAILHOPF = {"method": "DOP853", "contact_damping": 0.0, "normal_contact": "elastic"}
 LL_Y = "Leading Bogie - Leading Wheelset[ID 3]::Y"  # DYTSI's output column of that wheelset's y
 
 # DYTSI's straight-track bifurcation input (inputBifurcation-Cooperrider-straight.xml) with one
@@ -229,7 +230,14 @@ def railhopf_setup():
     except ConfigError:
         sys.exit("railhopf has no model 'cooperrider-car' registered (yet): the railhopf half of this benchmark "
                  f"needs it and its preset 'dytsi'. Available models: {', '.join(rh.available_models())}")
-    params = rh.load_preset("dytsi", model="cooperrider-car")
+    if RAILHOPF["normal_contact"] != "elastic":
+        # the same car on the rigid normal contact: a vehicle file on top of the built-in one
+        # (docs/vehicles.md, "Constrained normal contact")
+        path = Path(tempfile.mkdtemp(prefix="railhopf-bench-")) / "car.toml"
+        path.write_text(f'base = "cooperrider-car"\nname = "cooperrider-car-{RAILHOPF["normal_contact"]}"\n'
+                        f'normal_contact = "{RAILHOPF["normal_contact"]}"\n')
+        model = rh.get_model(str(path))
+    params = rh.load_preset("dytsi", model=model)
     if RAILHOPF["contact_damping"]:
         params = params.replace(D_contact=RAILHOPF["contact_damping"])
     return rh, model, params
@@ -246,7 +254,7 @@ def run_railhopf(speeds, durations: dict, tail: float, rtol: float, atol: float,
     il = model.lateral_index
     print(f"  railhopf: model {model.name!r} ({model.dim} states), preset 'dytsi', lateral channel "
           f"{model.lateral!r}, rtol {rtol:g}, atol {atol:g}, {RAILHOPF['method']}, "
-          f"D_contact {params.D_contact:g} N s/m, start {start}"
+          f"D_contact {params.D_contact:g} N s/m, {RAILHOPF['normal_contact']} normal contact, start {start}"
           f"{', each speed from the previous final state' if sequential else ''}", flush=True)
     t = time.process_time()
     simulate(params, speeds[0], model.lateral_state(Y0), 0.05, options=opts)  # warm-up: compile or load
@@ -322,6 +330,9 @@ def main(argv=None):
     ap.add_argument("--method", choices=("DOP853", "RK45"), default="DOP853", help="railhopf's integrator (default DOP853)")
     ap.add_argument("--contact-damping", type=float, default=0.0,
                     help="railhopf's D_contact [N s/m per wheel] (default 0: DYTSI's undamped contact; 8.5e4: ~5 %% on the bounce)")
+    ap.add_argument("--normal-contact", choices=("elastic", "constrained"), default="elastic",
+                    help="railhopf's normal contact (default elastic: DYTSI's; constrained: rigid, the wheelsets "
+                         "without bounce and roll)")
     ap.add_argument("--dytsi-only", action="store_true", help="run only the DYTSI half (needs --dytsi)")
     ap.add_argument("--keep", action="store_true", help="keep DYTSI's temporary inputs and outputs")
     ap.add_argument("--start", choices=("equilibrium", "zero"), default="equilibrium",
@@ -339,7 +350,7 @@ def main(argv=None):
     ap.add_argument("--record", action="store_true",
                     help=f"with --curve and --dytsi: write DYTSI's curve numbers into {REFERENCE.name}")
     args = ap.parse_args(argv)
-    RAILHOPF.update(method=args.method, contact_damping=args.contact_damping)
+    RAILHOPF.update(method=args.method, contact_damping=args.contact_damping, normal_contact=args.normal_contact)
     if args.step <= 0 or args.vmax < args.vmin:
         ap.error("need --step > 0 and --vmax >= --vmin")
     speeds = speeds_of(args)

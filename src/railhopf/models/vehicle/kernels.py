@@ -206,35 +206,24 @@ def _table_contact(x, V, p, c, FM):
                 + sg * (-phi * yd + zd + sg * aw * phid) * sd) / V
         xi_s = (-sg * (omega - psi_c * phid) * sd + psid * cd) / V * spin
         fcx, fcy = _creep(p, c, law, xi_x, xi_y, xi_s, ea, eb, c11, c22, c23, N, V)
-        fx = fcx - fcy * psi0 * cd
-        fy = fcx * psi0 + fcy * ca
-        fz = sg * fcy * sa
-        ny = -sg * N * sa
-        nz = N * ca
-        FM[bi, 0] += fx
-        FM[bi, 1] += fy + ny
-        FM[bi, 2] += fz + nz
-        # roll: a_w (F_z + N_z) - a_w phi (F_y + N_y), plus (roll_lever = 1) the lateral forces'
-        # arm r about the wheelset centre, which DYTSI leaves out (roll_lever = 0)
-        FM[bi, 3] += sg * aw * (fz + nz - (fy + ny) * phi) + roll_lever * r * (fy + ny)
-        FM[bi, 5] += -sg * aw * (fx + (fy + ny) * psi0)
-        FM[bi, 6] += -r * (fx + (fy + ny) * psi0)
+        _wheel_forces(FM, bi, sg, N, fcx, fcy, cd, ca, sa, aw, r, phi, psi0, roll_lever)
 
 
 @njit(**_OPTS)
-def _wheel_forces(FM, bi, sg, N, cx, cy, cd, sd, aw, r, psi0, roll_lever):
-    """Add one wheel's forces to FM[bi] at zero roll: normal load N, creep forces (cx N, cy N)."""
-    fcx = cx * N
-    fcy = cy * N
+def _wheel_forces(FM, bi, sg, N, fcx, fcy, cd, ca, sa, aw, r, phi, psi0, roll_lever):
+    """Add one wheel's normal load N and creep forces (fcx, fcy) to FM[bi]; ca, sa the cosine and
+    sine of delta + sg phi (sg +1 left, -1 right)."""
     fx = fcx - fcy * psi0 * cd
-    fy = fcx * psi0 + fcy * cd
-    fz = sg * fcy * sd
-    ny = -sg * N * sd
-    nz = N * cd
+    fy = fcx * psi0 + fcy * ca
+    fz = sg * fcy * sa
+    ny = -sg * N * sa
+    nz = N * ca
     FM[bi, 0] += fx
     FM[bi, 1] += fy + ny
     FM[bi, 2] += fz + nz
-    FM[bi, 3] += sg * aw * (fz + nz) + roll_lever * r * (fy + ny)
+    # roll: a_w (F_z + N_z) - a_w phi (F_y + N_y), plus (roll_lever = 1) the lateral forces'
+    # arm r about the wheelset centre, which DYTSI leaves out (roll_lever = 0)
+    FM[bi, 3] += sg * aw * (fz + nz - (fy + ny) * phi) + roll_lever * r * (fy + ny)
     FM[bi, 5] += -sg * aw * (fx + (fy + ny) * psi0)
     FM[bi, 6] += -r * (fx + (fy + ny) * psi0)
 
@@ -325,10 +314,10 @@ def _constrained_contact(x, V, p, c, FM):
         Nl = (-Fz * mr + Mx * vr) / det
         Nr = (-Mx * vl + Fz * ml) / det
     if Nl.real > N_MIN:
-        _wheel_forces(FM, bi, 1.0, Nl, cxl, cyl, cdl, sdl, awl, rl, psi0, roll_lever)
+        _wheel_forces(FM, bi, 1.0, Nl, cxl * Nl, cyl * Nl, cdl, cdl, sdl, awl, rl, z0, psi0, roll_lever)
         FM[bi, FM_LOAD] = Nl
     if Nr.real > N_MIN:
-        _wheel_forces(FM, bi, -1.0, Nr, cxr, cyr, cdr, sdr, awr, rr, psi0, roll_lever)
+        _wheel_forces(FM, bi, -1.0, Nr, cxr * Nr, cyr * Nr, cdr, cdr, sdr, awr, rr, z0, psi0, roll_lever)
         FM[bi, FM_LOAD + 1] = Nr
 
 
