@@ -22,6 +22,7 @@ from railhopf.simulation import IntegratorOptions, simulate
 
 REPO = Path(__file__).resolve().parents[3]
 VEHICLES = REPO / "src" / "railhopf" / "models" / "vehicle" / "vehicles"
+DATA = REPO / "src" / "railhopf" / "models" / "vehicle" / "data"
 RIGID_TOML = 'base = "cooperrider-car"\nname = "cooperrider-car-rigid"\nnormal_contact = "constrained"\n'
 
 
@@ -136,6 +137,47 @@ def test_linear_critical_speed_within_one_percent_of_the_elastic_contacts(cars):
     ve, vr = re.critical_speed_ms, rr.critical_speed_ms
     assert vr == pytest.approx(ve, rel=1e-2)
     assert vr > ve   # stiffer: a compliant contact lowers Vc
+
+
+def _car_on_stiffer_contact(tmp_path, factor):
+    """The elastic car on DYTSI's table with every static penetration q0 times ``factor``: the
+    same loads N0, a Hertz contact stiffer by 1 / factor."""
+    from railhopf.models.vehicle.builder import vehicle_from_text
+
+    rows = []
+    for line in (DATA / "RSGEO_1o40.dat").read_text().splitlines():
+        cols = line.split()
+        if len(cols) == 13 and not line.startswith(('"', "#")):
+            v = [float(c) for c in cols]
+            v[11] *= factor     # the file's penetration column
+            line = " ".join(f"{c:.12e}" for c in v)
+        rows.append(line)
+    table = tmp_path / f"q0x{factor:g}.dat"
+    table.write_text("\n".join(rows) + "\n")
+    text = (VEHICLES / "cooperrider_car.toml").read_text()
+    assert text.count('table = "RSGEO_1o40"') == 4
+    text = text.replace('table = "RSGEO_1o40"', f'table = "{table.as_posix()}"')
+    text = text.replace('name = "cooperrider-car"', f'name = "car-q0x{factor:g}"', 1)
+    return vehicle_from_text(text, source=str(tmp_path / "car.toml"))
+
+
+def test_critical_speed_is_the_elastic_contacts_in_the_rigid_limit(cars, tmp_path):
+    """The rigid contact is the elastic one with an infinitely stiff Hertz spring. With q0 scaled
+    by 1e-2 and 1e-3 the elastic car's Vc converges at first order in q0 (measured: 109.006,
+    109.517, 109.568, 109.573 m/s for 1, 0.1, 0.01, 0.001), so the Richardson extrapolation of the
+    last two, V(0.001) + (V(0.001) - V(0.01)) / 9, is the limit to O(q0^2) ~ 1e-8 relative;
+    the constrained car must sit on it (measured: to 1e-9)."""
+    (_, _), (_, pr) = cars
+    v = {}
+    for factor in (1e-2, 1e-3):
+        model = _car_on_stiffer_contact(tmp_path, factor)
+        r = rh.critical_speed(rh.load_preset("dytsi", model=model))
+        assert r.status == rh.Status.SUCCESS
+        v[factor] = r.critical_speed_ms
+    limit = v[1e-3] + (v[1e-3] - v[1e-2]) / 9.0
+    vr = rh.critical_speed(pr).critical_speed_ms
+    assert 1e-3 * abs(v[1e-3] - v[1e-2]) < abs(vr - v[1e-3]) < 0.5 * abs(vr - v[1e-2])   # converging
+    assert vr == pytest.approx(limit, rel=1e-7)
 
 
 def test_jacobian_is_the_fields_derivative(cars):
