@@ -94,6 +94,13 @@ def _newton(kf, d, V, p, x):
         for _h in range(NEWTON_HALVINGS):
             for i in range(d):
                 xn[i] = x[i] - lam * dx[i]
+            # a step out of the model's domain is shortened like one that does not reduce |f|:
+            # beyond a vehicle's contact table the kernels extrapolate the end cell, and a
+            # residual that falls there leads Newton away (the car on the constrained contact in
+            # the 1600 m curve at 8.98 m/s: a 2 cm first step, a singular Jacobian three later)
+            if not _inside(kf, xn, d):
+                lam *= 0.5
+                continue
             _rhs(kf)(xn, V, p, fn)
             nfn = _norm(fn, d)
             if np.isfinite(nfn) and nfn < (1.0 - 1e-4 * lam) * nf:

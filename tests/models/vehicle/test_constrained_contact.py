@@ -220,3 +220,30 @@ def test_hunting_amplitude_within_one_percent_of_the_elastic_contacts(cars):
         amp.append(0.5 * np.ptp(y))
     assert amp[0] > 3e-3   # hunting
     assert amp[1] == pytest.approx(amp[0], rel=1e-2)
+
+
+def test_in_a_curve_the_constrained_car_curves_and_loses_stability_as_the_elastic_one(cars):
+    """The 1600 m curve with 110 mm cant (DYTSI's): the quasi-static curving position (weight and
+    centrifugal force in the load balance) equals the elastic car's (the wheelsets' 3.3 mm to
+    1e-4, the bodies to 1e-3), and the curve's critical speed agrees to 1 % (measured 26.624 against 26.615 m/s).
+    At 8.98 m/s Newton's first step from x = 0 leaves the contact table: kept inside the model's
+    domain, Newton finds the equilibrium (outside, it ended on a singular Jacobian)."""
+    (elastic, pe), (rigid, pr) = cars
+    curve = {"curve_radius": 1600.0, "cant": 0.073399221302151}
+    pe, pr = pe.replace(**curve), pr.replace(**curve)
+    xe = elastic.equilibrium_state(pe, 30.0)
+    xr = rigid.equilibrium_state(pr, 30.0)
+    # measured: wheelsets 1e-5, bodies 1.2e-4 (the elastic wheelsets roll and sink by the curve's
+    # load transfer over their contact compliance, ~0.2 um)
+    for names, rel in ((("ws1.y", "ws2.y", "ws3.y", "ws4.y", "ws1.psi", "ws4.psi"), 1e-4),
+                       (("frame1.y", "frame2.psi", "car.y", "car.phi"), 1e-3)):
+        for name in names:
+            a, b = xe[elastic.state_names.index(name)], xr[rigid.state_names.index(name)]
+            assert b == pytest.approx(a, rel=rel), name
+    assert abs(xe[elastic.state_names.index("ws1.y")]) > 3e-3
+    ok, _ = rigid.equilibrium_packed(32.3278 / 3.6, np.array(rigid.pack(pr)))
+    assert ok
+    ve = rh.critical_speed(pe)
+    vr = rh.critical_speed(pr)
+    assert ve.status == vr.status == rh.Status.SUCCESS
+    assert vr.critical_speed_ms == pytest.approx(ve.critical_speed_ms, rel=1e-2)
