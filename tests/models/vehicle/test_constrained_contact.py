@@ -247,3 +247,37 @@ def test_in_a_curve_the_constrained_car_curves_and_loses_stability_as_the_elasti
     vr = rh.critical_speed(pr)
     assert ve.status == vr.status == rh.Status.SUCCESS
     assert vr.critical_speed_ms == pytest.approx(ve.critical_speed_ms, rel=1e-2)
+
+
+def test_the_gap_to_the_elastic_contact_is_the_rate_of_its_deflections(cars):
+    """Where the constrained contact's +0.5 % in Vc comes from: the elastic car's linearization
+    with its wheelsets' z, phi eliminated quasi-statically (their ~266 Hz modes are 50 times the
+    hunting frequency: zero acceleration, deflections q = G s of the slow states s). Without the
+    deflections' rates in the forces the reduced Vc is the constrained car's to 0.1 % (measured
+    109.4998 against 109.5739: the deflections' geometry); with the rates, dq/dt = G ds/dt,
+    which involves the slow accelerations, it is the elastic car's to 1e-5 (measured 4e-7). So
+    the gap is the deflection rates, which no explicit rigid model has."""
+    from scipy.optimize import brentq
+
+    (elastic, pe), (_, pr) = cars
+    names = elastic.state_names
+    q = [i for i, n in enumerate(names) if n.startswith("ws") and n.split(".")[1] in ("z", "phi")]
+    u = [names.index(names[i] + "d") for i in q]
+    s = [i for i in range(len(names)) if i not in q and i not in u]
+
+    def abscissa(V, rates):
+        J = elastic.jacobian(pe, V, elastic.equilibrium_state(pe, V))
+        G = -np.linalg.solve(J[np.ix_(u, q)], J[np.ix_(u, s)])
+        A = J[np.ix_(s, s)] + J[np.ix_(s, q)] @ G
+        if rates:
+            A = np.linalg.solve(np.eye(len(s)) - J[np.ix_(s, u)] @ G, A)
+        w = np.linalg.eigvals(A)
+        return (w.real - 1e-9 * np.abs(w)).max()   # the frame's pitch is undamped: not a loss
+
+    v_rates = brentq(abscissa, 100.0, 118.0, args=(True,), xtol=1e-9)
+    v_static = brentq(abscissa, 100.0, 118.0, args=(False,), xtol=1e-9)
+    ve = rh.critical_speed(pe).critical_speed_ms
+    vr = rh.critical_speed(pr).critical_speed_ms
+    assert v_rates == pytest.approx(ve, rel=1e-5)
+    assert v_static == pytest.approx(vr, rel=1e-3)
+    assert abs(v_static - ve) > 4e-3 * ve
