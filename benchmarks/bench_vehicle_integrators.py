@@ -5,6 +5,7 @@
     python benchmarks/bench_vehicle_integrators.py --envelope # the attractor search's pair, ~1 min
     python benchmarks/bench_vehicle_integrators.py --smoothed # the table smoothed: ours only, ~40 s
     python benchmarks/bench_vehicle_integrators.py --frozen   # the wheels' bounce frozen (scipy's step counts), ~1 min
+    python benchmarks/bench_vehicle_integrators.py --constrained  # the constrained normal contact: ours only, ~30 s
 
 The car (``cooperrider-car --preset dytsi``, 66 states, DYTSI's tabulated contact) in the two
 regimes of a speed sweep, at DYTSI's tolerances (rtol 1e-6, atol 1e-8), 10 s from the
@@ -22,8 +23,9 @@ Printed, side by side in one run:
    (a changed vehicle: its max|y| is printed beside the original's);
    with ``--frozen``, scipy's DOP853 and RK45 on the car with its wheelsets' vertical and roll
    coordinates frozen at the equilibrium (no bounce, no dynamic load transfer), and its linear
-   critical speed: what a constrained normal contact would let an explicit method do (a proxy,
-   not a model railhopf offers);
+   critical speed: a proxy of the constrained normal contact without its load transfer; with
+   ``--constrained``, railhopf's runs on the car and on the car with the constrained normal
+   contact (``normal_contact = "constrained"``, docs/vehicles.md);
 3. the same window integrated by scipy's implicit BDF and Radau with the analytic Jacobian
    (step counts only: their CPU is Python's), and by scipy's DOP853 and RK45 with the
    wheelsets' vertical and roll states left out of the error control (atol 1e-2 there): the
@@ -63,6 +65,11 @@ def _car_variant(suffix: str, replace: dict, folder: Path | None = None) -> str:
     path = (folder or Path(tempfile.mkdtemp())) / f"cooperrider_car_{suffix}.toml"
     path.write_text(text)
     return str(path)
+
+
+def _constrained_car() -> str:
+    """The car on the constrained (rigid) normal contact: 50 states, no wheel bounce."""
+    return _car_variant("constrained", {'name = "cooperrider-car"': 'name = "cooperrider-car"\nnormal_contact = "constrained"'})
 
 
 def _bounce_states(model) -> list[int]:
@@ -269,6 +276,7 @@ def main() -> None:
     ap.add_argument("--envelope", action="store_true", help="only the hunting envelope by DOP853 and RK45")
     ap.add_argument("--smoothed", action="store_true", help="only railhopf's runs on the original and the smoothed table")
     ap.add_argument("--frozen", action="store_true", help="only scipy's step counts with and without the wheels' bounce")
+    ap.add_argument("--constrained", action="store_true", help="only railhopf's runs on the elastic and the constrained normal contact")
     args = ap.parse_args()
     import railhopf as rh
 
@@ -286,6 +294,10 @@ def main() -> None:
         return
     if args.frozen:
         frozen_side(rh, (100.0, 120.0, 126.0), 10.01)
+        return
+    if args.constrained:
+        for name in ("cooperrider-car", _constrained_car()):
+            ours(rh, name, (100.0, 120.0, 126.0), 10.01)
         return
     modes(rh, 100.0)
     ours(rh, "cooperrider-car", (100.0, 126.0) if args.quick else (100.0, 120.0, 126.0), 10.01)
