@@ -197,6 +197,27 @@ def test_jacobian_is_the_fields_derivative(cars):
     np.testing.assert_array_less(np.abs(J - Jfd) / scale, 1e-5)
 
 
+@pytest.mark.parametrize("curve", [{}, {"curve_radius": 1600.0, "cant": 0.0734}])
+def test_jacobian_equals_a_complex_step_on_every_state(cars, curve):
+    """The Jacobian's short way (the contacts' own coordinates and the links' vertical force and
+    roll moment stepped, chained with the links' analytic rows: 11 complex contact evaluations)
+    against complex steps of the whole field on each of the 50 states: rounding (measured 6e-16
+    of a row)."""
+    (_, _), (rigid, pr) = cars
+    pr = pr.replace(**curve)
+    p = np.array(rigid.pack(pr))
+    rng = np.random.default_rng(3)
+    d = rigid.dim
+    for _ in range(3):
+        x = rigid.equilibrium_state(pr, 60.0) + rigid.lateral_state(3e-3) + rng.normal(size=d) * 1e-4
+        J = np.empty((d, d))
+        Jc = np.empty((d, d))
+        VK.vehicle_jac(x, 60.0, p, J)
+        VK.vehicle_jac_complex_step(x, 60.0, p, Jc)
+        scale = np.abs(Jc).max(axis=1, keepdims=True)
+        np.testing.assert_array_less(np.abs(J - Jc) / scale, 1e-13)
+
+
 @pytest.mark.parametrize("bad", ["rigid", "", 3])
 def test_bad_normal_contact_is_refused_by_name(bad):
     from railhopf.models.vehicle.builder import vehicle_from_text

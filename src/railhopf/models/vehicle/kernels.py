@@ -742,6 +742,38 @@ def _jac_complex_step(x, V, p, out):
         xc[j] = x[j]
 
 
+@njit(**_OPTS)
+def _load_balance_jacobian(x, V, p, FL, DL, D):
+    """Add to D the constrained contacts' part through the links' vertical force (FM column 2) and
+    roll moment (3) on their wheelsets: complex steps of both, times the links' rows DL."""
+    d = int(p[H_DIM])
+    nb = int(p[H_NB])
+    oc = int(p[H_OC])
+    nc = int(p[H_NC])
+    xc = np.empty(d, dtype=np.complex128)
+    for i in range(d):
+        xc[i] = x[i]
+    FMc = np.empty((nb, NFM), dtype=np.complex128)
+    vc = V + 0.0j
+    for m in range(2):
+        for i in range(nb):
+            for j in range(7):
+                FMc[i, j] = FL[i, j]
+        for k in range(nc):
+            if int(p[oc + CW * k + C_NORMAL]) == NORMAL_CONSTRAINED:
+                FMc[int(p[oc + CW * k + C_BODY]), 2 + m] += CSTEP * 1j
+        _contacts(xc, vc, p, FMc)
+        for k in range(nc):
+            if int(p[oc + CW * k + C_NORMAL]) != NORMAL_CONSTRAINED:
+                continue
+            bi = int(p[oc + CW * k + C_BODY])
+            for j in range(7):
+                g = FMc[bi, j].imag / CSTEP - (1.0 if j == 2 + m else 0.0)
+                if g != 0.0:
+                    for c in range(d):
+                        D[bi, j, c] += g * DL[bi, m, c]
+
+
 #: the wheelset coordinates a contact reads (record slots), perturbed together for all wheelsets
 _CONTACT_SLOTS = (B_POS, B_POS + 1, B_POS + 2, B_POS + 4, B_VEL, B_VEL + 1, B_VEL + 2, B_VEL + 4, B_BETA)
 
@@ -751,20 +783,36 @@ def vehicle_jac(x, V, p, out):
     """df/dx: the links analytically, the contacts by complex steps (a contact reads only its own
     wheelset's coordinates, so one step perturbs the same coordinate of every wheelset at once:
     nine complex evaluations of the contacts, whatever the number of wheelsets). A constrained
-    contact's loads depend on every force on its wheelset, so with one the whole field is stepped."""
+    contact also reads the links' vertical force and roll moment on its wheelset (its loads
+    balance them): two more complex evaluations step those, and the chain rule with the links'
+    analytic rows gives their part."""
     d = int(p[H_DIM])
     nb = int(p[H_NB])
     ob = int(p[H_OB])
     oc = int(p[H_OC])
     nc = int(p[H_NC])
+    constrained = False
     for k in range(nc):
         if int(p[oc + CW * k + C_NORMAL]) == NORMAL_CONSTRAINED:
-            _jac_complex_step(x, V, p, out)
-            return
+            constrained = True
+            for k2 in range(nc):
+                # a second contact on the same wheelset would be part of what the loads balance
+                if k2 != k and int(p[oc + CW * k2 + C_BODY]) == int(p[oc + CW * k + C_BODY]):
+                    _jac_complex_step(x, V, p, out)
+                    return
     KIN = np.empty((nb, 10))
     _kinematics(x, p, KIN)
     D = np.zeros((nb, 7, d))
     _link_jacobian(x, p, KIN, D)
+    # what a constrained contact reads: the links' forces at x (real), and their rows of D
+    FL = np.zeros((nb, 7))
+    DL = np.zeros((nb, 2, d if constrained else 0))
+    if constrained:
+        _links(x, p, FL, KIN)
+        for i in range(nb):
+            for c in range(d):
+                DL[i, 0, c] = D[i, 2, c]
+                DL[i, 1, c] = D[i, 3, c]
     if nc > 0:
         xc = np.empty(d, dtype=np.complex128)
         FMc = np.empty((nb, NFM), dtype=np.complex128)
@@ -783,7 +831,7 @@ def vehicle_jac(x, V, p, out):
                 continue
             for i in range(nb):
                 for j in range(7):
-                    FMc[i, j] = 0.0
+                    FMc[i, j] = FL[i, j]
             _contacts(xc, vc, p, FMc)
             for k in range(nc):
                 bi = int(p[oc + CW * k + C_BODY])
@@ -791,6 +839,8 @@ def vehicle_jac(x, V, p, out):
                 if c >= 0:
                     for j in range(7):
                         D[bi, j, c] += FMc[bi, j].imag / CSTEP
+        if constrained:
+            _load_balance_jacobian(x, V, p, FL, DL, D)
     for i in range(d):
         for j in range(d):
             out[i, j] = 0.0
