@@ -302,3 +302,24 @@ def test_the_gap_to_the_elastic_contact_is_the_rate_of_its_deflections(cars):
     assert v_rates == pytest.approx(ve, rel=1e-5)
     assert v_static == pytest.approx(vr, rel=1e-3)
     assert abs(v_static - ve) > 4e-3 * ve
+
+
+def test_a_wheel_the_rail_would_have_to_pull_is_a_failure_not_a_result(cars):
+    """The leading frame rolled by 0.03 rad leaves its wheelsets' left wheels 11 kN of their
+    66.6 kN (the primary springs' moment): finite, every load positive. At 0.05 rad the balance would
+    need a negative left load: the wheel would lift off the profiles, which the constrained
+    wheelset cannot, so the field is NaN and a simulation that gets there does not succeed."""
+    (_, _), (rigid, pr) = cars
+    roll = rigid.state_names.index("frame1.phi")
+    x = np.zeros(rigid.dim)
+    x[roll] = 0.03
+    f, FM = _field_loads(rigid, pr, 100.0, x)
+    loads = FM[:, VK.FM_LOAD:][FM[:, VK.FM_LOAD] > 0]
+    assert np.isfinite(f).all() and len(loads) == 4 and 5e3 < loads.min() < 2e4
+    x[roll] = 0.05
+    f, _ = _field_loads(rigid, pr, 100.0, x)
+    assert np.isnan(f).any()
+    x[roll] = 0.03
+    x[rigid.state_names.index("frame1.phid")] = 1.0     # rolling on into the lift
+    tr = simulate(pr, 100.0, x, 1.0, options=IntegratorOptions(method="RK45"))
+    assert tr.status != rh.Status.SUCCESS and tr.t_s[-1] < 0.1

@@ -240,8 +240,8 @@ def _constrained_contact(x, V, p, c, FM):
     loads are iterated a fixed number of times (CONSTRAINED_ITERATIONS): each iteration
     evaluates the creep law at the current loads and solves the 2x2 balance with the creep forces
     taken proportional to the load. The forces applied are those of the last solve, which the
-    balance then holds exactly. A wheel whose balance load falls below N_MIN exerts no force: it
-    lifts, which this contact does not follow (the elastic contact does).
+    balance then holds exactly. A wheel whose balance load falls below N_MIN would lift, which
+    this contact cannot follow (the elastic contact does): the field is NaN there.
     """
     ob = int(p[H_OB])
     bi = int(p[c + C_BODY])
@@ -313,12 +313,16 @@ def _constrained_contact(x, V, p, c, FM):
         det = vl * mr - vr * ml
         Nl = (-Fz * mr + Mx * vr) / det
         Nr = (-Mx * vl + Fz * ml) / det
-    if Nl.real > N_MIN:
-        _wheel_forces(FM, bi, 1.0, Nl, cxl * Nl, cyl * Nl, cdl, cdl, sdl, awl, rl, z0, psi0, roll_lever)
-        FM[bi, FM_LOAD] = Nl
-    if Nr.real > N_MIN:
-        _wheel_forces(FM, bi, -1.0, Nr, cxr * Nr, cyr * Nr, cdr, cdr, sdr, awr, rr, z0, psi0, roll_lever)
-        FM[bi, FM_LOAD + 1] = Nr
+    if not (Nl.real > N_MIN and Nr.real > N_MIN):
+        # the rail would have to pull the wheel: outside this contact (a wheel that lifts leaves
+        # the profiles, which the constrained wheelset cannot), so the field says so with NaN
+        # (a simulation ends diverged, a Newton step is halved) instead of running on
+        FM[bi, 1] = np.nan               # the lateral force: every wheelset has y
+        return
+    _wheel_forces(FM, bi, 1.0, Nl, cxl * Nl, cyl * Nl, cdl, cdl, sdl, awl, rl, z0, psi0, roll_lever)
+    FM[bi, FM_LOAD] = Nl
+    _wheel_forces(FM, bi, -1.0, Nr, cxr * Nr, cyr * Nr, cdr, cdr, sdr, awr, rr, z0, psi0, roll_lever)
+    FM[bi, FM_LOAD + 1] = Nr
 
 
 @njit(**_OPTS)
