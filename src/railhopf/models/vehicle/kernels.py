@@ -730,23 +730,6 @@ def _link_jacobian(x, p, KIN, D):
 
 
 @njit(**_OPTS)
-def _jac_complex_step(x, V, p, out):
-    d = int(p[H_DIM])
-    xc = np.empty(d, dtype=np.complex128)
-    for i in range(d):
-        xc[i] = x[i]
-    fc = np.empty(d, dtype=np.complex128)
-    FM = np.empty((int(p[H_NB]), NFM), dtype=np.complex128)
-    vc = V + 0.0j
-    for j in range(d):
-        xc[j] = x[j] + CSTEP * 1j
-        vehicle_field(xc, vc, p, fc, FM)
-        for i in range(d):
-            out[i, j] = fc[i].imag / CSTEP
-        xc[j] = x[j]
-
-
-@njit(**_OPTS)
 def _load_balance_jacobian(x, V, p, FL, DL, D):
     """Add to D the constrained contacts' part through the links' vertical force (FM column 2) and
     roll moment (3) on their wheelsets: complex steps of both, times the links' rows DL."""
@@ -795,15 +778,10 @@ def vehicle_jac(x, V, p, out):
     ob = int(p[H_OB])
     oc = int(p[H_OC])
     nc = int(p[H_NC])
-    constrained = False
+    constrained = False     # (one contact per wheelset: the description refuses a second)
     for k in range(nc):
         if int(p[oc + CW * k + C_NORMAL]) == NORMAL_CONSTRAINED:
             constrained = True
-            for k2 in range(nc):
-                # a second contact on the same wheelset would be part of what the loads balance
-                if k2 != k and int(p[oc + CW * k2 + C_BODY]) == int(p[oc + CW * k + C_BODY]):
-                    _jac_complex_step(x, V, p, out)
-                    return
     KIN = np.empty((nb, 10))
     _kinematics(x, p, KIN)
     D = np.zeros((nb, 7, d))
@@ -887,7 +865,19 @@ def vehicle_jac(x, V, p, out):
 @njit(JAC_SIG, **_OPTS)
 def vehicle_jac_complex_step(x, V, p, out):
     """df/dx by complex steps on every state (the reference the analytic Jacobian is tested against)."""
-    _jac_complex_step(x, V, p, out)
+    d = int(p[H_DIM])
+    xc = np.empty(d, dtype=np.complex128)
+    for i in range(d):
+        xc[i] = x[i]
+    fc = np.empty(d, dtype=np.complex128)
+    FM = np.empty((int(p[H_NB]), NFM), dtype=np.complex128)
+    vc = V + 0.0j
+    for j in range(d):
+        xc[j] = x[j] + CSTEP * 1j
+        vehicle_field(xc, vc, p, fc, FM)
+        for i in range(d):
+            out[i, j] = fc[i].imag / CSTEP
+        xc[j] = x[j]
 
 
 @njit(DFDV_SIG, **_OPTS)
