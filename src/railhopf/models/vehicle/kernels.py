@@ -201,12 +201,20 @@ def _table_contact(x, V, p, c, FM):
         c11 = _col(p, base, tc, T_C11)
         c22 = _col(p, base, tc, T_C22)
         c23 = _col(p, base, tc, T_C23)
-        xi_x = (V + psi_c * yd + r * (psi_c * phid - omega) - sg * aw * psid + sg * half * V * cos_cant * kappa) / V
-        xi_y = ((-V * psi_c * (1.0 + sg * half * cos_cant * kappa) + phi * zd + yd + phid * r) * cd
-                + sg * (-phi * yd + zd + sg * aw * phid) * sd) / V
-        xi_s = (-sg * (omega - psi_c * phid) * sd + psid * cd) / V * spin
+        xi_x, xi_y, xi_s = _creepages(V, sg, psi_c, yd, psid, phi, zd, phid, omega, r, aw, cd, sd, half,
+                                      cos_cant, kappa, spin)
         fcx, fcy = _creep(p, c, law, xi_x, xi_y, xi_s, ea, eb, c11, c22, c23, N, V)
         _wheel_forces(FM, bi, sg, N, fcx, fcy, cd, ca, sa, aw, r, phi, psi0, roll_lever)
+
+
+@njit(**_OPTS)
+def _creepages(V, sg, psi_c, yd, psid, phi, zd, phid, omega, r, aw, cd, sd, half, cos_cant, kappa, spin):
+    """(xi_x, xi_y, xi_s) of one wheel (sg +1 left, -1 right; docs/vehicles.md, "Equations")."""
+    xi_x = (V + psi_c * yd + r * (psi_c * phid - omega) - sg * aw * psid + sg * half * V * cos_cant * kappa) / V
+    xi_y = ((-V * psi_c * (1.0 + sg * half * cos_cant * kappa) + phi * zd + yd + phid * r) * cd
+            + sg * (-phi * yd + zd + sg * aw * phid) * sd) / V
+    xi_s = (-sg * (omega - psi_c * phid) * sd + psid * cd) / V * spin
+    return xi_x, xi_y, xi_s
 
 
 @njit(**_OPTS)
@@ -226,6 +234,28 @@ def _wheel_forces(FM, bi, sg, N, fcx, fcy, cd, ca, sa, aw, r, phi, psi0, roll_le
     FM[bi, 3] += sg * aw * (fz + nz - (fy + ny) * phi) + roll_lever * r * (fy + ny)
     FM[bi, 5] += -sg * aw * (fx + (fy + ny) * psi0)
     FM[bi, 6] += -r * (fx + (fy + ny) * psi0)
+
+
+@njit(**_OPTS)
+def _rigid_wheel(p, c, ys):
+    """The table at ys for a wheel of a constrained contact: (N0, cos delta, sin delta, a_w, r,
+    a, b, c11, c22, c23)."""
+    base, tc = _cell(p, c, ys)
+    delta = _col(p, base, tc, T_DELTA)
+    return (_col(p, base, tc, T_N0), np.cos(delta), np.sin(delta), _col(p, base, tc, T_AW), _col(p, base, tc, T_R),
+            _col(p, base, tc, T_A), _col(p, base, tc, T_B), _col(p, base, tc, T_C11), _col(p, base, tc, T_C22),
+            _col(p, base, tc, T_C23))
+
+
+@njit(**_OPTS)
+def _creep_per_load(p, c, law, xi_x, xi_y, xi_s, a0, b0, c11, c22, c23, N, N0, V):
+    """Creep forces per unit normal load at load N (semi-axes a0, b0 of the table's N0 scaled by
+    (N/N0)^(1/3)); (0, 0) for a wheel below N_MIN."""
+    if not N.real > N_MIN:
+        return 0.0 * N, 0.0 * N
+    sc = (N / N0) ** (1.0 / 3.0)
+    fx, fy = _creep(p, c, law, xi_x, xi_y, xi_s, a0 * sc, b0 * sc, c11, c22, c23, N, V)
+    return fx / N, fy / N
 
 
 @njit(**_OPTS)
@@ -268,43 +298,19 @@ def _constrained_contact(x, V, p, c, FM):
     Fz = FM[bi, 2] - m * p[H_G] * cos_cant - m * V * V * kappa * sin_cant
     Mx = FM[bi, 3] + p[w + B_GR] * omega * (psid - yaw_rate) + p[w + B_GC] * omega * yaw_rate
     z0 = 0.0 * x[0]
-    N0l = N0r = cdl = cdr = sdl = sdr = awl = awr = rl = rr = z0
-    al = ar = bl = br = c11l = c11r = c22l = c22r = c23l = c23r = z0
-    xxl = xxr = xyl = xyr = xsl = xsr = z0
-    for side in range(2):
-        sg = 1.0 if side == 0 else -1.0
-        base, tc = _cell(p, c, sg * y)
-        N0 = _col(p, base, tc, T_N0)
-        delta = _col(p, base, tc, T_DELTA)
-        aw = _col(p, base, tc, T_AW)
-        r = _col(p, base, tc, T_R)
-        cd = np.cos(delta)
-        sd = np.sin(delta)
-        xi_x = (V + psi_c * yd - r * omega - sg * aw * psid + sg * half * V * cos_cant * kappa) / V
-        xi_y = (-V * psi_c * (1.0 + sg * half * cos_cant * kappa) + yd) * cd / V
-        xi_s = (-sg * omega * sd + psid * cd) / V * spin
-        if side == 0:
-            N0l, cdl, sdl, awl, rl, xxl, xyl, xsl = N0, cd, sd, aw, r, xi_x, xi_y, xi_s
-            al, bl = _col(p, base, tc, T_A), _col(p, base, tc, T_B)
-            c11l, c22l, c23l = _col(p, base, tc, T_C11), _col(p, base, tc, T_C22), _col(p, base, tc, T_C23)
-        else:
-            N0r, cdr, sdr, awr, rr, xxr, xyr, xsr = N0, cd, sd, aw, r, xi_x, xi_y, xi_s
-            ar, br = _col(p, base, tc, T_A), _col(p, base, tc, T_B)
-            c11r, c22r, c23r = _col(p, base, tc, T_C11), _col(p, base, tc, T_C22), _col(p, base, tc, T_C23)
+    N0l, cdl, sdl, awl, rl, al, bl, c11l, c22l, c23l = _rigid_wheel(p, c, y)
+    N0r, cdr, sdr, awr, rr, ar, br, c11r, c22r, c23r = _rigid_wheel(p, c, -y)
+    xxl, xyl, xsl = _creepages(V, 1.0, psi_c, yd, psid, z0, z0, z0, omega, rl, awl, cdl, sdl, half,
+                               cos_cant, kappa, spin)
+    xxr, xyr, xsr = _creepages(V, -1.0, psi_c, yd, psid, z0, z0, z0, omega, rr, awr, cdr, sdr, half,
+                               cos_cant, kappa, spin)
     if not (N0l.real > 1.0 and N0r.real > 1.0):
         return                                # off the table: no contact point for a wheel
     Nl, Nr = N0l, N0r
     cxl = cyl = cxr = cyr = z0
     for _ in range(CONSTRAINED_ITERATIONS):
-        cxl = cyl = cxr = cyr = z0
-        if Nl.real > N_MIN:
-            sl = (Nl / N0l) ** (1.0 / 3.0)
-            fx, fy = _creep(p, c, law, xxl, xyl, xsl, al * sl, bl * sl, c11l, c22l, c23l, Nl, V)
-            cxl, cyl = fx / Nl, fy / Nl
-        if Nr.real > N_MIN:
-            sr = (Nr / N0r) ** (1.0 / 3.0)
-            fx, fy = _creep(p, c, law, xxr, xyr, xsr, ar * sr, br * sr, c11r, c22r, c23r, Nr, V)
-            cxr, cyr = fx / Nr, fy / Nr
+        cxl, cyl = _creep_per_load(p, c, law, xxl, xyl, xsl, al, bl, c11l, c22l, c23l, Nl, N0l, V)
+        cxr, cyr = _creep_per_load(p, c, law, xxr, xyr, xsr, ar, br, c11r, c22r, c23r, Nr, N0r, V)
         # vertical and roll balance, linear in (Nl, Nr) with the creep forces proportional to them
         vl = cdl + cyl * sdl
         vr = cdr - cyr * sdr
