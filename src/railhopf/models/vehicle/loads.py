@@ -84,19 +84,6 @@ def wheel_loads(builder, params) -> list[dict] | None:
         if ct.kind != "table":
             continue
         table = builder.table_at(table_key(ct), v)
-        if ct.normal == "constrained":
-            y = float(x[builder.slots[ct.wheelset][0][0]])
-            n = float(FM[ct.wheelset, VK.FM_LOAD] + FM[ct.wheelset, VK.FM_LOAD + 1])
-            try:
-                rows = [{k: val for k, (val, _) in table.evaluate(sg * y).items()} for sg in (1.0, -1.0)]
-            except ValueError:
-                return None
-            n0 = rows[0]["N0"] + rows[1]["N0"]
-            q0 = 0.5 * (rows[0]["q0"] + rows[1]["q0"])
-            # rigid: the penetration is the table's whatever the load
-            out.append({"wheelset": builder.desc.bodies[ct.wheelset].name, "normal_load_n": n, "table_load_n": n0,
-                        "ratio": n / n0, "penetration_m": q0, "table_penetration_m": q0, "table": table.source})
-            continue
         pos = builder.slots[ct.wheelset][0]
         y, z, phi = (float(x[pos[j]]) if pos[j] >= 0 else 0.0 for j in range(3))
         try:
@@ -105,9 +92,12 @@ def wheel_loads(builder, params) -> list[dict] | None:
         except ValueError:   # the equilibrium is off the table: derailed, reported elsewhere
             return None
         n, n0 = left[0] + right[0], left[1] + right[1]
+        q0, q = 0.5 * (left[2] + right[2]), 0.5 * (left[3] + right[3])
+        if ct.normal == "constrained":
+            # rigid: the load is the wheelset's balance, the penetration the table's whatever the load
+            n, q = float(FM[ct.wheelset, VK.FM_LOAD] + FM[ct.wheelset, VK.FM_LOAD + 1]), q0
         out.append({"wheelset": builder.desc.bodies[ct.wheelset].name, "normal_load_n": n, "table_load_n": n0,
-                    "ratio": n / n0, "penetration_m": 0.5 * (left[3] + right[3]),
-                    "table_penetration_m": 0.5 * (left[2] + right[2]), "table": table.source})
+                    "ratio": n / n0, "penetration_m": q, "table_penetration_m": q0, "table": table.source})
     return out
 
 
