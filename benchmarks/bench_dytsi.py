@@ -57,7 +57,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _machine import machine  # benchmarks/, beside this script
+from _cars import constrained_car  # benchmarks/, beside this script
+from _machine import machine
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -230,13 +231,8 @@ def railhopf_setup():
     except ConfigError:
         sys.exit("railhopf has no model 'cooperrider-car' registered (yet): the railhopf half of this benchmark "
                  f"needs it and its preset 'dytsi'. Available models: {', '.join(rh.available_models())}")
-    if RAILHOPF["normal_contact"] != "elastic":
-        # the same car on the rigid normal contact: a vehicle file on top of the built-in one
-        # (docs/vehicles.md, "Constrained normal contact")
-        path = Path(tempfile.mkdtemp(prefix="railhopf-bench-")) / "car.toml"
-        path.write_text(f'base = "cooperrider-car"\nname = "cooperrider-car-{RAILHOPF["normal_contact"]}"\n'
-                        f'normal_contact = "{RAILHOPF["normal_contact"]}"\n')
-        model = rh.get_model(str(path))
+    if RAILHOPF["normal_contact"] == "constrained":
+        model = rh.get_model(constrained_car())
     params = rh.load_preset("dytsi", model=model)
     if RAILHOPF["contact_damping"]:
         params = params.replace(D_contact=RAILHOPF["contact_damping"])

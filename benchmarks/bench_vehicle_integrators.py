@@ -49,7 +49,8 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from _machine import machine  # benchmarks/, beside this script
+from _cars import constrained_car  # benchmarks/, beside this script
+from _machine import machine
 
 RTOL, ATOL = 1e-6, 1e-8
 Y0 = 1e-4
@@ -65,11 +66,6 @@ def _car_variant(suffix: str, replace: dict, folder: Path | None = None) -> str:
     path = (folder or Path(tempfile.mkdtemp())) / f"cooperrider_car_{suffix}.toml"
     path.write_text(text)
     return str(path)
-
-
-def _constrained_car() -> str:
-    """The car on the constrained (rigid) normal contact: 50 states, no wheel bounce."""
-    return _car_variant("constrained", {'name = "cooperrider-car"': 'name = "cooperrider-car"\nnormal_contact = "constrained"'})
 
 
 def _bounce_states(model) -> list[int]:
@@ -296,7 +292,7 @@ def main() -> None:
         frozen_side(rh, (100.0, 120.0, 126.0), 10.01)
         return
     if args.constrained:
-        for name in ("cooperrider-car", _constrained_car()):
+        for name in ("cooperrider-car", constrained_car()):
             ours(rh, name, (100.0, 120.0, 126.0), 10.01)
         return
     modes(rh, 100.0)
