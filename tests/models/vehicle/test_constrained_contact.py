@@ -8,16 +8,19 @@ amplitude stay within 1 % of the elastic car's, and the Jacobian is the field's 
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.optimize import fsolve
+from scipy.optimize import brentq, fsolve
 
 import railhopf as rh
 from railhopf.errors import ConfigError
 from railhopf.models.vehicle import kernels as VK
 from railhopf.models.vehicle import loads
+from railhopf.models.vehicle.builder import vehicle_from_text
+from railhopf.models.vehicle.contact_table import builtin_contact_table
 from railhopf.simulation import IntegratorOptions, simulate
 
 REPO = Path(__file__).resolve().parents[3]
@@ -35,6 +38,13 @@ def cars(tmp_path_factory):
     return (elastic, rh.load_preset("dytsi", model=elastic)), (rigid, rh.load_preset("dytsi", model=rigid))
 
 
+@pytest.fixture(scope="module")
+def critical_speeds(cars):
+    """The straight-track linear critical speeds of both cars (elastic, constrained)."""
+    (_, pe), (_, pr) = cars
+    return rh.critical_speed(pe), rh.critical_speed(pr)
+
+
 def _field_loads(model, params, V, x):
     """(rhs, FM): the vector field and the kernels' per-body scratch (wheel loads in FM_LOAD:)."""
     p = np.array(model.pack(params))
@@ -42,10 +52,6 @@ def _field_loads(model, params, V, x):
     out = np.empty(len(x))
     VK.vehicle_field(np.asarray(x, dtype=float), float(V), p, out, FM)
     return out, FM
-
-
-def _wheelset_rows(model):
-    return sorted({int(n[2]) for n in model.state_names if n.startswith("ws") and n[2].isdigit()})
 
 
 def test_the_wheelsets_lose_height_and_roll(cars):
@@ -102,11 +108,6 @@ def test_wheel_load_check_reads_the_balance_loads_in_closed_form():
     against the table's N0 (17.8 %). The elastic contact's compliance moves this by ~1e-4; the
     rigid one has none, so the ratio holds to the equilibrium's tolerance once the spin creep,
     whose lateral force has a vertical part (3e-4 of the load), is off. The check warns."""
-    import warnings
-
-    from railhopf.models.vehicle.builder import vehicle_from_text
-    from railhopf.models.vehicle.contact_table import builtin_contact_table
-
     text = (VEHICLES / "cooperrider_bogie.toml").read_text()
     lines = [ln for ln in text.splitlines() if not ln.startswith("preload")]
     text = "\n".join(lines).replace('creep = "she"', 'creep = "she"\nspin_creep = "0"').replace('name = "cooperrider-bogie"',
@@ -125,14 +126,12 @@ def test_wheel_load_check_reads_the_balance_loads_in_closed_form():
     assert ratio == pytest.approx(expected, rel=1e-7)
 
 
-def test_linear_critical_speed_within_one_percent_of_the_elastic_contacts(cars):
+def test_linear_critical_speed_within_one_percent_of_the_elastic_contacts(critical_speeds):
     """The rigid contact drops the elastic contact's compliance (its roll and bounce rates in the
     creepages): Vc 109.57 m/s against 109.01 (+0.5 %). No false loss of stability below it: the
     frame's pitch on rigid wheelsets is undamped, an eigenvalue on the imaginary axis that is
     neither stable nor unstable."""
-    (_, pe), (_, pr) = cars
-    re = rh.critical_speed(pe)
-    rr = rh.critical_speed(pr)
+    re, rr = critical_speeds
     assert re.status == rr.status == rh.Status.SUCCESS
     ve, vr = re.critical_speed_ms, rr.critical_speed_ms
     assert vr == pytest.approx(ve, rel=1e-2)
@@ -142,8 +141,6 @@ def test_linear_critical_speed_within_one_percent_of_the_elastic_contacts(cars):
 def _car_on_stiffer_contact(tmp_path, factor):
     """The elastic car on DYTSI's table with every static penetration q0 times ``factor``: the
     same loads N0, a Hertz contact stiffer by 1 / factor."""
-    from railhopf.models.vehicle.builder import vehicle_from_text
-
     rows = []
     for line in (DATA / "RSGEO_1o40.dat").read_text().splitlines():
         cols = line.split()
@@ -161,13 +158,12 @@ def _car_on_stiffer_contact(tmp_path, factor):
     return vehicle_from_text(text, source=str(tmp_path / "car.toml"))
 
 
-def test_critical_speed_is_the_elastic_contacts_in_the_rigid_limit(cars, tmp_path):
+def test_critical_speed_is_the_elastic_contacts_in_the_rigid_limit(critical_speeds, tmp_path):
     """The rigid contact is the elastic one with an infinitely stiff Hertz spring. With q0 scaled
     by 1e-2 and 1e-3 the elastic car's Vc converges at first order in q0 (measured: 109.006,
     109.517, 109.568, 109.573 m/s for 1, 0.1, 0.01, 0.001), so the Richardson extrapolation of the
     last two, V(0.001) + (V(0.001) - V(0.01)) / 9, is the limit to O(q0^2) ~ 1e-8 relative;
     the constrained car must sit on it (measured: to 1e-9)."""
-    (_, _), (_, pr) = cars
     v = {}
     for factor in (1e-2, 1e-3):
         model = _car_on_stiffer_contact(tmp_path, factor)
@@ -175,7 +171,7 @@ def test_critical_speed_is_the_elastic_contacts_in_the_rigid_limit(cars, tmp_pat
         assert r.status == rh.Status.SUCCESS
         v[factor] = r.critical_speed_ms
     limit = v[1e-3] + (v[1e-3] - v[1e-2]) / 9.0
-    vr = rh.critical_speed(pr).critical_speed_ms
+    vr = critical_speeds[1].critical_speed_ms
     assert 1e-3 * abs(v[1e-3] - v[1e-2]) < abs(vr - v[1e-3]) < 0.5 * abs(vr - v[1e-2])   # converging
     assert vr == pytest.approx(limit, rel=1e-7)
 
@@ -220,8 +216,6 @@ def test_jacobian_equals_a_complex_step_on_every_state(cars, curve):
 
 @pytest.mark.parametrize("bad", ["rigid", "", 3])
 def test_bad_normal_contact_is_refused_by_name(bad):
-    from railhopf.models.vehicle.builder import vehicle_from_text
-
     text = f'base = "cooperrider-car"\nname = "x"\nnormal_contact = {bad!r}\n'.replace("'", '"')
     with pytest.raises(ConfigError, match=r"normal_contact.*allowed: elastic, constrained"):
         vehicle_from_text(text, source="<bad>")
@@ -270,7 +264,7 @@ def test_in_a_curve_the_constrained_car_curves_and_loses_stability_as_the_elasti
     assert vr.critical_speed_ms == pytest.approx(ve.critical_speed_ms, rel=1e-2)
 
 
-def test_the_gap_to_the_elastic_contact_is_the_rate_of_its_deflections(cars):
+def test_the_gap_to_the_elastic_contact_is_the_rate_of_its_deflections(cars, critical_speeds):
     """Where the constrained contact's +0.5 % in Vc comes from: the elastic car's linearization
     with its wheelsets' z, phi eliminated quasi-statically (their ~266 Hz modes are 50 times the
     hunting frequency: zero acceleration, deflections q = G s of the slow states s). Without the
@@ -278,9 +272,7 @@ def test_the_gap_to_the_elastic_contact_is_the_rate_of_its_deflections(cars):
     109.4998 against 109.5739: the deflections' geometry); with the rates, dq/dt = G ds/dt,
     which involves the slow accelerations, it is the elastic car's to 1e-5 (measured 4e-7). So
     the gap is the deflection rates, which no explicit rigid model has."""
-    from scipy.optimize import brentq
-
-    (elastic, pe), (_, pr) = cars
+    (elastic, pe), _ = cars
     names = elastic.state_names
     q = [i for i, n in enumerate(names) if n.startswith("ws") and n.split(".")[1] in ("z", "phi")]
     u = [names.index(names[i] + "d") for i in q]
@@ -297,8 +289,7 @@ def test_the_gap_to_the_elastic_contact_is_the_rate_of_its_deflections(cars):
 
     v_rates = brentq(abscissa, 100.0, 118.0, args=(True,), xtol=1e-9)
     v_static = brentq(abscissa, 100.0, 118.0, args=(False,), xtol=1e-9)
-    ve = rh.critical_speed(pe).critical_speed_ms
-    vr = rh.critical_speed(pr).critical_speed_ms
+    ve, vr = (r.critical_speed_ms for r in critical_speeds)
     assert v_rates == pytest.approx(ve, rel=1e-5)
     assert v_static == pytest.approx(vr, rel=1e-3)
     assert abs(v_static - ve) > 4e-3 * ve
