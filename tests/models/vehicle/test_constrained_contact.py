@@ -221,6 +221,14 @@ def test_bad_normal_contact_is_refused_by_name(bad):
         vehicle_from_text(text, source="<bad>")
 
 
+def test_constrained_without_a_table_contact_is_refused():
+    """On a vehicle without table contacts the option would change nothing: refused, not ignored."""
+    text = 'name = "x"\nnormal_contact = "constrained"\n[[bodies]]\nname = "b"\nkind = "rigid"\nmass = "1"\n' \
+           'inertia = [1, 1, 1]\ndofs = ["y"]\n'
+    with pytest.raises(ConfigError, match="acts on table contacts, and this vehicle has none"):
+        vehicle_from_text(text, source="<no table>")
+
+
 def test_hunting_amplitude_within_one_percent_of_the_elastic_contacts(cars):
     """The settled cycle at 120 m/s (the car hunts from 109 m/s): the lateral half-range of the
     leading wheelset over the last 4 s of 24 s from the same start. Measured: -0.3 %."""

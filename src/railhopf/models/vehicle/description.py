@@ -710,6 +710,9 @@ def parse_vehicle(doc: dict, source: str = "<vehicle>") -> VehicleDescription:
                                   f"{bodies[wi].name} has {', '.join(bodies[wi].dofs)}")
         contacts.append(Contact(wi, kind, w, table, creep, vals, interpolation, profiles,
                                 normal if kind == "table" else "elastic"))
+    if normal == "constrained" and not any(ct.kind == "table" for ct in contacts):
+        raise ConfigError(f"{source}: normal_contact = 'constrained' acts on table contacts, and this vehicle has "
+                          "none (a conical contact has no normal model to choose): remove the line")
     params = params + tuple(extra_params)
 
     state_names = [f"{b.name}.{d}{s}" for b in bodies for d in b.dofs for s in (("",) if d == "beta" else ("", "d"))]
