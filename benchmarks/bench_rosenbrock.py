@@ -25,8 +25,9 @@ and 126 m/s (hunting), side by side in one run:
 Both are written here in Hairer's transformed form ((I/(h gamma) - J) u_i = f(x + sum a_ij u_j)
 + sum c_ij u_j / h), with the same error norm (RMS of the estimate over atol + rtol max(|x|,
 |x_new|)) and step control (0.9 err^(-1/(q+1)) within [0.2, 5], no increase after a rejection)
-as railhopf's explicit pairs, the linear systems by a dense LU with partial pivoting that skips
-zero multipliers (the car's J is 7 % full: 12 us per factorisation). The right-hand side and the
+as railhopf's explicit pairs, the linear systems by railhopf's dense LU with partial pivoting
+(``railhopf.compiled.linalg``; it skips zero multipliers, and the car's J is 7 % full: ~12 us per
+factorisation). The right-hand side and the
 Jacobian are the car's compiled kernels, called through function pointers (the generic engine's
 calls, up to ~20 % slower than the specialised engine's inlined ones).
 
@@ -51,6 +52,7 @@ from _machine import machine  # benchmarks/, beside this script
 from numba import njit
 
 import railhopf as rh
+from railhopf.compiled.linalg import lu_factor, lu_solve
 from railhopf.models import kernels as KS
 from railhopf.models.interface import FunctionPointer
 
@@ -117,50 +119,6 @@ def stability_at_infinity(method) -> tuple[float, float]:
 
 # --- compiled kernels --------------------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
-def _lu(a, piv):
-    """In-place LU with partial pivoting (rows swapped whole, LAPACK's getrf layout)."""
-    n = a.shape[0]
-    for k in range(n):
-        p = k
-        big = abs(a[k, k])
-        for i in range(k + 1, n):
-            if abs(a[i, k]) > big:
-                big = abs(a[i, k])
-                p = i
-        piv[k] = p
-        if p != k:
-            for j in range(n):
-                a[k, j], a[p, j] = a[p, j], a[k, j]
-        inv = 1.0 / a[k, k]
-        for i in range(k + 1, n):
-            f = a[i, k] * inv
-            a[i, k] = f
-            if f != 0.0:  # J is sparse, and so is most of its factorisation
-                for j in range(k + 1, n):
-                    a[i, j] -= f * a[k, j]
-
-
-@njit(cache=True, error_model="numpy")
-def _lu_solve(a, piv, x):
-    """x <- W^-1 x from _lu's factors (all row swaps first: the factors are in final row order)."""
-    n = a.shape[0]
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            x[k], x[p] = x[p], x[k]
-    for k in range(n):
-        xk = x[k]
-        if xk != 0.0:
-            for i in range(k + 1, n):
-                x[i] -= a[i, k] * xk
-    for k in range(n - 1, -1, -1):
-        s = x[k]
-        for j in range(k + 1, n):
-            s -= a[k, j] * x[j]
-        x[k] = s / a[k, k]
-
-
-@njit(cache=True, error_model="numpy")
 def rosenbrock(rhs, jac, x0, V, p, t1, rtol, atol, A, C, m, e, gamma, q, jac_every, hold, fixed_h, li, t_tail):
     """Integrate x' = f(x; V, p) from 0 to t1 by the transformed Rosenbrock method (A, C, m, e,
     gamma). ``fixed_h`` > 0: constant steps, no error control (the order check). Returns (x(t1),
@@ -193,7 +151,7 @@ def rosenbrock(rhs, jac, x0, V, p, t1, rtol, atol, A, C, m, e, gamma, q, jac_eve
                 for j in range(n):
                     W[i, j] = -J[i, j]
                 W[i, i] += 1.0 / (h * gamma)
-            _lu(W, piv)
+            lu_factor(W, piv)
             stats[4] += 1
             h_lu = h
         for s in range(s_n):
@@ -209,7 +167,7 @@ def rosenbrock(rhs, jac, x0, V, p, t1, rtol, atol, A, C, m, e, gamma, q, jac_eve
                 for j in range(s):
                     a += C[s, j] * U[j, k] / h
                 U[s, k] = a
-            _lu_solve(W, piv, U[s])
+            lu_solve(W, piv, U[s])
         err = 0.0
         for k in range(n):
             a = x[k]
